@@ -1,0 +1,29 @@
+#![allow(dead_code)]
+use std::path::PathBuf;
+
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// All bundled designs: (file stem, JSON text).
+pub fn bundled() -> Vec<(String, String)> {
+    let mut out: Vec<(String, String)> = std::fs::read_dir(root().join("designs"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().map(|x| x == "json").unwrap_or(false))
+        .map(|p| {
+            (
+                p.file_stem().unwrap().to_string_lossy().into_owned(),
+                std::fs::read_to_string(&p).unwrap(),
+            )
+        })
+        .collect();
+    out.sort();
+    out
+}
+
+pub fn load(name: &str) -> kps::Design {
+    let text =
+        std::fs::read_to_string(root().join("designs").join(format!("{name}.json"))).unwrap();
+    kps::design::from_json(&text).unwrap()
+}
