@@ -15,12 +15,17 @@ pub type Cdt = ConstrainedDelaunayTriangulation<Point2<f64>>;
 pub fn build_cdt(d: &Design, s: &Sampling, pos: &[[f64; 2]]) -> Result<Cdt> {
     let mut cdt = Cdt::new();
     for (v, p) in pos.iter().enumerate() {
-        let h = cdt.insert(Point2::new(p[0], p[1])).map_err(|e| {
-            Error::invalid_design(format!(
-                "rod vertex at ({}, {}) cannot be meshed: {e:?}",
-                p[0], p[1]
-            ))
-        })?;
+        // spade rejects non-zero magnitudes below ~1e-19; such offsets are far below any
+        // meaningful length in mm, so they are meshed as 0.
+        let snap = |x: f64| if x.abs() < 1e-15 { 0.0 } else { x };
+        let h = cdt
+            .insert(Point2::new(snap(p[0]), snap(p[1])))
+            .map_err(|e| {
+                Error::invalid_design(format!(
+                    "rod vertex at ({:e}, {:e}) cannot be meshed: {e:?}",
+                    p[0], p[1]
+                ))
+            })?;
         if h.index() != v {
             let rod = owner(s, v).or(owner(s, h.index())).unwrap_or(0);
             return Err(Error::invalid_design(format!(

@@ -54,7 +54,7 @@ impl SparseCholesky {
     /// Numeric factorization. Returns false (not an error) when the matrix is not positive
     /// definite: that is the caller's regularization / stability signal.
     pub fn factorize(&mut self, a: &SparseColMat<usize, f64>) -> bool {
-        let mut stack = MemStack::new(&mut self.factor_mem);
+        let stack = MemStack::new(&mut self.factor_mem);
         let ok = self
             .symbolic
             .factorize_numeric_llt(
@@ -63,7 +63,7 @@ impl SparseCholesky {
                 Side::Lower,
                 LltRegularization::default(),
                 self.par,
-                &mut stack,
+                stack,
                 Spec::default(),
             )
             .is_ok();
