@@ -12,7 +12,7 @@ PLA = {"young": 3310.0, "poisson": 0.36}
 def base(name, pts, rods, **kw):
     d = {"kps": 1, "name": name,
          "control_points": [[round(x, 6), round(y, 6)] for x, y in pts],
-         "widths": {"normal": 0.2, "binormal": 0.4}, "width_bounds": [0.1, 3.0],
+         "widths": {"normal": 0.6, "binormal": 3.0}, "width_bounds": [0.1, 5.0],
          "rods": rods, "splits": [], "rod_material": PLA, "membrane": dict(FABRIC),
          "resolution": {"rod_edge": 2.0, "membrane_edge": 4.0},
          "anchors": [], "constraints": [], "initial": {"buckle": "up"}}
@@ -33,6 +33,14 @@ def write(d):
 # Fig. 2: 120 x 120 mm square frame, four straight rods meeting in rigid corner junctions.
 write(base("square-frame", [(0, 0), (120, 0), (120, 120), (0, 120)],
            [{"points": [0, 1]}, {"points": [1, 2]}, {"points": [2, 3]}, {"points": [3, 0]}]))
+
+# The same frame with the paper's Fig. 2 widths (w_n 0.2, w_b 0.4 mm). With the DESIGN.md
+# material presets the fabric overpowers these rods and goes slack (sagging, Fig. 2-iii-like):
+# a hard case for the solver.
+d = base("square-frame-fig2", [(0, 0), (120, 0), (120, 120), (0, 120)],
+         [{"points": [0, 1]}, {"points": [1, 2]}, {"points": [2, 3]}, {"points": [3, 0]}])
+d["widths"] = {"normal": 0.2, "binormal": 0.4}
+write(d)
 
 # Fig. 3 style disks: a circular boundary rod (16 control points, radius 60 mm) and inner rods.
 ring = circle(16, 60.0)

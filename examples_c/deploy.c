@@ -1,4 +1,5 @@
-/* Deploy a bundled design through the C API: load, mesh, report, write the print layout.
+/* Deploy a bundled design through the C API: load, mesh, solve for static equilibrium,
+ * report stability, write the deployed shape (OBJ, PLY) and the print layout (SVG).
  *   usage: deploy DESIGN.json OUTDIR
  */
 #include <kps.h>
@@ -11,6 +12,12 @@ static int fail(const char *what, KpsStatus st) {
     kps_last_error_message(msg, sizeof msg);
     fprintf(stderr, "%s failed: %s: %s\n", what, kps_status_name(st), msg);
     return 1;
+}
+
+static int32_t progress(uint32_t iteration, double residual, double energy, void *user_data) {
+    (void)user_data;
+    if (iteration % 50 == 0) fprintf(stderr, "    iteration %u: residual %.3e, energy %.6g\n", iteration, residual, energy);
+    return 0; /* non-zero would cancel */
 }
 
 int main(int argc, char **argv) {
@@ -38,13 +45,43 @@ int main(int argc, char **argv) {
            info.vertices, info.rod_vertices, info.triangles, info.rods, info.junctions, info.dofs,
            info.parameters);
 
-    char path[4096];
-    snprintf(path, sizeof path, "%s/layout.svg", argv[2]);
-    st = kps_scene_write_svg_layout(scene, path);
-    if (st != KPS_OK) return fail("kps_scene_write_svg_layout", st);
-    printf("  wrote %s\n", path);
+    KpsSolveOptions opts;
+    kps_solve_options_default(&opts);
+    opts.progress = progress;
+    KpsSolveReport rep;
+    st = kps_scene_solve(scene, &opts, &rep);
+    printf("  solve: %s after %u Newton iterations in %.3f s: residual %.2e, energy %.6g N mm, %s\n",
+           kps_status_name(st), rep.iterations, rep.seconds, rep.residual, rep.energy,
+           rep.stable ? "stable" : "NOT stable");
+    if (st != KPS_OK) {
+        char msg[1024];
+        kps_last_error_message(msg, sizeof msg);
+        printf("  (%s)\n", msg);
+    }
+
+    double *xyz = (double *)malloc(3 * info.vertices * sizeof(double));
+    if (xyz && kps_scene_positions(scene, xyz, 3 * info.vertices) == KPS_OK) {
+        double zmin = xyz[2], zmax = xyz[2];
+        for (size_t i = 0; i < info.vertices; i++) {
+            if (xyz[3 * i + 2] < zmin) zmin = xyz[3 * i + 2];
+            if (xyz[3 * i + 2] > zmax) zmax = xyz[3 * i + 2];
+        }
+        printf("  deployed height range: %.3f mm (z from %.3f to %.3f)\n", zmax - zmin, zmin, zmax);
+    }
+    free(xyz);
+
+    const char *files[3] = {"deployed.obj", "deployed.ply", "layout.svg"};
+    for (int k = 0; k < 3; k++) {
+        char path[4096];
+        snprintf(path, sizeof path, "%s/%s", argv[2], files[k]);
+        KpsStatus w = k == 0 ? kps_scene_write_obj(scene, path)
+                    : k == 1 ? kps_scene_write_ply(scene, path)
+                             : kps_scene_write_svg_layout(scene, path);
+        if (w != KPS_OK) return fail(files[k], w);
+        printf("  wrote %s\n", path);
+    }
 
     kps_scene_free(scene);
     kps_design_free(design);
-    return 0;
+    return st == KPS_OK ? 0 : 1;
 }

@@ -26,6 +26,23 @@
 // Patch version.
 #define KPS_VERSION_PATCH 0
 
+// `c` in `E = k c θ² |ē|²/(Ā_A + Ā_B)`: ½, so that `k = D` gives `½ D κ²` per area on a
+// cylinder for regular meshes (right-triangle grid aligned with the axis, equilateral at any
+// orientation). See the module documentation for the derivation.
+#define CYLINDER_CONSTANT 0.5
+
+// Relative threshold on `|n| / Σ|e|²` below which a triangle is treated as degenerate.
+#define DEGENERATE_REL 1e-14
+
+// Largest support displacement per anchor-continuation stage, as a fraction of the design
+// diameter.
+#define ANCHOR_STAGE 0.05
+
+// A same-topology edit whose moved mesh has a triangle angle below this (degrees) remeshes.
+#define MIN_ANGLE_DEG 5.0
+
+
+
 // Result of every fallible kps call. `KPS_OK` is 0; everything else is an error whose
 // details are available from `kps_last_error_message` on the same thread.
 typedef enum KpsStatus {
@@ -81,6 +98,44 @@ typedef struct KpsSceneInfo {
   // Design parameters (4 per control point).
   size_t parameters;
 } KpsSceneInfo;
+
+// Progress callback: called before every Newton iteration with the iteration number, the
+// dimensionless residual and the energy (N·mm); a non-zero return cancels the solve
+// (KPS_ERROR_CANCELLED; the scene keeps the last accepted iterate). Called on the solving
+// thread; it must not call kps functions on the same scene (that returns KPS_ERROR_BUSY).
+typedef int32_t (*KpsProgressFn)(uint32_t iteration, double residual, double energy, void *user_data);
+
+// Options of `kps_scene_solve`; fill with `kps_solve_options_default`.
+typedef struct KpsSolveOptions {
+  // Dimensionless residual target ‖g‖/‖Σ|g_e|‖ over free DOFs (default 1e-9).
+  double tolerance;
+  // Newton iteration limit (default 500; each iteration is one factorization).
+  uint32_t max_iterations;
+  // Optional progress/cancel callback (NULL for none).
+  KpsProgressFn progress;
+  // Passed unchanged to `progress`.
+  void *user_data;
+} KpsSolveOptions;
+
+// What a step or solve did. Written whenever the solver ran, also when it returns
+// KPS_ERROR_NOT_CONVERGED, KPS_ERROR_CANCELLED or KPS_ERROR_NUMERICAL (then `status` says so).
+typedef struct KpsSolveReport {
+  // Newton iterations taken (factorizations of the Hessian).
+  uint32_t iterations;
+  // Final dimensionless residual.
+  double residual;
+  // Final total energy (N·mm).
+  double energy;
+  // Estimate of the smallest eigenvalue of the gauge-fixed Hessian (DOF units); its sign
+  // agrees with the Cholesky inertia test behind `stable`. NaN when not estimated.
+  double min_eigenvalue;
+  // Wall time of the call, seconds.
+  double seconds;
+  // Residual ≤ tolerance and the Hessian factored without regularization.
+  bool stable;
+  // The call's status (same as its return value).
+  enum KpsStatus status;
+} KpsSolveReport;
 
 #ifdef __cplusplus
 extern "C" {
@@ -142,7 +197,8 @@ enum KpsStatus kps_scene_get_design(const struct KpsScene *scene, struct KpsDesi
 enum KpsStatus kps_scene_layout_positions(const struct KpsScene *scene, double *xy, size_t n);
 
 // Current deformed positions, mm: `xyz[3i..3i+3]` for vertex i; `n` ≥ 3·vertices. Before
-// any solve this is the flat layout at z = 0.
+// any solve this is the flat layout at z = 0 (plus the design's `initial.z` offsets, if any);
+// anchor offsets are applied by the solve.
 enum KpsStatus kps_scene_positions(const struct KpsScene *scene, double *xyz, size_t n);
 
 // Fabric triangles as vertex indices, counter-clockwise in the layout: `idx[3t..3t+3]`;
@@ -163,6 +219,37 @@ enum KpsStatus kps_scene_rod_vertices(const struct KpsScene *scene, size_t rod, 
 // centrelines at their in-plane width, the fabric outline, ghost rods dashed, junctions
 // (circles) and split pins (diamonds) marked. Errors: KPS_ERROR_IO.
 enum KpsStatus kps_scene_write_svg_layout(const struct KpsScene *scene, const char *path);
+
+// Default options (tolerance 1e-9, 500 iterations, no callback).
+enum KpsStatus kps_solve_options_default(struct KpsSolveOptions *options);
+
+// Run Newton to static equilibrium from the current state (warm after an edit; the flat
+// layout, left deterministically along `initial`, for a new scene). Returns KPS_OK when the
+// residual reached the tolerance and the equilibrium is stable; KPS_ERROR_NOT_CONVERGED,
+// KPS_ERROR_CANCELLED or KPS_ERROR_NUMERICAL otherwise, with the scene at the last accepted
+// iterate and `*report` (if non-NULL) describing what happened. `options` may be NULL
+// (defaults). The message (kps_last_error_message) says why it stopped.
+enum KpsStatus kps_scene_solve(struct KpsScene *scene, const struct KpsSolveOptions *options, struct KpsSolveReport *report_out);
+
+// One Newton iteration from the current state; `*report` describes the state reached
+// (`stable` only if it is already converged). KPS_OK unless the step failed.
+enum KpsStatus kps_scene_step(struct KpsScene *scene, struct KpsSolveReport *report_out);
+
+// Forward edit: give the scene a new design (the design handle is copied). With the same
+// topology (control-point count, rods, splits, fabric presence and holes, resolution,
+// anchors) the mesh is kept, the rest state follows the new parameters, and the next solve
+// starts warm from the current equilibrium; otherwise the scene is rebuilt (new mesh, flat
+// start). On error the scene is unchanged.
+enum KpsStatus kps_scene_set_design(struct KpsScene *scene, const struct KpsDesign *design);
+
+// Write the current shape as Wavefront OBJ (vertices in mm, fabric triangles, each design
+// rod as a polyline `l` in group `rod_<id>`). Errors: KPS_ERROR_IO.
+enum KpsStatus kps_scene_write_obj(const struct KpsScene *scene, const char *path);
+
+// Write the current shape as ASCII PLY with per-vertex `min_stretch` (fabric minimum
+// principal stretch relative to its rest; < 1 = sagging; NaN off fabric) and `rod_strain`
+// (rod axial strain; < 0 = compression; 0 off rods). Errors: KPS_ERROR_IO.
+enum KpsStatus kps_scene_write_ply(const struct KpsScene *scene, const char *path);
 
 // The name of a status code as a static NUL-terminated string ("KPS_OK", ...), or
 // "KPS_UNKNOWN_STATUS" for a value that is not a status. Never NULL; thread-safe.

@@ -3,11 +3,17 @@
 //!
 //! Data flows `design → mesh → model → solve → …`; `ffi` is the C ABI on top (see DESIGN.md).
 
+// Negated float comparisons (`!(x > 0.0)`) are deliberate: they also reject NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+// Index loops over parallel per-vertex arrays read clearer than zipped iterators here.
+#![allow(clippy::needless_range_loop)]
+
 pub mod design;
 pub mod error;
 pub mod export;
 pub mod ffi;
 pub mod mesh;
+pub mod model;
 pub mod scene;
 pub mod solve;
 

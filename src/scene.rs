@@ -6,6 +6,16 @@ use crate::design::Design;
 use crate::error::Result;
 use crate::mesh::harmonic::Harmonic;
 use crate::mesh::{self, FabricMesh, MeshSettings};
+use crate::model::gauge;
+use crate::model::system::{Model, State};
+use crate::solve::newton::{Branch, NewtonSettings, SolveReport, Solver};
+
+/// Largest support displacement per anchor-continuation stage, as a fraction of the design
+/// diameter.
+pub const ANCHOR_STAGE: f64 = 0.05;
+
+/// A same-topology edit whose moved mesh has a triangle angle below this (degrees) remeshes.
+pub const MIN_ANGLE_DEG: f64 = 5.0;
 
 /// Sizes reported by `kps_scene_info`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -29,6 +39,18 @@ pub struct Scene {
     pub layout: Vec<[f64; 2]>,
     /// Current deformed positions (the flat layout until a solve moves them).
     pub positions: Vec<[f64; 3]>,
+    pub model: Model,
+    /// The last accepted iterate (positions, twists, rod frames).
+    pub state: State,
+    pub solver: Option<Solver>,
+    /// Anchored vertices and their targets.
+    pub anchors: Vec<(usize, [f64; 3])>,
+    /// All fixed DOFs (anchors and gauge), sorted.
+    pub fixed: Vec<usize>,
+    /// Report of the last step or solve.
+    pub last_report: Option<SolveReport>,
+    /// Fraction of the anchor offsets applied in `state` (continuation progress, 0 … 1).
+    pub anchor_progress: f64,
 }
 
 impl Scene {
@@ -49,7 +71,42 @@ impl Scene {
             (None, None, layout)
         };
         let network = topology::network(design, &sampling);
-        let positions = layout.iter().map(|p| [p[0], p[1], 0.0]).collect();
+        let mut harmonic = harmonic;
+        let triangles = mesh
+            .as_ref()
+            .map(|m| m.triangles.clone())
+            .unwrap_or_default();
+        let (wn, wb) = rod_widths(design, &sampling);
+        let model = Model::new(design, &network, &layout, &triangles, &wn, &wb)?;
+        // Initial state: flat layout, or the `initial.z` offsets interpolated like widths
+        // (rod vertices by H, interior by the harmonic map). Anchor offsets are applied by
+        // continuation in `solve` (moving supports in one jump can invert rod edges).
+        let mut positions: Vec<[f64; 3]> = layout.iter().map(|p| [p[0], p[1], 0.0]).collect();
+        if let crate::design::Initial::Z(zq) = &design.initial {
+            let zr: Vec<f64> = sampling.rows.iter().map(|r| r.eval1(zq)).collect();
+            for (v, z) in zr.iter().enumerate() {
+                positions[v][2] = *z;
+            }
+            if let Some(h) = harmonic.as_mut() {
+                let inner = h.interpolate(&zr.iter().map(|&z| [z, 0.0]).collect::<Vec<_>>())?;
+                for (k, p) in inner.iter().enumerate() {
+                    positions[zr.len() + k][2] = p[0];
+                }
+            }
+        }
+        let anchors = gauge::anchors(design, &sampling, &layout);
+        let has_offsets = anchors
+            .iter()
+            .any(|(v, t)| (0..3).any(|k| t[k] != if k < 2 { layout[*v][k] } else { 0.0 }));
+        let state = model.initial_state(&positions);
+        let anchored: Vec<usize> = anchors.iter().map(|a| a.0).collect();
+        let mut fixed: Vec<usize> = anchored
+            .iter()
+            .flat_map(|&v| [3 * v, 3 * v + 1, 3 * v + 2])
+            .collect();
+        fixed.extend(gauge::gauge_dofs(&model, &positions, &anchored));
+        fixed.sort_unstable();
+        fixed.dedup();
         Ok(Scene {
             design: design.clone(),
             sampling,
@@ -58,7 +115,295 @@ impl Scene {
             harmonic,
             layout,
             positions,
+            model,
+            state,
+            solver: None,
+            anchors,
+            fixed,
+            last_report: None,
+            anchor_progress: if has_offsets { 0.0 } else { 1.0 },
         })
+    }
+
+    /// Design diameter (bounding-box diagonal of the layout), mm.
+    pub fn diameter(&self) -> f64 {
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for p in &self.layout {
+            for k in 0..2 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        (hi[0] - lo[0]).hypot(hi[1] - lo[1])
+    }
+
+    fn ensure_solver(&mut self, settings: &NewtonSettings) -> Result<()> {
+        if self.solver.is_none() {
+            let d = self.diameter();
+            self.solver = Some(Solver::new(&self.model, &self.fixed, d, settings.par)?);
+        }
+        Ok(())
+    }
+
+    /// Newton from the current state. Anchor offsets not yet applied are applied by
+    /// continuation: stages that move each support by at most `ANCHOR_STAGE` of the design
+    /// diameter, free vertices predicted by inverse-distance interpolation of the support
+    /// increments, each stage solved before the next. On failure or cancel the state is the
+    /// last accepted iterate (never a broken one); the report says what happened.
+    pub fn solve(
+        &mut self,
+        settings: &NewtonSettings,
+        progress: &mut dyn FnMut(u32, f64, f64) -> bool,
+    ) -> (SolveReport, Result<()>) {
+        let branch = match self.design.initial {
+            crate::design::Initial::Down => Branch::Down,
+            _ => Branch::Up,
+        };
+        if let Err(e) = self.ensure_solver(settings) {
+            return (
+                SolveReport {
+                    message: e.message.clone(),
+                    ..Default::default()
+                },
+                Err(e),
+            );
+        }
+        let t0 = std::time::Instant::now();
+        let mut total = SolveReport::default();
+        let stages = self.anchor_stages();
+        let mut result = Ok(());
+        for (k, lambda) in stages.iter().enumerate() {
+            let last = k + 1 == stages.len();
+            let mut st = if *lambda > self.anchor_progress {
+                self.predict_anchors(*lambda)
+            } else {
+                self.state.clone()
+            };
+            let mut set = settings.clone();
+            if !last {
+                set.tolerance = settings.tolerance.max(1e-6);
+            }
+            let solver = self.solver.as_mut().expect("solver was just built");
+            let (rep, res) = solver.solve(&self.model, &mut st, &set, branch, &mut *progress);
+            // The solver only hands back accepted iterates; keep them if finite.
+            if st.z.iter().all(|v| v.is_finite()) {
+                self.state = st;
+                self.anchor_progress = *lambda;
+                self.positions = self.model.positions(&self.state);
+            }
+            total.iterations += rep.iterations;
+            total.escapes += rep.escapes;
+            total.history.extend(rep.history.iter().copied());
+            total.residual = rep.residual;
+            total.energy = rep.energy;
+            total.min_eigenvalue = rep.min_eigenvalue;
+            total.stable = rep.stable && last;
+            total.message = if stages.len() > 1 {
+                format!(
+                    "anchor continuation stage {}/{}: {}",
+                    k + 1,
+                    stages.len(),
+                    rep.message
+                )
+            } else {
+                rep.message
+            };
+            if res.is_err() {
+                result = res;
+                break;
+            }
+        }
+        total.seconds = t0.elapsed().as_secs_f64();
+        self.last_report = Some(total.clone());
+        (total, result)
+    }
+
+    /// Whether `d` has this scene's topology (same control-point count, rods, splits, fabric
+    /// presence and holes, resolution, anchors): then an edit reuses mesh, DOFs and pattern.
+    pub fn same_topology(&self, d: &Design) -> bool {
+        let a = &self.design;
+        a.control_points.len() == d.control_points.len()
+            && a.rods == d.rods
+            && a.splits == d.splits
+            && a.membrane.is_some() == d.membrane.is_some()
+            && a.membrane.as_ref().map(|m| &m.holes) == d.membrane.as_ref().map(|m| &m.holes)
+            && a.membrane
+                .as_ref()
+                .map(|m| std::mem::discriminant(&m.material))
+                == d.membrane
+                    .as_ref()
+                    .map(|m| std::mem::discriminant(&m.material))
+            && a.membrane.as_ref().map(|m| m.bending > 0.0)
+                == d.membrane.as_ref().map(|m| m.bending > 0.0)
+            && a.resolution == d.resolution
+            && a.anchors
+                .iter()
+                .map(|x| &x.selection)
+                .eq(d.anchors.iter().map(|x| &x.selection))
+    }
+
+    /// Forward edit (DESIGN.md §8 `kps_scene_set_design`). Same topology: the rest state
+    /// follows (rods H q, fabric by the harmonic map, widths, materials, pre-stretch) and the
+    /// current equilibrium is kept as the warm start; if the moved mesh would invert or drop
+    /// below `MIN_ANGLE_DEG`, or the topology differs, the scene is rebuilt (flat start).
+    /// Returns whether the warm path was taken. On error the scene is unchanged.
+    pub fn set_design(&mut self, d: &Design) -> Result<bool> {
+        if self.same_topology(d) {
+            let layout = self.rest_layout(d)?;
+            let ok_quality = self.triangles().iter().all(|t| {
+                mesh::signed_area(&layout, t) > 0.0
+                    && mesh::angles(&layout, t)
+                        .iter()
+                        .all(|a| a.to_degrees() >= MIN_ANGLE_DEG)
+            });
+            if ok_quality {
+                let triangles = self.triangles().to_vec();
+                let (wn, wb) = rod_widths(d, &self.sampling);
+                let model = Model::new(d, &self.network, &layout, &triangles, &wn, &wb)?;
+                let mut state = self.state.clone();
+                state.att = model
+                    .attachments
+                    .iter()
+                    .enumerate()
+                    .map(|(i, a)| {
+                        self.state.att[i].with_body_frame(&a.att, &model.attach_y(&state.z, a))
+                    })
+                    .collect();
+                let anchors = gauge::anchors(d, &self.sampling, &layout);
+                let has_offsets = anchors
+                    .iter()
+                    .any(|(v, t)| (0..3).any(|k| t[k] != if k < 2 { layout[*v][k] } else { 0.0 }));
+                // Anchored vertices follow their (possibly moved) targets at the current
+                // continuation progress.
+                for (v, t) in &anchors {
+                    for k in 0..3 {
+                        let base = if k < 2 { layout[*v][k] } else { 0.0 };
+                        state.z[3 * v + k] = base + self.anchor_progress * (t[k] - base);
+                    }
+                }
+                let same_support = anchors
+                    .iter()
+                    .map(|a| a.0)
+                    .eq(self.anchors.iter().map(|a| a.0));
+                if !same_support {
+                    // A region anchor now selects other vertices: the fixed set changes.
+                    let mut fixed: Vec<usize> = anchors
+                        .iter()
+                        .flat_map(|(v, _)| [3 * v, 3 * v + 1, 3 * v + 2])
+                        .collect();
+                    let anchored: Vec<usize> = anchors.iter().map(|a| a.0).collect();
+                    fixed.extend(gauge::gauge_dofs(
+                        &model,
+                        &model.positions(&state),
+                        &anchored,
+                    ));
+                    fixed.sort_unstable();
+                    fixed.dedup();
+                    self.fixed = fixed;
+                    self.solver = None;
+                }
+                self.design = d.clone();
+                self.layout = layout;
+                self.model = model;
+                self.state = state;
+                self.positions = self.model.positions(&self.state);
+                self.anchors = anchors;
+                if !has_offsets {
+                    self.anchor_progress = 1.0;
+                }
+                return Ok(true);
+            }
+        }
+        *self = Scene::new(d)?;
+        Ok(false)
+    }
+
+    /// Continuation targets λ for the anchor offsets (just [1] when nothing is left to apply).
+    fn anchor_stages(&self) -> Vec<f64> {
+        let remaining = 1.0 - self.anchor_progress;
+        if remaining <= 0.0 {
+            return vec![1.0];
+        }
+        let max_off = self
+            .anchors
+            .iter()
+            .map(|(v, t)| {
+                let l = self.layout[*v];
+                ((t[0] - l[0]).powi(2) + (t[1] - l[1]).powi(2) + t[2].powi(2)).sqrt()
+            })
+            .fold(0.0, f64::max);
+        let n = ((max_off * remaining / (ANCHOR_STAGE * self.diameter().max(1e-9))).ceil()
+            as usize)
+            .clamp(1, 1000);
+        (1..=n)
+            .map(|k| self.anchor_progress + remaining * k as f64 / n as f64)
+            .collect()
+    }
+
+    /// The current state with anchors moved to `lambda` of their offsets and free vertices
+    /// moved by inverse-distance (Shepard) interpolation of the support increments.
+    fn predict_anchors(&self, lambda: f64) -> State {
+        let dl = lambda - self.anchor_progress;
+        let inc: Vec<(usize, [f64; 3])> = self
+            .anchors
+            .iter()
+            .map(|(v, t)| {
+                let l = self.layout[*v];
+                (*v, [dl * (t[0] - l[0]), dl * (t[1] - l[1]), dl * t[2]])
+            })
+            .collect();
+        let mut anchored = vec![false; self.layout.len()];
+        for (v, _) in &inc {
+            anchored[*v] = true;
+        }
+        let mut z = self.state.z.clone();
+        for v in 0..self.layout.len() {
+            let mut d = [0.0; 3];
+            if anchored[v] {
+                continue;
+            }
+            let mut wsum = 0.0;
+            for (a, da) in &inc {
+                let (p, q) = (self.layout[v], self.layout[*a]);
+                let w = 1.0 / ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).max(1e-12);
+                wsum += w;
+                for k in 0..3 {
+                    d[k] += w * da[k];
+                }
+            }
+            if wsum > 0.0 {
+                for k in 0..3 {
+                    z[3 * v + k] += d[k] / wsum;
+                }
+            }
+        }
+        for (v, t) in &self.anchors {
+            let l = self.layout[*v];
+            for k in 0..3 {
+                let target = if k < 2 { l[k] } else { 0.0 }
+                    + lambda * (t[k] - if k < 2 { l[k] } else { 0.0 });
+                z[3 * v + k] = target;
+            }
+        }
+        self.model.accept(&self.state, &z)
+    }
+
+    /// One Newton iteration; the report describes the state it reached.
+    pub fn step(&mut self, settings: &NewtonSettings) -> (SolveReport, Result<()>) {
+        let mut s = settings.clone();
+        s.max_iterations = 1;
+        let (rep, res) = self.solve(&s, &mut crate::solve::newton::no_progress);
+        // Reaching the one-iteration limit is the expected outcome of a step.
+        match res {
+            Err(e)
+                if e.kind == crate::error::ErrorKind::NotConverged
+                    && rep.iterations == 1
+                    && rep.message.starts_with("iteration limit") =>
+            {
+                (rep, Ok(()))
+            }
+            other => (rep, other),
+        }
     }
 
     /// Rest layout for the scene's topology at design `d` (same topology): rod vertices H q,
@@ -123,13 +468,19 @@ impl Scene {
         self.sampling.chains.get(r).map(|c| c.vertices.as_slice())
     }
 
-    /// Per-vertex binormal (in-plane) and normal widths of rod vertices (same basis as H).
+    /// Per-vertex normal and binormal (in-plane) widths of rod vertices (same basis as H).
     pub fn rod_vertex_widths(&self) -> (Vec<f64>, Vec<f64>) {
-        let q = self.design.control_points.len();
-        let wn = self.design.width_normal.expand(q);
-        let wb = self.design.width_binormal.expand(q);
-        let n: Vec<f64> = self.sampling.rows.iter().map(|r| r.eval1(&wn)).collect();
-        let b: Vec<f64> = self.sampling.rows.iter().map(|r| r.eval1(&wb)).collect();
-        (n, b)
+        rod_widths(&self.design, &self.sampling)
     }
+}
+
+/// Rod-vertex widths (w_n, w_b) from the control-point widths through the H basis.
+pub fn rod_widths(d: &Design, s: &Sampling) -> (Vec<f64>, Vec<f64>) {
+    let q = d.control_points.len();
+    let wn = d.width_normal.expand(q);
+    let wb = d.width_binormal.expand(q);
+    (
+        s.rows.iter().map(|r| r.eval1(&wn)).collect(),
+        s.rows.iter().map(|r| r.eval1(&wb)).collect(),
+    )
 }

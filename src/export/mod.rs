@@ -1,3 +1,5 @@
-//! Writers: SVG of the flat layout (more formats with the mechanics).
+//! Writers: SVG of the flat layout; OBJ and PLY of the deployed shape; guidance fields.
 
+pub mod fields;
+pub mod mesh_files;
 pub mod svg;

@@ -13,10 +13,12 @@ mod design;
 mod guard;
 mod handles;
 mod scene;
+mod solve;
 mod status;
 mod version;
 
 pub use design::*;
 pub use scene::*;
+pub use solve::*;
 pub use status::*;
 pub use version::*;

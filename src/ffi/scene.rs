@@ -117,7 +117,8 @@ pub extern "C" fn kps_scene_layout_positions(
 }
 
 /// Current deformed positions, mm: `xyz[3i..3i+3]` for vertex i; `n` ≥ 3·vertices. Before
-/// any solve this is the flat layout at z = 0.
+/// any solve this is the flat layout at z = 0 (plus the design's `initial.z` offsets, if any);
+/// anchor offsets are applied by the solve.
 #[no_mangle]
 pub extern "C" fn kps_scene_positions(
     scene: *const KpsScene,

@@ -1,3 +1,5 @@
-//! Linear algebra and (in the mechanics issue) Newton: the sparse Cholesky wrapper.
+//! Sparse assembly, the faer Cholesky wrapper, and the Newton solver for static equilibrium.
 
 pub mod cholesky;
+pub mod newton;
+pub mod sparse;

@@ -1,0 +1,50 @@
+//! Per-vertex design-guidance fields (DESIGN.md §5 PLY, paper §5.1): the fabric's minimum
+//! principal stretch (below 1 the fabric sags or wrinkles) and the rods' axial strain
+//! (negative = compression; compressed rods are removal candidates).
+
+use crate::model::fabric_stvk as stvk;
+use crate::model::system::{Fabric, Model};
+use nalgebra::Vector3;
+
+fn v(x: &[[f64; 3]], i: usize) -> Vector3<f64> {
+    Vector3::new(x[i][0], x[i][1], x[i][2])
+}
+
+/// Minimum principal stretch per vertex (area-weighted mean over incident triangles, relative
+/// to the fabric rest = layout / s); NaN at vertices without fabric or with a tension film.
+pub fn fabric_min_stretch(m: &Model, x: &[[f64; 3]]) -> Vec<f64> {
+    let mut acc = vec![0.0; m.n_vertices];
+    let mut w = vec![0.0; m.n_vertices];
+    if let Fabric::Stvk { csts, .. } = &m.fabric {
+        for c in csts {
+            let (_, lmin) =
+                stvk::principal_stretches(&v(x, c.v[0]), &v(x, c.v[1]), &v(x, c.v[2]), &c.rest);
+            for &i in &c.v {
+                acc[i] += c.rest.area * lmin;
+                w[i] += c.rest.area;
+            }
+        }
+    }
+    acc.iter()
+        .zip(&w)
+        .map(|(a, b)| if *b > 0.0 { a / b } else { f64::NAN })
+        .collect()
+}
+
+/// Rod axial strain ℓ/ℓ̄ − 1 per vertex (mean over incident simulated rod edges); 0 off rods.
+pub fn rod_axial_strain(m: &Model, x: &[[f64; 3]]) -> Vec<f64> {
+    let mut acc = vec![0.0; m.n_vertices];
+    let mut n = vec![0usize; m.n_vertices];
+    for s in &m.stretch {
+        let l = (v(x, s.v[1]) - v(x, s.v[0])).norm();
+        let e = l / s.p.rest_len - 1.0;
+        for &i in &s.v {
+            acc[i] += e;
+            n[i] += 1;
+        }
+    }
+    acc.iter()
+        .zip(&n)
+        .map(|(a, k)| if *k > 0 { a / *k as f64 } else { 0.0 })
+        .collect()
+}

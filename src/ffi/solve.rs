@@ -1,0 +1,244 @@
+//! C API: static equilibrium (options, step, solve, report), forward edits, mesh export.
+
+use super::design::{with_design, KpsDesign};
+use super::guard::{cstr, guard, out, FfiError};
+use super::scene::{with_scene, KpsScene};
+use super::status::KpsStatus;
+use crate::error::Error;
+use crate::solve::newton::{NewtonSettings, SolveReport};
+use std::os::raw::{c_char, c_void};
+
+/// Progress callback: called before every Newton iteration with the iteration number, the
+/// dimensionless residual and the energy (N·mm); a non-zero return cancels the solve
+/// (KPS_ERROR_CANCELLED; the scene keeps the last accepted iterate). Called on the solving
+/// thread; it must not call kps functions on the same scene (that returns KPS_ERROR_BUSY).
+pub type KpsProgressFn = Option<
+    extern "C" fn(iteration: u32, residual: f64, energy: f64, user_data: *mut c_void) -> i32,
+>;
+
+/// Options of `kps_scene_solve`; fill with `kps_solve_options_default`.
+#[repr(C)]
+#[derive(Clone, Copy)]
+pub struct KpsSolveOptions {
+    /// Dimensionless residual target ‖g‖/‖Σ|g_e|‖ over free DOFs (default 1e-9).
+    pub tolerance: f64,
+    /// Newton iteration limit (default 500; each iteration is one factorization).
+    pub max_iterations: u32,
+    /// Optional progress/cancel callback (NULL for none).
+    pub progress: KpsProgressFn,
+    /// Passed unchanged to `progress`.
+    pub user_data: *mut c_void,
+}
+
+/// What a step or solve did. Written whenever the solver ran, also when it returns
+/// KPS_ERROR_NOT_CONVERGED, KPS_ERROR_CANCELLED or KPS_ERROR_NUMERICAL (then `status` says so).
+#[repr(C)]
+#[derive(Clone, Copy, Debug)]
+pub struct KpsSolveReport {
+    /// Newton iterations taken (factorizations of the Hessian).
+    pub iterations: u32,
+    /// Final dimensionless residual.
+    pub residual: f64,
+    /// Final total energy (N·mm).
+    pub energy: f64,
+    /// Estimate of the smallest eigenvalue of the gauge-fixed Hessian (DOF units); its sign
+    /// agrees with the Cholesky inertia test behind `stable`. NaN when not estimated.
+    pub min_eigenvalue: f64,
+    /// Wall time of the call, seconds.
+    pub seconds: f64,
+    /// Residual ≤ tolerance and the Hessian factored without regularization.
+    pub stable: bool,
+    /// The call's status (same as its return value).
+    pub status: KpsStatus,
+}
+
+fn report(r: &SolveReport, status: KpsStatus) -> KpsSolveReport {
+    KpsSolveReport {
+        iterations: r.iterations,
+        residual: r.residual,
+        energy: r.energy,
+        min_eigenvalue: r.min_eigenvalue,
+        seconds: r.seconds,
+        stable: r.stable,
+        status,
+    }
+}
+
+fn status_of(e: &Error) -> KpsStatus {
+    FfiError::from(e.clone()).status
+}
+
+/// Default options (tolerance 1e-9, 500 iterations, no callback).
+#[no_mangle]
+pub extern "C" fn kps_solve_options_default(options: *mut KpsSolveOptions) -> KpsStatus {
+    guard("kps_solve_options_default", || {
+        let o = out(options, "options")?;
+        let d = NewtonSettings::default();
+        *o = KpsSolveOptions {
+            tolerance: d.tolerance,
+            max_iterations: d.max_iterations,
+            progress: None,
+            user_data: std::ptr::null_mut(),
+        };
+        Ok(())
+    })
+}
+
+fn settings(o: &KpsSolveOptions) -> Result<NewtonSettings, FfiError> {
+    if !(o.tolerance.is_finite() && o.tolerance > 0.0) {
+        return Err(FfiError::invalid(format!(
+            "options.tolerance: must be a positive finite number, got {}",
+            o.tolerance
+        )));
+    }
+    if o.max_iterations == 0 {
+        return Err(FfiError::invalid(
+            "options.max_iterations: must be at least 1",
+        ));
+    }
+    Ok(NewtonSettings {
+        tolerance: o.tolerance,
+        max_iterations: o.max_iterations,
+        ..Default::default()
+    })
+}
+
+/// Run Newton to static equilibrium from the current state (warm after an edit; the flat
+/// layout, left deterministically along `initial`, for a new scene). Returns KPS_OK when the
+/// residual reached the tolerance and the equilibrium is stable; KPS_ERROR_NOT_CONVERGED,
+/// KPS_ERROR_CANCELLED or KPS_ERROR_NUMERICAL otherwise, with the scene at the last accepted
+/// iterate and `*report` (if non-NULL) describing what happened. `options` may be NULL
+/// (defaults). The message (kps_last_error_message) says why it stopped.
+#[no_mangle]
+pub extern "C" fn kps_scene_solve(
+    scene: *mut KpsScene,
+    options: *const KpsSolveOptions,
+    report_out: *mut KpsSolveReport,
+) -> KpsStatus {
+    let mut rep_copy: Option<KpsSolveReport> = None;
+    let status = guard("kps_scene_solve", || {
+        // SAFETY: a non-NULL `options` points to a valid KpsSolveOptions (API contract).
+        let opts = match unsafe { options.as_ref() } {
+            Some(o) => *o,
+            None => {
+                let d = NewtonSettings::default();
+                KpsSolveOptions {
+                    tolerance: d.tolerance,
+                    max_iterations: d.max_iterations,
+                    progress: None,
+                    user_data: std::ptr::null_mut(),
+                }
+            }
+        };
+        let set = settings(&opts)?;
+        let (rep, res) = with_scene(scene, |s| {
+            let mut cb = |it: u32, r: f64, e: f64| -> bool {
+                match opts.progress {
+                    Some(f) => f(it, r, e, opts.user_data) != 0,
+                    None => false,
+                }
+            };
+            Ok(s.solve(&set, &mut cb))
+        })?;
+        let st = match &res {
+            Ok(()) if rep.stable => KpsStatus::KPS_OK,
+            Ok(()) => KpsStatus::KPS_ERROR_NOT_CONVERGED,
+            Err(e) => status_of(e),
+        };
+        rep_copy = Some(report(&rep, st));
+        match res {
+            Ok(()) if rep.stable => Ok(()),
+            Ok(()) => Err(FfiError::new(
+                KpsStatus::KPS_ERROR_NOT_CONVERGED,
+                rep.message,
+            )),
+            Err(e) => Err(FfiError::new(
+                status_of(&e),
+                format!(
+                    "{} ({} iterations, residual {:.3e})",
+                    rep.message, rep.iterations, rep.residual
+                ),
+            )),
+        }
+    });
+    if let (Some(r), false) = (rep_copy, report_out.is_null()) {
+        // SAFETY: non-NULL report pointer provided by the caller.
+        unsafe { *report_out = r };
+    }
+    status
+}
+
+/// One Newton iteration from the current state; `*report` describes the state reached
+/// (`stable` only if it is already converged). KPS_OK unless the step failed.
+#[no_mangle]
+pub extern "C" fn kps_scene_step(
+    scene: *mut KpsScene,
+    report_out: *mut KpsSolveReport,
+) -> KpsStatus {
+    let mut rep_copy: Option<KpsSolveReport> = None;
+    let status = guard("kps_scene_step", || {
+        let (rep, res) = with_scene(scene, |s| Ok(s.step(&NewtonSettings::default())))?;
+        let st = match &res {
+            Ok(()) => KpsStatus::KPS_OK,
+            Err(e) => status_of(e),
+        };
+        rep_copy = Some(report(&rep, st));
+        res.map_err(|e| FfiError::new(status_of(&e), e.message))
+    });
+    if let (Some(r), false) = (rep_copy, report_out.is_null()) {
+        // SAFETY: non-NULL report pointer provided by the caller.
+        unsafe { *report_out = r };
+    }
+    status
+}
+
+/// Forward edit: give the scene a new design (the design handle is copied). With the same
+/// topology (control-point count, rods, splits, fabric presence and holes, resolution,
+/// anchors) the mesh is kept, the rest state follows the new parameters, and the next solve
+/// starts warm from the current equilibrium; otherwise the scene is rebuilt (new mesh, flat
+/// start). On error the scene is unchanged.
+#[no_mangle]
+pub extern "C" fn kps_scene_set_design(
+    scene: *mut KpsScene,
+    design: *const KpsDesign,
+) -> KpsStatus {
+    guard("kps_scene_set_design", || {
+        let d = with_design(design, |d| Ok(d.clone()))?;
+        // Scene::set_design commits only on success.
+        with_scene(scene, |s| {
+            s.set_design(&d).map(|_| ()).map_err(FfiError::from)
+        })
+    })
+}
+
+fn write_file(
+    path: *const c_char,
+    text: impl FnOnce() -> Result<String, FfiError>,
+) -> Result<(), FfiError> {
+    let p = cstr(path, "path")?;
+    let t = text()?;
+    std::fs::write(p, t).map_err(|e| FfiError::new(KpsStatus::KPS_ERROR_IO, format!("{p}: {e}")))
+}
+
+/// Write the current shape as Wavefront OBJ (vertices in mm, fabric triangles, each design
+/// rod as a polyline `l` in group `rod_<id>`). Errors: KPS_ERROR_IO.
+#[no_mangle]
+pub extern "C" fn kps_scene_write_obj(scene: *const KpsScene, path: *const c_char) -> KpsStatus {
+    guard("kps_scene_write_obj", || {
+        write_file(path, || {
+            with_scene(scene, |s| Ok(crate::export::mesh_files::obj(s)))
+        })
+    })
+}
+
+/// Write the current shape as ASCII PLY with per-vertex `min_stretch` (fabric minimum
+/// principal stretch relative to its rest; < 1 = sagging; NaN off fabric) and `rod_strain`
+/// (rod axial strain; < 0 = compression; 0 off rods). Errors: KPS_ERROR_IO.
+#[no_mangle]
+pub extern "C" fn kps_scene_write_ply(scene: *const KpsScene, path: *const c_char) -> KpsStatus {
+    guard("kps_scene_write_ply", || {
+        write_file(path, || {
+            with_scene(scene, |s| Ok(crate::export::mesh_files::ply(s)))
+        })
+    })
+}

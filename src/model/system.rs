@@ -1,0 +1,806 @@
+//! The assembled mechanical system of a scene (DESIGN.md §5): DOF layout, every energy term
+//! of the scene (and only those), the time-parallel frame state, and evaluation of energy,
+//! gradient and sparse Hessian at a base point, plus the trial energy E_k for line searches.
+//!
+//! DOFs z = (x_0 … x_{V−1} ∈ R³, one twist θ per simulated rod edge, one incremental rotation
+//! vector ω ∈ R³ per rigid junction). ω is re-centred to 0 at every accepted iterate.
+
+use super::fabric_hinge::{self as hinge, HingeRest};
+use super::fabric_stvk::{self as stvk, CstRest, PlaneStress};
+use super::fabric_tension as tension;
+use super::junction::{self, Attachment, AttachmentState, V10};
+use super::materials::Section;
+use super::rod_bend_twist::{self as bt, StencilFrames, StencilRest, V11};
+use super::rod_stretch::{self as stretch, StretchParams};
+use crate::design::topology::{End, Network};
+use crate::design::{Design, FabricMaterial, StvkYoung};
+use crate::error::{Error, Result};
+use crate::solve::sparse::Assembler;
+use nalgebra::{Vector2, Vector3};
+
+#[derive(Clone, Debug)]
+pub struct StretchEl {
+    pub v: [usize; 2],
+    pub p: StretchParams,
+}
+
+#[derive(Clone, Debug)]
+pub struct StencilEl {
+    pub v: [usize; 3],
+    pub e: [usize; 2],
+    pub rest: StencilRest,
+}
+
+#[derive(Clone, Debug)]
+pub struct AttachEl {
+    pub junction: usize,
+    /// Real end edge x_b − x_a and its twist DOF.
+    pub xa: usize,
+    pub xb: usize,
+    pub edge: usize,
+    pub att: Attachment,
+}
+
+#[derive(Clone, Debug)]
+pub struct CstEl {
+    pub v: [usize; 3],
+    pub rest: CstRest,
+}
+
+#[derive(Clone, Debug)]
+pub struct HingeEl {
+    pub v: [usize; 4],
+    pub rest: HingeRest,
+}
+
+/// Which fabric model the scene has.
+#[derive(Clone, Debug)]
+pub enum Fabric {
+    None,
+    Stvk {
+        mat: PlaneStress,
+        thickness: f64,
+        csts: Vec<CstEl>,
+    },
+    /// σ·area; the in-plane reparametrization null space is handled by a proximal term in the
+    /// solver (zero at convergence, so it does not bias the result).
+    Tension {
+        sigma: f64,
+        films: Vec<[usize; 3]>,
+    },
+}
+
+/// The time-parallel state at a base point (sheet §1.6): DOF values plus rod frames.
+#[derive(Clone, Debug, PartialEq)]
+pub struct State {
+    pub z: Vec<f64>,
+    /// Reference director a1 per rod edge.
+    pub a1: Vec<Vector3<f64>>,
+    /// Unwrapped reference twist per stencil.
+    pub m_ref: Vec<f64>,
+    /// Per attachment: junction rotation, end-edge director, unwrapped reference twist.
+    pub att: Vec<AttachmentState>,
+}
+
+pub struct Model {
+    pub n_vertices: usize,
+    pub n_edges: usize,
+    pub n_junctions: usize,
+    pub stretch: Vec<StretchEl>,
+    pub stencils: Vec<StencilEl>,
+    pub attachments: Vec<AttachEl>,
+    pub fabric: Fabric,
+    pub hinges: Vec<HingeEl>,
+    pub hinge_k: f64,
+    /// Edge endpoints (for frame transport), per rod edge.
+    pub edge_v: Vec<[usize; 2]>,
+    /// Lumped length/area weight per vertex (for the `initial: up` sign rule).
+    pub vertex_weight: Vec<f64>,
+    /// Connected components of vertices (rods and fabric), per vertex.
+    pub component: Vec<usize>,
+    pub n_components: usize,
+}
+
+fn v3(z: &[f64], v: usize) -> Vector3<f64> {
+    Vector3::new(z[3 * v], z[3 * v + 1], z[3 * v + 2])
+}
+
+impl Model {
+    pub fn pos(&self, v: usize) -> usize {
+        3 * v
+    }
+    pub fn twist(&self, e: usize) -> usize {
+        3 * self.n_vertices + e
+    }
+    pub fn omega(&self, j: usize) -> usize {
+        3 * self.n_vertices + self.n_edges + 3 * j
+    }
+    pub fn n_dofs(&self) -> usize {
+        3 * self.n_vertices + self.n_edges + 3 * self.n_junctions
+    }
+
+    /// Build every term the scene has. `layout`: rest layout of all vertices (rods at their
+    /// printed length; the fabric rest is layout / s); `wn`, `wb`: rod-vertex widths.
+    pub fn new(
+        d: &Design,
+        net: &Network,
+        layout: &[[f64; 2]],
+        triangles: &[[usize; 3]],
+        wn: &[f64],
+        wb: &[f64],
+    ) -> Result<Model> {
+        let nv = layout.len();
+        let l2 = |v: usize| Vector2::new(layout[v][0], layout[v][1]);
+        let (ey, nu) = (d.rod_material.young, d.rod_material.poisson);
+        let mut stretch_els = Vec::new();
+        let mut stencils = Vec::new();
+        let mut edge_v = Vec::new();
+        let mut edge_sec = Vec::new();
+        let mut vertex_weight = vec![0.0; nv];
+        // Per piece: its edge ids, to attach junctions.
+        let mut piece_edges: Vec<Vec<usize>> = Vec::with_capacity(net.pieces.len());
+        for piece in &net.pieces {
+            let vs = &piece.vertices;
+            let n = vs.len();
+            let m = if piece.closed { n } else { n - 1 };
+            let mut ids = Vec::with_capacity(m);
+            for k in 0..m {
+                let (a, b) = (vs[k], vs[(k + 1) % n]);
+                let sec = Section::new(ey, nu, 0.5 * (wn[a] + wn[b]), 0.5 * (wb[a] + wb[b]));
+                let len = (l2(b) - l2(a)).norm();
+                if len <= 0.0 {
+                    return Err(Error::invalid_design(format!(
+                        "rods[{}]: zero-length rod edge",
+                        piece.rod
+                    )));
+                }
+                stretch_els.push(StretchEl {
+                    v: [a, b],
+                    p: StretchParams {
+                        ks: sec.ea,
+                        rest_len: len,
+                    },
+                });
+                vertex_weight[a] += 0.5 * len;
+                vertex_weight[b] += 0.5 * len;
+                ids.push(edge_v.len());
+                edge_v.push([a, b]);
+                edge_sec.push(sec);
+            }
+            let inner: Vec<usize> = if piece.closed {
+                (0..n).collect()
+            } else {
+                (1..n - 1).collect()
+            };
+            for k in inner {
+                let (kp, kn) = ((k + n - 1) % n, (k + 1) % n);
+                let (e0, e1) = (ids[(k + m - 1) % m], ids[k % m]);
+                let (s0, s1) = (edge_sec[e0], edge_sec[e1]);
+                let rest = bt::rest_from_layout(
+                    &l2(vs[kp]),
+                    &l2(vs[k]),
+                    &l2(vs[kn]),
+                    [s0.bend, s1.bend],
+                    0.5 * (s0.gj + s1.gj),
+                );
+                stencils.push(StencilEl {
+                    v: [vs[kp], vs[k], vs[kn]],
+                    e: [e0, e1],
+                    rest,
+                });
+            }
+            piece_edges.push(ids);
+        }
+        let mut attachments = Vec::new();
+        for (j, junc) in net.junctions.iter().enumerate() {
+            for &(p, end) in &junc.ends {
+                let vs = &net.pieces[p].vertices;
+                let n = vs.len();
+                let (xa, xb, edge, first) = match end {
+                    End::First => (vs[0], vs[1], piece_edges[p][0], true),
+                    End::Last => (vs[n - 2], vs[n - 1], *piece_edges[p].last().unwrap(), false),
+                };
+                let sec = edge_sec[edge];
+                let att = Attachment::from_rest_edge(
+                    &(l2(xb) - l2(xa)),
+                    first,
+                    [sec.bend, sec.bend],
+                    sec.gj,
+                );
+                attachments.push(AttachEl {
+                    junction: j,
+                    xa,
+                    xb,
+                    edge,
+                    att,
+                });
+            }
+        }
+
+        let mut fabric = Fabric::None;
+        let mut hinges = Vec::new();
+        let mut hinge_k = 0.0;
+        if let Some(m) = &d.membrane {
+            let s = m.stretch;
+            let r = |v: usize| l2(v) / s;
+            for t in triangles {
+                let a = 0.5 * (r(t[1]) - r(t[0])).perp(&(r(t[2]) - r(t[0])));
+                for &v in t {
+                    vertex_weight[v] += a / 3.0;
+                }
+            }
+            match &m.material {
+                FabricMaterial::Stvk {
+                    young,
+                    poisson,
+                    shear,
+                    direction,
+                } => {
+                    let mat = match young {
+                        StvkYoung::Isotropic(e) => PlaneStress::isotropic(*e, *poisson),
+                        StvkYoung::Orthotropic([e1, e2]) => PlaneStress::orthotropic(
+                            *e1,
+                            *e2,
+                            *poisson,
+                            shear.unwrap_or(0.0),
+                            direction.unwrap_or(0.0).to_radians(),
+                        ),
+                    }
+                    .map_err(|e| Error::invalid_design(format!("membrane.material: {e}")))?;
+                    let csts = triangles
+                        .iter()
+                        .map(|t| CstEl {
+                            v: *t,
+                            rest: stvk::rest(&r(t[0]), &r(t[1]), &r(t[2])),
+                        })
+                        .collect();
+                    fabric = Fabric::Stvk {
+                        mat,
+                        thickness: m.thickness,
+                        csts,
+                    };
+                    if m.bending > 0.0 {
+                        let (e_eff, nu_eff) = match young {
+                            StvkYoung::Isotropic(e) => (*e, *poisson),
+                            // Geometric-mean modulus for the weak bending term of an orthotropic fabric.
+                            StvkYoung::Orthotropic([e1, e2]) => ((e1 * e2).sqrt(), *poisson),
+                        };
+                        hinge_k = m.bending
+                            * hinge::plate_bending_stiffness(e_eff, nu_eff.min(0.99), m.thickness);
+                    }
+                }
+                FabricMaterial::Tension { tension } => {
+                    fabric = Fabric::Tension {
+                        sigma: *tension,
+                        films: triangles.to_vec(),
+                    };
+                    if m.bending > 0.0 {
+                        hinge_k = 0.0; // a soap film has no bending stiffness
+                    }
+                }
+            }
+            if hinge_k > 0.0 {
+                // Interior edges: directed edge a→b in one CCW triangle, b→a in the other.
+                let mut dir: Vec<((usize, usize), usize)> = Vec::with_capacity(3 * triangles.len());
+                for t in triangles {
+                    for k in 0..3 {
+                        dir.push(((t[k], t[(k + 1) % 3]), t[(k + 2) % 3]));
+                    }
+                }
+                dir.sort_unstable();
+                for &((a, b), c) in &dir {
+                    if a < b {
+                        if let Ok(i) = dir.binary_search_by(|e| e.0.cmp(&(b, a))) {
+                            let d3 = dir[i].1;
+                            hinges.push(HingeEl {
+                                v: [a, b, c, d3],
+                                rest: hinge::rest(&r(a), &r(b), &r(c), &r(d3)),
+                            });
+                        }
+                    }
+                }
+            }
+        }
+        // Connected components over rod edges and triangles (union-find).
+        let mut parent: Vec<usize> = (0..nv).collect();
+        fn root(p: &mut [usize], mut v: usize) -> usize {
+            while p[v] != v {
+                p[v] = p[p[v]];
+                v = p[v];
+            }
+            v
+        }
+        let unite = |p: &mut Vec<usize>, a: usize, b: usize| {
+            let (ra, rb) = (root(p, a), root(p, b));
+            if ra != rb {
+                p[ra.max(rb)] = ra.min(rb);
+            }
+        };
+        for e in &edge_v {
+            unite(&mut parent, e[0], e[1]);
+        }
+        for t in triangles {
+            unite(&mut parent, t[0], t[1]);
+            unite(&mut parent, t[0], t[2]);
+        }
+        let mut comp_id = vec![usize::MAX; nv];
+        let mut component = vec![0; nv];
+        let mut n_components = 0;
+        for v in 0..nv {
+            let r = root(&mut parent, v);
+            if comp_id[r] == usize::MAX {
+                comp_id[r] = n_components;
+                n_components += 1;
+            }
+            component[v] = comp_id[r];
+        }
+        Ok(Model {
+            n_vertices: nv,
+            n_edges: edge_v.len(),
+            n_junctions: net.junctions.len(),
+            stretch: stretch_els,
+            stencils,
+            attachments,
+            fabric,
+            hinges,
+            hinge_k,
+            edge_v,
+            vertex_weight,
+            component,
+            n_components,
+        })
+    }
+
+    /// Rebuild the fabric rest geometry for pre-stretch `s` (rest = layout / s), keeping the
+    /// topology. Used by stretch continuation and by forward edits of the pre-stretch.
+    pub fn set_fabric_stretch(&mut self, layout: &[[f64; 2]], s: f64) {
+        let r = |v: usize| Vector2::new(layout[v][0], layout[v][1]) / s;
+        if let Fabric::Stvk { csts, .. } = &mut self.fabric {
+            for c in csts.iter_mut() {
+                c.rest = stvk::rest(&r(c.v[0]), &r(c.v[1]), &r(c.v[2]));
+            }
+        }
+        for h in self.hinges.iter_mut() {
+            h.rest = hinge::rest(&r(h.v[0]), &r(h.v[1]), &r(h.v[2]), &r(h.v[3]));
+        }
+    }
+
+    /// The rest-state frames for positions `x` (flat layout, θ = 0): a1 = ẑ × t̄, m_ref = 0,
+    /// junction rotations identity.
+    pub fn initial_state(&self, x: &[[f64; 3]]) -> State {
+        let mut z = vec![0.0; self.n_dofs()];
+        for (v, p) in x.iter().enumerate() {
+            z[3 * v..3 * v + 3].copy_from_slice(p);
+        }
+        let a1 = self
+            .edge_v
+            .iter()
+            .map(|&[a, b]| {
+                let t = (v3(&z, b) - v3(&z, a)).normalize();
+                // ẑ × t for planar edges; for an already non-planar start, any unit vector ⟂ t.
+                let c = Vector3::z().cross(&t);
+                if c.norm() > 1e-8 {
+                    c.normalize()
+                } else {
+                    t.cross(&Vector3::x()).normalize()
+                }
+            })
+            .collect::<Vec<_>>();
+        let mut st = State {
+            z,
+            a1,
+            m_ref: vec![0.0; self.stencils.len()],
+            att: Vec::new(),
+        };
+        // m_ref from 0 by unwrapping (0 for a planar start).
+        for (i, s) in self.stencils.iter().enumerate() {
+            let q = self.stencil_q(&st.z, s);
+            let (e0, e1) = bt::edges(&q);
+            let (t0, t1) = (e0.normalize(), e1.normalize());
+            st.m_ref[i] = super::frames::unwrap_reference_twist(
+                0.0,
+                &t0,
+                &st.a1[s.e[0]],
+                &t1,
+                &st.a1[s.e[1]],
+            );
+        }
+        st.att = self
+            .attachments
+            .iter()
+            .map(|a| {
+                let y = self.attach_y(&st.z, a);
+                AttachmentState::new(&a.att, nalgebra::Matrix3::identity(), st.a1[a.edge], &y)
+            })
+            .collect();
+        st
+    }
+
+    pub fn stencil_q(&self, z: &[f64], s: &StencilEl) -> V11 {
+        let mut q = V11::zeros();
+        q.fixed_rows_mut::<3>(0).copy_from(&v3(z, s.v[0]));
+        q[3] = z[self.twist(s.e[0])];
+        q.fixed_rows_mut::<3>(4).copy_from(&v3(z, s.v[1]));
+        q[7] = z[self.twist(s.e[1])];
+        q.fixed_rows_mut::<3>(8).copy_from(&v3(z, s.v[2]));
+        q
+    }
+    fn stencil_dofs(&self, s: &StencilEl) -> [usize; 11] {
+        let (a, b, c) = (3 * s.v[0], 3 * s.v[1], 3 * s.v[2]);
+        [
+            a,
+            a + 1,
+            a + 2,
+            self.twist(s.e[0]),
+            b,
+            b + 1,
+            b + 2,
+            self.twist(s.e[1]),
+            c,
+            c + 1,
+            c + 2,
+        ]
+    }
+    pub fn attach_y(&self, z: &[f64], a: &AttachEl) -> V10 {
+        let mut y = V10::zeros();
+        let o = self.omega(a.junction);
+        y[0] = z[o];
+        y[1] = z[o + 1];
+        y[2] = z[o + 2];
+        y.fixed_rows_mut::<3>(3).copy_from(&v3(z, a.xa));
+        y[6] = z[self.twist(a.edge)];
+        y.fixed_rows_mut::<3>(7).copy_from(&v3(z, a.xb));
+        y
+    }
+    fn attach_dofs(&self, a: &AttachEl) -> [usize; 10] {
+        let (o, xa, xb) = (self.omega(a.junction), 3 * a.xa, 3 * a.xb);
+        [
+            o,
+            o + 1,
+            o + 2,
+            xa,
+            xa + 1,
+            xa + 2,
+            self.twist(a.edge),
+            xb,
+            xb + 1,
+            xb + 2,
+        ]
+    }
+    fn stencil_frames(&self, st: &State, i: usize) -> StencilFrames {
+        let s = &self.stencils[i];
+        StencilFrames {
+            a1: [st.a1[s.e[0]], st.a1[s.e[1]]],
+            m_ref: st.m_ref[i],
+        }
+    }
+
+    /// Global DOF lists of all elements, in the order `assemble` visits them.
+    pub fn element_dofs(&self) -> Vec<Vec<usize>> {
+        let mut out = Vec::new();
+        for s in &self.stretch {
+            let (a, b) = (3 * s.v[0], 3 * s.v[1]);
+            out.push(vec![a, a + 1, a + 2, b, b + 1, b + 2]);
+        }
+        for s in &self.stencils {
+            out.push(self.stencil_dofs(s).to_vec());
+        }
+        for a in &self.attachments {
+            out.push(self.attach_dofs(a).to_vec());
+        }
+        let tri = |t: &[usize; 3]| {
+            t.iter()
+                .flat_map(|&v| [3 * v, 3 * v + 1, 3 * v + 2])
+                .collect::<Vec<_>>()
+        };
+        match &self.fabric {
+            Fabric::None => {}
+            Fabric::Stvk { csts, .. } => out.extend(csts.iter().map(|c| tri(&c.v))),
+            Fabric::Tension { films, .. } => out.extend(films.iter().map(tri)),
+        }
+        for h in &self.hinges {
+            out.push(
+                h.v.iter()
+                    .flat_map(|&v| [3 * v, 3 * v + 1, 3 * v + 2])
+                    .collect(),
+            );
+        }
+        out
+    }
+
+    /// Energy at a trial point z, with rod frames transported from the base `st` (E_k of the
+    /// DER sheet §1.6: the function a line search must use). Non-finite for invalid states.
+    pub fn energy_trial(&self, st: &State, z: &[f64]) -> f64 {
+        let mut e = 0.0;
+        for s in &self.stretch {
+            e += stretch::energy(&s.p, &v3(z, s.v[0]), &v3(z, s.v[1]));
+        }
+        for (i, s) in self.stencils.iter().enumerate() {
+            e += bt::energy_transported(
+                &self.stencil_q(z, s),
+                &self.stencil_q(&st.z, s),
+                &self.stencil_frames(st, i),
+                &s.rest,
+            );
+        }
+        for (i, a) in self.attachments.iter().enumerate() {
+            e += junction::energy_transported(
+                &self.attach_y(z, a),
+                &self.attach_y(&st.z, a),
+                &a.att,
+                &st.att[i],
+            );
+        }
+        e + self.frame_free_energy(z)
+    }
+
+    fn frame_free_energy(&self, z: &[f64]) -> f64 {
+        let mut e = 0.0;
+        match &self.fabric {
+            Fabric::None => {}
+            Fabric::Stvk {
+                mat,
+                thickness,
+                csts,
+            } => {
+                for c in csts {
+                    e += stvk::energy(
+                        &v3(z, c.v[0]),
+                        &v3(z, c.v[1]),
+                        &v3(z, c.v[2]),
+                        &c.rest,
+                        mat,
+                        *thickness,
+                    );
+                }
+            }
+            Fabric::Tension { sigma, films } => {
+                for t in films {
+                    e += tension::energy(&v3(z, t[0]), &v3(z, t[1]), &v3(z, t[2]), *sigma);
+                }
+            }
+        }
+        for h in &self.hinges {
+            e += hinge::energy(
+                &v3(z, h.v[0]),
+                &v3(z, h.v[1]),
+                &v3(z, h.v[2]),
+                &v3(z, h.v[3]),
+                &h.rest,
+                self.hinge_k,
+            );
+        }
+        e
+    }
+
+    /// Energy, gradient (into `g`), per-DOF sum of element force magnitudes (into `gabs`, for
+    /// the dimensionless residual) and, if given, the Hessian (into `asm`), at the base point.
+    pub fn assemble(
+        &self,
+        st: &State,
+        g: &mut [f64],
+        gabs: &mut [f64],
+        mut asm: Option<&mut Assembler>,
+    ) -> f64 {
+        let z = &st.z;
+        g.iter_mut().for_each(|v| *v = 0.0);
+        gabs.iter_mut().for_each(|v| *v = 0.0);
+        if let Some(a) = asm.as_deref_mut() {
+            a.zero();
+        }
+        let mut energy = 0.0;
+        let mut el = 0usize;
+        let scatter = |dofs: &[usize], ge: &[f64], g: &mut [f64], gabs: &mut [f64]| {
+            for (k, &d) in dofs.iter().enumerate() {
+                g[d] += ge[k];
+                gabs[d] += ge[k].abs();
+            }
+        };
+        for s in &self.stretch {
+            let (x0, x1) = (v3(z, s.v[0]), v3(z, s.v[1]));
+            energy += stretch::energy(&s.p, &x0, &x1);
+            let ge = stretch::gradient(&s.p, &x0, &x1);
+            let (a, b) = (3 * s.v[0], 3 * s.v[1]);
+            scatter(&[a, a + 1, a + 2, b, b + 1, b + 2], ge.as_slice(), g, gabs);
+            if let Some(asm) = asm.as_deref_mut() {
+                asm.add(el, 6, stretch::hessian(&s.p, &x0, &x1).as_slice());
+            }
+            el += 1;
+        }
+        for (i, s) in self.stencils.iter().enumerate() {
+            let q = self.stencil_q(z, s);
+            let f = self.stencil_frames(st, i);
+            energy += bt::energy(&q, &f, &s.rest);
+            let dofs = self.stencil_dofs(s);
+            if let Some(asm) = asm.as_deref_mut() {
+                let (ge, he) = bt::gradient_hessian(&q, &f, &s.rest);
+                scatter(&dofs, ge.as_slice(), g, gabs);
+                asm.add(el, 11, he.as_slice());
+            } else {
+                scatter(&dofs, bt::gradient(&q, &f, &s.rest).as_slice(), g, gabs);
+            }
+            el += 1;
+        }
+        for (i, a) in self.attachments.iter().enumerate() {
+            let y = self.attach_y(z, a);
+            energy += junction::energy(&y, &a.att, &st.att[i]);
+            let dofs = self.attach_dofs(a);
+            if let Some(asm) = asm.as_deref_mut() {
+                let (ge, he) = junction::gradient_hessian(&y, &a.att, &st.att[i]);
+                scatter(&dofs, ge.as_slice(), g, gabs);
+                asm.add(el, 10, he.as_slice());
+            } else {
+                scatter(
+                    &dofs,
+                    junction::gradient(&y, &a.att, &st.att[i]).as_slice(),
+                    g,
+                    gabs,
+                );
+            }
+            el += 1;
+        }
+        let tri = |t: &[usize; 3]| {
+            let (a, b, c) = (3 * t[0], 3 * t[1], 3 * t[2]);
+            [a, a + 1, a + 2, b, b + 1, b + 2, c, c + 1, c + 2]
+        };
+        match &self.fabric {
+            Fabric::None => {}
+            Fabric::Stvk {
+                mat,
+                thickness,
+                csts,
+            } => {
+                for c in csts {
+                    let (x0, x1, x2) = (v3(z, c.v[0]), v3(z, c.v[1]), v3(z, c.v[2]));
+                    energy += stvk::energy(&x0, &x1, &x2, &c.rest, mat, *thickness);
+                    scatter(
+                        &tri(&c.v),
+                        stvk::gradient(&x0, &x1, &x2, &c.rest, mat, *thickness).as_slice(),
+                        g,
+                        gabs,
+                    );
+                    if let Some(asm) = asm.as_deref_mut() {
+                        asm.add(
+                            el,
+                            9,
+                            stvk::hessian(&x0, &x1, &x2, &c.rest, mat, *thickness).as_slice(),
+                        );
+                    }
+                    el += 1;
+                }
+            }
+            Fabric::Tension { sigma, films } => {
+                for t in films {
+                    let (x0, x1, x2) = (v3(z, t[0]), v3(z, t[1]), v3(z, t[2]));
+                    energy += tension::energy(&x0, &x1, &x2, *sigma);
+                    scatter(
+                        &tri(t),
+                        tension::gradient(&x0, &x1, &x2, *sigma).as_slice(),
+                        g,
+                        gabs,
+                    );
+                    if let Some(asm) = asm.as_deref_mut() {
+                        asm.add(el, 9, tension::hessian(&x0, &x1, &x2, *sigma).as_slice());
+                    }
+                    el += 1;
+                }
+            }
+        }
+        for h in &self.hinges {
+            let x = [v3(z, h.v[0]), v3(z, h.v[1]), v3(z, h.v[2]), v3(z, h.v[3])];
+            energy += hinge::energy(&x[0], &x[1], &x[2], &x[3], &h.rest, self.hinge_k);
+            let dofs: Vec<usize> =
+                h.v.iter()
+                    .flat_map(|&v| [3 * v, 3 * v + 1, 3 * v + 2])
+                    .collect();
+            scatter(
+                &dofs,
+                hinge::gradient(&x[0], &x[1], &x[2], &x[3], &h.rest, self.hinge_k).as_slice(),
+                g,
+                gabs,
+            );
+            if let Some(asm) = asm.as_deref_mut() {
+                asm.add(
+                    el,
+                    12,
+                    hinge::hessian(&x[0], &x[1], &x[2], &x[3], &h.rest, self.hinge_k).as_slice(),
+                );
+            }
+            el += 1;
+        }
+        energy
+    }
+
+    /// Largest tangent rotation and largest raw reference-twist increment of a step (DER sheet
+    /// §1.6 item 5: beyond ~π/4 and ~π/2 the unwrapping can silently lose 2π).
+    pub fn step_limits(&self, st: &State, z: &[f64]) -> (f64, f64) {
+        let mut rot: f64 = 0.0;
+        for &[a, b] in &self.edge_v {
+            let t0 = v3(&st.z, b) - v3(&st.z, a);
+            let t1 = v3(z, b) - v3(z, a);
+            rot = rot.max(super::frames::tangent_rotation(
+                &t0.normalize(),
+                &t1.normalize(),
+            ));
+        }
+        let mut inc: f64 = 0.0;
+        for (i, s) in self.stencils.iter().enumerate() {
+            let f0 = self.stencil_frames(st, i);
+            let f1 = bt::transport_frames(&self.stencil_q(&st.z, s), &f0, &self.stencil_q(z, s));
+            inc = inc.max((f1.m_ref - f0.m_ref).abs());
+        }
+        for (i, a) in self.attachments.iter().enumerate() {
+            let (r, m) = junction::step_limits(
+                &a.att,
+                &st.att[i],
+                &self.attach_y(&st.z, a),
+                &self.attach_y(z, a),
+            );
+            rot = rot.max(r);
+            inc = inc.max(m);
+        }
+        (rot, inc)
+    }
+
+    /// Accept z as the new base: transport frames, unwrap reference twists, re-centre ω.
+    pub fn accept(&self, st: &State, z: &[f64]) -> State {
+        let mut a1 = st.a1.clone();
+        for (e, &[a, b]) in self.edge_v.iter().enumerate() {
+            let t0 = (v3(&st.z, b) - v3(&st.z, a)).normalize();
+            let t1 = (v3(z, b) - v3(z, a)).normalize();
+            a1[e] = super::frames::transport_director(&t0, &t1, &st.a1[e]);
+        }
+        let m_ref = self
+            .stencils
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                bt::transport_frames(
+                    &self.stencil_q(&st.z, s),
+                    &self.stencil_frames(st, i),
+                    &self.stencil_q(z, s),
+                )
+                .m_ref
+            })
+            .collect();
+        let att = self
+            .attachments
+            .iter()
+            .enumerate()
+            .map(|(i, a)| {
+                junction::accept(
+                    &a.att,
+                    &st.att[i],
+                    &self.attach_y(&st.z, a),
+                    &self.attach_y(z, a),
+                )
+            })
+            .collect();
+        let mut z = z.to_vec();
+        for j in 0..self.n_junctions {
+            let o = self.omega(j);
+            z[o..o + 3].iter_mut().for_each(|w| *w = 0.0);
+        }
+        State { z, a1, m_ref, att }
+    }
+
+    /// Positions of the state.
+    pub fn positions(&self, st: &State) -> Vec<[f64; 3]> {
+        (0..self.n_vertices)
+            .map(|v| [st.z[3 * v], st.z[3 * v + 1], st.z[3 * v + 2]])
+            .collect()
+    }
+
+    /// Whether this model has the tension film's in-plane null space (handled by the solver).
+    pub fn film_vertices(&self) -> Vec<usize> {
+        match &self.fabric {
+            Fabric::Tension { films, .. } => {
+                let mut v: Vec<usize> = films.iter().flatten().copied().collect();
+                v.sort_unstable();
+                v.dedup();
+                v
+            }
+            _ => Vec::new(),
+        }
+    }
+}

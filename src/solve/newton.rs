@@ -1,0 +1,575 @@
+//! Newton's method for static equilibrium (DESIGN.md §5): sparse Hessian with a fixed pattern,
+//! faer Cholesky (symbolic once, numeric per iteration into reused buffers), Armijo
+//! backtracking on the energy E_k (rod frames transported from the base), adaptive diagonal
+//! regularization when the Hessian is indefinite, and a negative-curvature escape from
+//! stationary saddles (the flat layout is one) with the branch chosen by `initial`.
+//!
+//! Converged = dimensionless residual ≤ tolerance AND the gauge-fixed Hessian factors
+//! without regularization (stable). Anything else is reported as what it is.
+
+use super::cholesky::SparseCholesky;
+use super::sparse::Assembler;
+use crate::error::{Error, ErrorKind, Result};
+use crate::model::system::{Model, State};
+use faer::Par;
+use std::time::Instant;
+
+/// How to leave a saddle: the sign rule of DESIGN.md §3 `initial`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Branch {
+    Up,
+    Down,
+}
+
+/// Newton settings with documented defaults.
+#[derive(Clone, Debug)]
+pub struct NewtonSettings {
+    /// Dimensionless residual target ‖g‖ / ‖Σ_e |g_e|‖ over free DOFs. Default 1e-9.
+    pub tolerance: f64,
+    /// Iteration limit (each iteration = one assembly + factorization). Default 500.
+    pub max_iterations: u32,
+    /// Armijo sufficient-decrease constant. Default 1e-4.
+    pub armijo: f64,
+    /// Largest rod tangent rotation per step (DER sheet §1.6). Default π/4.
+    pub max_tangent_rotation: f64,
+    /// Largest raw reference-twist increment per step. Default π/2.
+    pub max_twist_increment: f64,
+    /// Residual below which an indefinite Hessian triggers the negative-curvature escape
+    /// (the point is a saddle, not just far from equilibrium). Default 1e-4.
+    pub escape_residual: f64,
+    /// A negative-curvature direction d counts as orthogonal to the gradient (so the
+    /// regularized step cannot follow it) when |g·d| ≤ this × |g||d|. Default 1e-6.
+    pub saddle_alignment: f64,
+    /// Escape step: largest vertex displacement of the first trial, as a fraction of the
+    /// design diameter. Default 0.05.
+    pub escape_fraction: f64,
+    /// Inverse-iteration sweeps for the negative-curvature direction. Default 60.
+    pub inverse_iterations: usize,
+    /// Proximal weight on tension-film vertices, relative to their mean Hessian diagonal; it
+    /// removes the exact in-plane null space of σ·area and vanishes at convergence (bias-free); large values only slow the normal convergence. Default 1.
+    pub film_proximal: f64,
+    /// faer parallelism. Default `Par::Seq` (~2× faster than rayon on 2 cores).
+    pub par: Par,
+}
+
+impl Default for NewtonSettings {
+    fn default() -> Self {
+        NewtonSettings {
+            tolerance: 1e-9,
+            max_iterations: 500,
+            armijo: 1e-4,
+            max_tangent_rotation: std::f64::consts::FRAC_PI_4,
+            max_twist_increment: std::f64::consts::FRAC_PI_2,
+            escape_residual: f64::INFINITY,
+            escape_fraction: 0.05,
+            saddle_alignment: 1e-6,
+            inverse_iterations: 60,
+            film_proximal: 1.0,
+            par: Par::Seq,
+        }
+    }
+}
+
+/// What a solve did.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SolveReport {
+    pub iterations: u32,
+    pub residual: f64,
+    pub energy: f64,
+    /// Smallest eigenvalue estimate of the gauge-fixed Hessian (DOF units; its sign agrees
+    /// with the Cholesky inertia test that decides `stable`).
+    pub min_eigenvalue: f64,
+    pub seconds: f64,
+    /// Residual ≤ tolerance and the Hessian factored without regularization.
+    pub stable: bool,
+    /// Saddle escapes taken.
+    pub escapes: u32,
+    /// (residual, energy) per iteration.
+    pub history: Vec<(f64, f64)>,
+    /// Why it stopped, in words.
+    pub message: String,
+}
+
+/// Per-topology solver data: free-DOF map, assembly pattern, symbolic factorization, buffers.
+pub struct Solver {
+    pub free: Vec<Option<usize>>,
+    pub free_dofs: Vec<usize>,
+    pub asm: Assembler,
+    chol: SparseCholesky,
+    g: Vec<f64>,
+    gabs: Vec<f64>,
+    film_dofs: Vec<usize>,
+    /// Design diameter (mm), for the escape step size.
+    pub diameter: f64,
+    /// Current regularization level (adapted across iterations and calls).
+    mu: f64,
+}
+
+/// Progress callback: (iteration, residual, energy) → true to cancel.
+pub type Progress<'a> = &'a mut dyn FnMut(u32, f64, f64) -> bool;
+
+/// A callback that never cancels.
+pub fn no_progress(_: u32, _: f64, _: f64) -> bool {
+    false
+}
+
+impl Solver {
+    pub fn new(model: &Model, fixed: &[usize], diameter: f64, par: Par) -> Result<Solver> {
+        let nd = model.n_dofs();
+        let mut free = vec![None; nd];
+        let mut is_fixed = vec![false; nd];
+        for &f in fixed {
+            is_fixed[f] = true;
+        }
+        let mut free_dofs = Vec::with_capacity(nd);
+        for d in 0..nd {
+            if !is_fixed[d] {
+                free[d] = Some(free_dofs.len());
+                free_dofs.push(d);
+            }
+        }
+        let asm = Assembler::new(&free, free_dofs.len(), &model.element_dofs());
+        let chol = SparseCholesky::analyze(asm.mat.symbolic(), par)?;
+        let film_dofs = model
+            .film_vertices()
+            .iter()
+            .flat_map(|&v| (0..3).map(move |k| 3 * v + k))
+            .filter_map(|d| free[d])
+            .collect();
+        Ok(Solver {
+            free,
+            free_dofs,
+            asm,
+            chol,
+            g: vec![0.0; nd],
+            gabs: vec![0.0; nd],
+            film_dofs,
+            diameter,
+            mu: 0.0,
+        })
+    }
+
+    fn residual(&self) -> (f64, f64) {
+        let (mut a, mut b) = (0.0, 0.0);
+        for &d in &self.free_dofs {
+            a += self.g[d] * self.g[d];
+            b += self.gabs[d] * self.gabs[d];
+        }
+        let (a, b) = (a.sqrt(), b.sqrt());
+        (if a == 0.0 { 0.0 } else { a / b.max(1e-300) }, a)
+    }
+
+    fn add_film_proximal(&mut self, rel: f64) {
+        if self.film_dofs.is_empty() {
+            return;
+        }
+        let vals = self.asm.mat.val_mut();
+        let mean = self
+            .film_dofs
+            .iter()
+            .map(|&i| vals[self.asm.diag[i]].abs())
+            .sum::<f64>()
+            / self.film_dofs.len() as f64;
+        for &i in &self.film_dofs {
+            vals[self.asm.diag[i]] += rel * mean.max(1e-300);
+        }
+    }
+
+    /// Run Newton from `st` (the last accepted iterate). On every exit `st` is the last
+    /// accepted iterate; errors carry the report's message.
+    pub fn solve(
+        &mut self,
+        model: &Model,
+        st: &mut State,
+        set: &NewtonSettings,
+        branch: Branch,
+        progress: &mut dyn FnMut(u32, f64, f64) -> bool,
+    ) -> (SolveReport, Result<()>) {
+        let t0 = Instant::now();
+        let mut rep = SolveReport {
+            min_eigenvalue: f64::NAN,
+            ..Default::default()
+        };
+        let nf = self.free_dofs.len();
+        let mut step = vec![0.0; nf];
+        let mut curv = vec![0.0; nf];
+        let mut trial = st.z.clone();
+        // μ persists across calls so that n single steps equal one n-iteration solve.
+        let mut mu = self.mu;
+        let result = loop {
+            let energy = model.assemble(st, &mut self.g, &mut self.gabs, Some(&mut self.asm));
+            let (res, _gnorm) = self.residual();
+            rep.residual = res;
+            rep.energy = energy;
+            rep.history.push((res, energy));
+            if !energy.is_finite() || !res.is_finite() {
+                break Err(Error::numerical(
+                    "non-finite energy or gradient at the current iterate",
+                ));
+            }
+            if progress(rep.iterations, res, energy) {
+                break Err(Error::new(
+                    ErrorKind::Cancelled,
+                    "cancelled by the progress callback",
+                ));
+            }
+            self.add_film_proximal(set.film_proximal);
+            let pd = self.chol.factorize(&self.asm.mat);
+            if pd && res <= set.tolerance {
+                rep.stable = true;
+                rep.min_eigenvalue = self.min_eigenvalue_pd(30);
+                rep.message = format!(
+                    "converged: residual {res:.3e} ≤ {:.1e}, Hessian positive definite (stable)",
+                    set.tolerance
+                );
+                break Ok(());
+            }
+            if rep.iterations >= set.max_iterations {
+                rep.message =
+                    format!(
+                    "iteration limit {} reached: residual {res:.3e} (tolerance {:.1e}), Hessian {}",
+                    set.max_iterations,
+                    set.tolerance,
+                    if pd { "positive definite" } else { "indefinite" }
+                );
+                break Err(Error::new(ErrorKind::NotConverged, rep.message.clone()));
+            }
+            rep.iterations += 1;
+            let mut escape = false;
+            let mut curv_hd = 0.0;
+            if pd {
+                mu = (mu * 0.1).max(0.0);
+                if mu < 1e-10 {
+                    mu = 0.0;
+                }
+                self.newton_direction(&mut step);
+            } else {
+                // Regularize: H + μ D, D = |diag| (floored), μ adapted ×10.
+                let saved: Vec<f64> = self.asm.mat.val().to_vec();
+                let dscale: Vec<f64> = {
+                    let vals = self.asm.mat.val();
+                    let mean = (0..nf).map(|i| vals[self.asm.diag[i]].abs()).sum::<f64>()
+                        / nf.max(1) as f64;
+                    (0..nf)
+                        .map(|i| vals[self.asm.diag[i]].abs().max(1e-8 * mean).max(1e-300))
+                        .collect()
+                };
+                // Smallest μ (to a factor 10^(1/16)) that makes H + μD positive definite: grow
+                // ×10 from the last value, then bisect in log scale. A μ near the threshold
+                // keeps the regularized step undamped and makes inverse iteration fast.
+                let try_mu = |this: &mut Self, m: f64| -> bool {
+                    let vals = this.asm.mat.val_mut();
+                    vals.copy_from_slice(&saved);
+                    for i in 0..nf {
+                        vals[this.asm.diag[i]] += m * dscale[i];
+                    }
+                    this.chol.factorize(&this.asm.mat)
+                };
+                let mut hi = if mu == 0.0 { 1e-6 } else { mu };
+                let mut lo = 0.0;
+                let mut ok = false;
+                for _ in 0..40 {
+                    if try_mu(self, hi) {
+                        ok = true;
+                        break;
+                    }
+                    lo = hi;
+                    hi *= 10.0;
+                }
+                if !ok {
+                    break Err(Error::numerical(
+                        "the Hessian could not be regularized to positive definite",
+                    ));
+                }
+                if lo == 0.0 {
+                    lo = hi * 1e-3;
+                    if try_mu(self, lo) {
+                        hi = lo;
+                        lo = 0.0;
+                    }
+                }
+                if lo > 0.0 {
+                    for _ in 0..4 {
+                        let mid = (lo * hi).sqrt();
+                        if try_mu(self, mid) {
+                            hi = mid;
+                        } else {
+                            lo = mid;
+                        }
+                    }
+                }
+                // Leave the factorization of H + hi·D in place.
+                if !try_mu(self, hi) {
+                    break Err(Error::numerical("regularized factorization failed"));
+                }
+                mu = hi;
+                // Regularized Newton direction. With μ just above −λ_min it already moves along
+                // the negative-curvature mode wherever the gradient has a component on it; only
+                // when it has none (a symmetric saddle such as the flat layout, where g_z = 0
+                // exactly) must the solver step along that mode explicitly, signed by `initial`.
+                self.newton_direction(&mut step);
+                if res <= set.escape_residual {
+                    let (d, lambda) =
+                        self.negative_curvature(&saved, &dscale, set.inverse_iterations);
+                    rep.min_eigenvalue = lambda;
+                    let gd: f64 = (0..nf).map(|i| self.g[self.free_dofs[i]] * d[i]).sum();
+                    let gn = self
+                        .free_dofs
+                        .iter()
+                        .map(|&k| self.g[k] * self.g[k])
+                        .sum::<f64>()
+                        .sqrt();
+                    let dn = d.iter().map(|a| a * a).sum::<f64>().sqrt();
+                    if lambda < 0.0 && gd.abs() <= set.saddle_alignment * gn * dn {
+                        let s = self.escape_sign(model, st, &d, branch);
+                        let maxd = (0..model.n_vertices)
+                            .map(|v| {
+                                (0..3)
+                                    .filter_map(|k| self.free[3 * v + k])
+                                    .map(|i| d[i] * d[i])
+                                    .sum::<f64>()
+                                    .sqrt()
+                            })
+                            .fold(0.0, f64::max);
+                        let scale = s * set.escape_fraction * self.diameter / maxd.max(1e-300);
+                        for i in 0..nf {
+                            curv[i] = scale * d[i];
+                        }
+                        curv_hd = lambda * scale * scale;
+                        escape = true;
+                    }
+                }
+            }
+            // Line search on E_k: x + α p, or x + α d along negative curvature.
+            let slope: f64 = (0..nf).map(|i| self.g[self.free_dofs[i]] * step[i]).sum();
+            let mut alpha = 1.0;
+            let mut accepted = false;
+            for _ in 0..60 {
+                trial.copy_from_slice(&st.z);
+                if escape {
+                    for i in 0..nf {
+                        trial[self.free_dofs[i]] += alpha * curv[i];
+                    }
+                } else {
+                    for i in 0..nf {
+                        trial[self.free_dofs[i]] += alpha * step[i];
+                    }
+                }
+                let (rot, inc) = model.step_limits(st, &trial);
+                if std::env::var("KPS_DEBUG_LS").is_ok() {
+                    let e = model.energy_trial(st, &trial);
+                    eprintln!("ls it {} escape {escape} alpha {alpha:.3e} rot {rot:.3e} inc {inc:.3e} dE {:.3e} slope*a {:.3e}", rep.iterations, e - energy, alpha * slope);
+                }
+                if rot.is_finite()
+                    && inc.is_finite()
+                    && rot <= set.max_tangent_rotation
+                    && inc <= set.max_twist_increment
+                {
+                    let e = model.energy_trial(st, &trial);
+                    let armijo = if escape {
+                        e <= energy + set.armijo * alpha * alpha * 0.5 * curv_hd
+                    } else {
+                        e <= energy + set.armijo * alpha * slope
+                    };
+                    // At round-off level the energy cannot decide: accept a full PD Newton step.
+                    let roundoff = pd
+                        && alpha == 1.0
+                        && e.is_finite()
+                        && (e - energy).abs() <= 1e-13 * energy.abs().max(1e-300);
+                    if e.is_finite() && (armijo || roundoff) {
+                        accepted = true;
+                        break;
+                    }
+                }
+                alpha *= 0.5;
+            }
+            if !accepted {
+                rep.message = format!(
+                    "line search failed at residual {res:.3e}: no step decreases the energy"
+                );
+                break Err(Error::new(ErrorKind::NotConverged, rep.message.clone()));
+            }
+            if escape {
+                rep.escapes += 1;
+            }
+            if std::env::var("KPS_DEBUG_NEWTON").is_ok() {
+                let pmax = (0..model.n_vertices)
+                    .map(|v| {
+                        (0..3)
+                            .filter_map(|k| self.free[3 * v + k])
+                            .map(|i| step[i] * step[i])
+                            .sum::<f64>()
+                            .sqrt()
+                    })
+                    .fold(0.0, f64::max);
+                let tmax = (3 * model.n_vertices..model.n_dofs())
+                    .filter_map(|d| self.free[d])
+                    .map(|i| step[i].abs())
+                    .fold(0.0, f64::max);
+                let e_new = model.energy_trial(st, &trial);
+                eprintln!("it {} res {res:.3e} E {energy:.6e} pd {pd} mu {mu:.2e} escape {escape} lambda {:.2e} alpha {alpha:.2e} |p|x {pmax:.2e} |p|th {tmax:.2e} pred {:.2e} act {:.2e}", rep.iterations, rep.min_eigenvalue, 0.5 * alpha * slope, e_new - energy);
+            }
+            *st = model.accept(st, &trial);
+        };
+        self.mu = mu;
+        rep.seconds = t0.elapsed().as_secs_f64();
+        if let Err(e) = &result {
+            if rep.message.is_empty() {
+                rep.message = e.message.clone();
+            }
+        }
+        (rep, result)
+    }
+
+    /// step = −H⁻¹ g over free DOFs with the current factorization.
+    fn newton_direction(&mut self, step: &mut [f64]) {
+        for (i, &d) in self.free_dofs.iter().enumerate() {
+            step[i] = -self.g[d];
+        }
+        // Factorization succeeded just before; a failure here is impossible.
+        let _ = self.chol.solve_vec(step);
+    }
+
+    /// Most negative eigenpair of the generalized problem H v = λ D v (D = the regularization
+    /// scaling, which makes positions, twists and rotations commensurable) by inverse
+    /// iteration v ← (H + μD)⁻¹ D v with the regularized factorization; μ sits just above
+    /// −λ_min, so the iteration contracts fast. Returns the direction (unit D-norm) and its
+    /// Rayleigh quotient vᵀHv / vᵀDv with the unregularized values.
+    fn negative_curvature(
+        &mut self,
+        unreg: &[f64],
+        dscale: &[f64],
+        sweeps: usize,
+    ) -> (Vec<f64>, f64) {
+        let nf = self.free_dofs.len();
+        // Deterministic start with all components non-zero.
+        let mut v: Vec<f64> = (0..nf)
+            .map(|i| 1.0 + 0.25 * ((i as f64) * 0.7548776662).sin())
+            .collect();
+        let dnorm = |v: &[f64]| {
+            v.iter()
+                .zip(dscale)
+                .map(|(a, d)| a * a * d)
+                .sum::<f64>()
+                .sqrt()
+        };
+        let n0 = dnorm(&v);
+        v.iter_mut().for_each(|a| *a /= n0);
+        for _ in 0..sweeps {
+            for (a, d) in v.iter_mut().zip(dscale) {
+                *a *= d;
+            }
+            let _ = self.chol.solve_vec(&mut v);
+            let n = dnorm(&v);
+            if !(n > 0.0 && n.is_finite()) {
+                break;
+            }
+            v.iter_mut().for_each(|a| *a /= n);
+        }
+        let reg: Vec<f64> = self.asm.mat.val().to_vec();
+        self.asm.mat.val_mut().copy_from_slice(unreg);
+        let mut hv = vec![0.0; nf];
+        self.asm.mul(&v, &mut hv);
+        self.asm.mat.val_mut().copy_from_slice(&reg);
+        let lambda: f64 = v.iter().zip(&hv).map(|(a, b)| a * b).sum();
+        (v, lambda)
+    }
+
+    /// Sign of the escape direction: against the gradient when it has a component along d;
+    /// off the flat state, along the current shape; else DESIGN.md §3's rule (weighted mean z positive for `up`; on a symmetric saddle the
+    /// largest |z| entry, lowest vertex on ties).
+    fn escape_sign(&self, model: &Model, st: &State, d: &[f64], branch: Branch) -> f64 {
+        let gd: f64 = (0..d.len()).map(|i| self.g[self.free_dofs[i]] * d[i]).sum();
+        let gn = self
+            .free_dofs
+            .iter()
+            .map(|&k| self.g[k] * self.g[k])
+            .sum::<f64>()
+            .sqrt();
+        let dn = d.iter().map(|a| a * a).sum::<f64>().sqrt();
+        // Beyond round-off the gradient decides (descent); at a symmetric saddle g·d vanishes
+        // to round-off and the design's rule picks the branch.
+        if gd.abs() > 1e-9 * gn * dn {
+            return -gd.signum();
+        }
+        // Off the flat state, keep going the way the shape already went (no branch flips):
+        // the sign that correlates the step's z with the current z (length/area-weighted).
+        let (mut corr, mut zz, mut dd) = (0.0, 0.0, 0.0);
+        for v in 0..model.n_vertices {
+            if let Some(i) = self.free[3 * v + 2] {
+                let w = model.vertex_weight[v];
+                corr += w * st.z[3 * v + 2] * d[i];
+                zz += w * st.z[3 * v + 2] * st.z[3 * v + 2];
+                dd += w * d[i] * d[i];
+            }
+        }
+        if corr.abs() > 1e-6 * (zz * dd).sqrt() && zz > 0.0 {
+            return corr.signum();
+        }
+        let want = if branch == Branch::Up { 1.0 } else { -1.0 };
+        let (mut mean, mut wsum, mut big, mut big_v) = (0.0, 0.0, 0.0f64, 0.0);
+        for v in 0..model.n_vertices {
+            if let Some(i) = self.free[3 * v + 2] {
+                mean += model.vertex_weight[v] * d[i];
+                wsum += model.vertex_weight[v];
+                if d[i].abs() > big.abs() * (1.0 + 1e-9) {
+                    big = d[i];
+                    big_v = d[i];
+                }
+            }
+        }
+        let maxz = big.abs();
+        if wsum > 0.0 && (mean / wsum).abs() > 1e-6 * maxz {
+            want * (mean / wsum).signum()
+        } else if big_v != 0.0 {
+            want * big_v.signum()
+        } else {
+            want
+        }
+    }
+
+    /// Smallest eigenpair (free-DOF vector) of the last factored matrix, by inverse iteration.
+    pub fn min_eigenpair(&mut self, sweeps: usize) -> (f64, Vec<f64>) {
+        let nf = self.free_dofs.len();
+        let mut v: Vec<f64> = (0..nf)
+            .map(|i| 1.0 + 0.25 * ((i as f64) * 0.7548776662).sin())
+            .collect();
+        let mut lambda = f64::NAN;
+        for _ in 0..sweeps {
+            let n = v.iter().map(|a| a * a).sum::<f64>().sqrt();
+            v.iter_mut().for_each(|a| *a /= n);
+            let mut w = v.clone();
+            let _ = self.chol.solve_vec(&mut w);
+            let vw: f64 = v.iter().zip(&w).map(|(a, b)| a * b).sum();
+            lambda = 1.0 / vw;
+            v = w;
+        }
+        let n = v.iter().map(|a| a * a).sum::<f64>().sqrt();
+        v.iter_mut().for_each(|a| *a /= n);
+        (lambda, v)
+    }
+
+    /// Smallest eigenvalue of the (positive definite, factored) Hessian by inverse power iteration.
+    fn min_eigenvalue_pd(&mut self, sweeps: usize) -> f64 {
+        let nf = self.free_dofs.len();
+        if nf == 0 {
+            return f64::NAN;
+        }
+        let mut v: Vec<f64> = (0..nf)
+            .map(|i| 1.0 + 0.25 * ((i as f64) * 0.7548776662).sin())
+            .collect();
+        let mut lambda = f64::NAN;
+        for _ in 0..sweeps {
+            let n = v.iter().map(|a| a * a).sum::<f64>().sqrt();
+            v.iter_mut().for_each(|a| *a /= n);
+            let mut w = v.clone();
+            if self.chol.solve_vec(&mut w).is_err() {
+                break;
+            }
+            let vw: f64 = v.iter().zip(&w).map(|(a, b)| a * b).sum();
+            lambda = 1.0 / vw;
+            v = w;
+        }
+        lambda
+    }
+}

@@ -1,0 +1,155 @@
+//! Sparse symmetric assembly with a pattern built once per topology: every element's local
+//! Hessian entries get precomputed positions in the CSC value array (lower triangle, free
+//! DOFs only), so an assembly is a zero fill plus scatter-adds — no allocation, no search.
+
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+
+pub const SKIP: usize = usize::MAX;
+
+/// Lower-triangular CSC matrix over the free DOFs with per-element scatter maps.
+pub struct Assembler {
+    pub n: usize,
+    pub mat: SparseColMat<usize, f64>,
+    /// Position of each diagonal entry in the value array.
+    pub diag: Vec<usize>,
+    /// Per element: k×k positions (row-major over local indices), SKIP for fixed DOFs and
+    /// for the strict upper triangle's duplicates.
+    maps: Vec<Vec<usize>>,
+}
+
+impl Assembler {
+    /// `free[g]` maps a global DOF to its free index (None = fixed); `elements[e]` lists the
+    /// global DOFs of element e in local order.
+    pub fn new(free: &[Option<usize>], n_free: usize, elements: &[Vec<usize>]) -> Assembler {
+        let mut entries: Vec<(usize, usize)> = (0..n_free).map(|i| (i, i)).collect(); // (col, row)
+        for dofs in elements {
+            for &a in dofs {
+                for &b in dofs {
+                    if let (Some(i), Some(j)) = (free[a], free[b]) {
+                        if i >= j {
+                            entries.push((j, i));
+                        }
+                    }
+                }
+            }
+        }
+        entries.sort_unstable();
+        entries.dedup();
+        let mut colptr = vec![0usize; n_free + 1];
+        for &(c, _) in &entries {
+            colptr[c + 1] += 1;
+        }
+        for c in 0..n_free {
+            colptr[c + 1] += colptr[c];
+        }
+        let rowidx: Vec<usize> = entries.iter().map(|e| e.1).collect();
+        let find = |c: usize, r: usize| -> usize {
+            let s = &rowidx[colptr[c]..colptr[c + 1]];
+            colptr[c] + s.binary_search(&r).expect("pattern entry")
+        };
+        let maps = elements
+            .iter()
+            .map(|dofs| {
+                let k = dofs.len();
+                let mut m = vec![SKIP; k * k];
+                for (la, &a) in dofs.iter().enumerate() {
+                    for (lb, &b) in dofs.iter().enumerate() {
+                        if let (Some(i), Some(j)) = (free[a], free[b]) {
+                            // Entry (i, j) with i ≥ j lives in column j; the mirrored local pair
+                            // maps to the same slot, so only one of them is kept.
+                            if i > j || (i == j && la <= lb) {
+                                m[la * k + lb] = find(j, i);
+                            }
+                        }
+                    }
+                }
+                m
+            })
+            .collect();
+        let diag = (0..n_free).map(|i| find(i, i)).collect();
+        let nnz = rowidx.len();
+        // SAFETY: colptr is non-decreasing, ends at nnz, and row indices are sorted and unique
+        // within each column and < n_free.
+        let sym =
+            unsafe { SymbolicSparseColMat::new_unchecked(n_free, n_free, colptr, None, rowidx) };
+        let mat = SparseColMat::new(sym, vec![0.0; nnz]);
+        Assembler {
+            n: n_free,
+            mat,
+            diag,
+            maps,
+        }
+    }
+
+    pub fn zero(&mut self) {
+        self.mat.val_mut().iter_mut().for_each(|v| *v = 0.0);
+    }
+
+    /// Scatter-add the local Hessian of element `e` (k×k, column-major slice as nalgebra stores it).
+    #[inline]
+    pub fn add(&mut self, e: usize, k: usize, local: &[f64]) {
+        let m = &self.maps[e];
+        let vals = self.mat.val_mut();
+        for la in 0..k {
+            for lb in 0..k {
+                let p = m[la * k + lb];
+                if p != SKIP {
+                    vals[p] += local[lb * k + la];
+                }
+            }
+        }
+    }
+
+    /// y = A x for the symmetric matrix stored as its lower triangle.
+    pub fn mul(&self, x: &[f64], y: &mut [f64]) {
+        y.iter_mut().for_each(|v| *v = 0.0);
+        let colptr = self.mat.symbolic().col_ptr();
+        let rowidx = self.mat.symbolic().row_idx();
+        let vals = self.mat.val();
+        for c in 0..self.n {
+            for p in colptr[c]..colptr[c + 1] {
+                let r = rowidx[p];
+                y[r] += vals[p] * x[c];
+                if r != c {
+                    y[c] += vals[p] * x[r];
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    #[test]
+    fn scatter_matches_dense_assembly() {
+        // Two overlapping 3-DOF elements over 5 DOFs, DOF 2 fixed.
+        let free = [Some(0), Some(1), None, Some(2), Some(3)];
+        let els = vec![vec![0, 2, 3], vec![3, 4, 1]];
+        let mut a = Assembler::new(&free, 4, &els);
+        let h1 = [1.0, 2.0, 3.0, 2.0, 5.0, 6.0, 3.0, 6.0, 9.0];
+        let h2 = [4.0, 1.0, 0.5, 1.0, 7.0, 2.0, 0.5, 2.0, 8.0];
+        a.zero();
+        a.add(0, 3, &h1);
+        a.add(1, 3, &h2);
+        let mut dense = [[0.0; 4]; 4];
+        for (els, h) in [(&els[0], &h1), (&els[1], &h2)] {
+            for i in 0..3 {
+                for j in 0..3 {
+                    if let (Some(fi), Some(fj)) = (free[els[i]], free[els[j]]) {
+                        dense[fi][fj] += h[j * 3 + i];
+                    }
+                }
+            }
+        }
+        for c in 0..4 {
+            let mut e = [0.0; 4];
+            e[c] = 1.0;
+            let mut y = [0.0; 4];
+            a.mul(&e, &mut y);
+            for r in 0..4 {
+                assert_eq!(y[r], dense[r][c], "({r},{c})");
+            }
+        }
+    }
+}

@@ -1,0 +1,178 @@
+//! Runs the C-ABI harnesses against the freshly built shared library:
+//!
+//! * `ffi_tests/test_api.c`, compiled as C11 with gcc and as C++17 with g++, then run with the
+//!   repository root as its argument;
+//! * `ffi_tests/test_ctypes.py`, run with python3 (ctypes, dlopen of `libkps.so`).
+//!
+//! The library is the `libkps.so` cargo just built next to this test executable (the parent of
+//! its `deps` directory). Missing gcc, g++ or python3 is a test FAILURE, not a skip: the C ABI is
+//! the product. Run with `cargo test --release --test ffi_harness`.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Where the compiled harnesses go and the library they load.
+struct Setup {
+    /// `target/<profile>`: holds the freshly built `libkps.so`.
+    profile_dir: PathBuf,
+    /// `target/<profile>/libkps.so`.
+    lib: PathBuf,
+    /// `target/ffi_tests/<profile>`: compiled harnesses.
+    out_dir: PathBuf,
+    /// `target/ffi_tests/<profile>/lib`: `libkps.so.MAJOR` → the fresh library (the soname the
+    /// executables record as NEEDED; cargo does not create it).
+    rpath_dir: PathBuf,
+}
+
+fn setup() -> &'static Setup {
+    static SETUP: OnceLock<Setup> = OnceLock::new();
+    SETUP.get_or_init(|| {
+        let exe = std::env::current_exe().expect("current_exe");
+        let deps = exe
+            .parent()
+            .expect("test executable has a parent directory");
+        assert_eq!(
+            deps.file_name().and_then(|n| n.to_str()),
+            Some("deps"),
+            "expected the test executable {} to live in target/<profile>/deps",
+            exe.display()
+        );
+        let profile_dir = deps.parent().expect("deps has a parent").to_path_buf();
+        let lib = profile_dir.join("libkps.so");
+        assert!(
+            lib.is_file(),
+            "the shared library {} does not exist; it is built by `cargo build --release` \
+             (crate-type cdylib) and should have been built for this test run",
+            lib.display()
+        );
+        let profile = profile_dir
+            .file_name()
+            .unwrap()
+            .to_string_lossy()
+            .into_owned();
+        let target_dir = profile_dir.parent().expect("profile dir has a parent");
+        let out_dir = target_dir.join("ffi_tests").join(&profile);
+        let rpath_dir = out_dir.join("lib");
+        std::fs::create_dir_all(&rpath_dir).expect("create target/ffi_tests");
+        let soname = format!("libkps.so.{}", env!("CARGO_PKG_VERSION_MAJOR"));
+        let link = rpath_dir.join(&soname);
+        let _ = std::fs::remove_file(&link);
+        std::os::unix::fs::symlink(&lib, &link)
+            .unwrap_or_else(|e| panic!("symlink {} -> {}: {e}", link.display(), lib.display()));
+        Setup {
+            profile_dir,
+            lib,
+            out_dir,
+            rpath_dir,
+        }
+    })
+}
+
+/// Fail clearly when a required tool is not installed.
+fn require_tool(tool: &str, purpose: &str) {
+    match Command::new(tool).arg("--version").output() {
+        Ok(o) if o.status.success() => {}
+        Ok(o) => panic!(
+            "`{tool} --version` failed ({}): {tool} is required to {purpose}\n{}",
+            o.status,
+            String::from_utf8_lossy(&o.stderr)
+        ),
+        Err(e) => panic!(
+            "{tool} is not available ({e}); it is required to {purpose}. Install it (e.g. apt-get install \
+             gcc g++ python3) — this test does not skip"
+        ),
+    }
+}
+
+fn show(cmd: &Command, o: &Output) -> String {
+    format!(
+        "command: {:?}\nstatus: {}\n--- stdout ---\n{}\n--- stderr ---\n{}",
+        cmd,
+        o.status,
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+fn run(mut cmd: Command, what: &str) -> Output {
+    let o = cmd
+        .output()
+        .unwrap_or_else(|e| panic!("{what}: cannot start {:?}: {e}", cmd));
+    assert!(o.status.success(), "{what} failed\n{}", show(&cmd, &o));
+    // On success still show what ran (visible with --nocapture).
+    println!("{what}: ok\n{}", String::from_utf8_lossy(&o.stdout));
+    o
+}
+
+/// Compile ffi_tests/test_api.c with `compiler` and `lang_flags` into `name`, then run it.
+fn build_and_run_c(compiler: &str, lang_flags: &[&str], name: &str) {
+    require_tool(compiler, "compile ffi_tests/test_api.c");
+    let s = setup();
+    let root = root();
+    let exe = s.out_dir.join(name);
+    let _ = std::fs::remove_file(&exe);
+    let mut cc = Command::new(compiler);
+    cc.current_dir(&root)
+        .args(lang_flags)
+        .args(["-Wall", "-Wextra", "-Werror"])
+        .arg("-I")
+        .arg(root.join("include"))
+        .arg(root.join("ffi_tests/test_api.c"))
+        .arg("-x")
+        .arg("none")
+        .arg(format!("-L{}", s.profile_dir.display()))
+        .arg("-lkps")
+        .arg(format!("-Wl,-rpath,{}", s.rpath_dir.display()))
+        .arg(format!("-Wl,-rpath,{}", s.profile_dir.display()))
+        .arg("-o")
+        .arg(&exe);
+    run(cc, &format!("compiling test_api.c with {compiler}"));
+    assert!(
+        exe.is_file(),
+        "{compiler} produced no executable {}",
+        exe.display()
+    );
+
+    let mut t = Command::new(&exe);
+    t.arg(&root).current_dir(&s.out_dir);
+    let o = run(t, &format!("{name} (test_api.c built with {compiler})"));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains(" checks, 0 failures"),
+        "{name}: no summary line with 0 failures in its output:\n{stdout}"
+    );
+}
+
+#[test]
+fn c_api_harness_gcc_c11() {
+    build_and_run_c("gcc", &["-std=c11"], "test_api_c11");
+}
+
+#[test]
+fn c_api_harness_gxx_cxx17() {
+    build_and_run_c("g++", &["-x", "c++", "-std=c++17"], "test_api_cxx17");
+}
+
+#[test]
+fn python_ctypes_harness() {
+    require_tool("python3", "run ffi_tests/test_ctypes.py");
+    let s = setup();
+    let root = root();
+    let mut py = Command::new("python3");
+    py.arg(root.join("ffi_tests/test_ctypes.py"))
+        .arg(&s.lib)
+        .arg(&root)
+        .current_dir(&root)
+        .env("PYTHONDONTWRITEBYTECODE", "1");
+    let o = run(py, "python3 ffi_tests/test_ctypes.py");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("\nOK"),
+        "test_ctypes.py did not report OK:\n{stderr}"
+    );
+}
