@@ -1002,73 +1002,6 @@ static uint64_t edge_key(uint32_t a, uint32_t b) {
     return a < b ? ((uint64_t)a << 32) | b : ((uint64_t)b << 32) | a;
 }
 
-/* Mark the vertices that the design's anchors select (points, rods, region) and their target
-   positions (layout + offset, DESIGN.md §3). */
-static void mark_anchors(const KpsScene *s, const char *file_text, const double *xy, size_t V,
-                         unsigned char *anchored, double *target) {
-    const char *anchors = js_get(file_text, "anchors");
-    size_t na = anchors ? js_len(anchors) : 0, a, i, k;
-    memset(anchored, 0, V);
-    for (i = 0; i < V; i++) {
-        target[3 * i] = xy[2 * i];
-        target[3 * i + 1] = xy[2 * i + 1];
-        target[3 * i + 2] = 0.0;
-    }
-    if (na == (size_t)-1) return;
-    for (a = 0; a < na; a++) {
-        const char *an = js_at(anchors, a);
-        const char *off = js_get(an, "offset");
-        const char *pts = js_get(an, "points");
-        const char *rods = js_get(an, "rods");
-        const char *region = js_get(an, "region");
-        double o[3] = {0.0, 0.0, 0.0};
-        unsigned char *sel = (unsigned char *)xmalloc(V);
-        memset(sel, 0, V);
-        if (off && js_is_array(off))
-            for (k = 0; k < 3; k++) o[k] = js_num(js_at(off, k));
-        if (pts && js_is_array(pts)) {
-            for (k = 0; k < js_len(pts); k++) {
-                uint32_t v = SENTINEL_U32;
-                if (kps_scene_control_point_vertex(s, (size_t)js_num(js_at(pts, k)), &v) == KPS_OK && v < V) sel[v] = 1;
-            }
-        }
-        if (rods && js_is_array(rods)) {
-            for (k = 0; k < js_len(rods); k++) {
-                size_t r = (size_t)js_num(js_at(rods, k)), count = 0, j;
-                if (kps_scene_rod_vertices(s, r, NULL, 0, &count) == KPS_OK && count > 0) {
-                    uint32_t *idx = (uint32_t *)xmalloc(count * sizeof(uint32_t));
-                    if (kps_scene_rod_vertices(s, r, idx, count, &count) == KPS_OK)
-                        for (j = 0; j < count; j++)
-                            if (idx[j] < V) sel[idx[j]] = 1;
-                    free(idx);
-                }
-            }
-        }
-        if (region && js_is_array(region)) {
-            size_t m = js_len(region), j;
-            for (i = 0; i < V; i++) {
-                int inside = 0;
-                double px = xy[2 * i], py = xy[2 * i + 1];
-                for (j = 0, k = m - 1; j < m; k = j++) {
-                    double xj = js_num(js_at(js_at(region, j), 0)), yj = js_num(js_at(js_at(region, j), 1));
-                    double xk = js_num(js_at(js_at(region, k), 0)), yk = js_num(js_at(js_at(region, k), 1));
-                    if (((yj > py) != (yk > py)) && px < (xk - xj) * (py - yj) / (yk - yj) + xj) inside = !inside;
-                }
-                /* a vertex on the polygon boundary may go either way: treat as anchored */
-                sel[i] |= (unsigned char)inside;
-            }
-        }
-        for (i = 0; i < V; i++) {
-            if (!sel[i]) continue;
-            anchored[i] = 1;
-            target[3 * i] = xy[2 * i] + o[0];
-            target[3 * i + 1] = xy[2 * i + 1] + o[1];
-            target[3 * i + 2] = o[2];
-        }
-        free(sel);
-    }
-}
-
 static void test_scene(KpsDesign *d, const char *file_text, const char *json, const char *tmpdir, const char *name) {
     KpsScene *s = NULL;
     KpsSceneInfo info;
@@ -1147,41 +1080,34 @@ static void test_scene(KpsDesign *d, const char *file_text, const char *json, co
     CHECK_STATUS(kps_scene_positions(s, xyz, 3 * V - 1), KPS_ERROR_BUFFER_TOO_SMALL);
     CHECK(xyz[0] == SENTINEL_DOUBLE);
     if (CHECK_OK(kps_scene_positions(s, xyz, 3 * V))) {
-        /* kps.h: "Before any solve this is the flat layout at z = 0." Vertices selected by an
-           anchor (DESIGN.md §3: deformed = layout + offset) are checked separately so that a
-           failure says precisely which contract is broken. */
-        double *target = (double *)xmalloc(3 * V * sizeof(double));
-        unsigned char *anchored = (unsigned char *)xmalloc(V);
-        size_t free_bad = 0, anch_n = 0, anch_flat = 0, anch_at_target = 0, anch_other = 0;
-        mark_anchors(s, file_text, xy, V, anchored, target);
+        /* kps.h: "Before any solve this is the flat layout at z = 0 (plus the design's `initial.z`
+           offsets, if any); anchor offsets are applied by the solve." So every vertex, anchored or
+           not, is exactly at (layout x, layout y, 0) unless the design gives initial.z. */
+        const char *init = js_get(file_text, "initial");
+        const char *init_z = init ? js_get(init, "z") : NULL;
+        int has_initial_z = init_z != NULL && !js_is_literal(init_z, "null");
+        size_t bad_xy = 0, bad_z = 0, first_bad = (size_t)-1;
         for (i = 0; i < V; i++) {
-            int flat = xyz[3 * i] == xy[2 * i] && xyz[3 * i + 1] == xy[2 * i + 1] && xyz[3 * i + 2] == 0.0;
-            if (!anchored[i]) {
-                free_bad += flat ? 0 : 1;
-                continue;
-            }
-            anch_n++;
-            if (flat) anch_flat++;
-            else if (xyz[3 * i] == target[3 * i] && xyz[3 * i + 1] == target[3 * i + 1] && xyz[3 * i + 2] == target[3 * i + 2])
-                anch_at_target++;
-            else
-                anch_other++;
+            int xy_ok = xyz[3 * i] == xy[2 * i] && xyz[3 * i + 1] == xy[2 * i + 1];
+            int z_ok = xyz[3 * i + 2] == 0.0;
+            bad_xy += xy_ok ? 0 : 1;
+            bad_z += z_ok ? 0 : 1;
+            if ((!xy_ok || (!z_ok && !has_initial_z)) && first_bad == (size_t)-1) first_bad = i;
         }
-        if (!CHECK(free_bad == 0))
-            fprintf(stderr, "    %lu of %lu unanchored vertices differ from the flat layout at z = 0\n",
-                    (unsigned long)free_bad, (unsigned long)V);
-        if (!CHECK(anch_flat == anch_n))
-            fprintf(stderr,
-                    "    LIBRARY/HEADER MISMATCH: kps_scene_positions before any solve should be the flat layout at\n"
-                    "    z = 0 (include/kps.h), but of %lu anchored vertices %lu are flat, %lu sit at layout + anchor\n"
-                    "    offset, %lu elsewhere (the initial state moves anchors to their targets; either the header\n"
-                    "    comment or the implementation must change)\n",
-                    (unsigned long)anch_n, (unsigned long)anch_flat, (unsigned long)anch_at_target,
-                    (unsigned long)anch_other);
-        CHECK(anch_other == 0); /* whichever contract holds, an anchored vertex is flat or at its target */
+        if (!CHECK(bad_xy == 0))
+            fprintf(stderr, "    %lu of %lu vertices are not at their layout (x, y) before any solve\n",
+                    (unsigned long)bad_xy, (unsigned long)V);
+        if (has_initial_z)
+            printf("  %-28s has initial.z: %lu of %lu vertices start off z = 0\n", name, (unsigned long)bad_z,
+                   (unsigned long)V);
+        else if (!CHECK(bad_z == 0))
+            fprintf(stderr, "    %lu of %lu vertices are not at z = 0 before any solve\n", (unsigned long)bad_z,
+                    (unsigned long)V);
+        if (first_bad != (size_t)-1)
+            fprintf(stderr, "    first: vertex %lu at (%.17g, %.17g, %.17g), layout (%.17g, %.17g)\n",
+                    (unsigned long)first_bad, xyz[3 * first_bad], xyz[3 * first_bad + 1], xyz[3 * first_bad + 2],
+                    xy[2 * first_bad], xy[2 * first_bad + 1]);
         CHECK(xyz[3 * V] == SENTINEL_DOUBLE);
-        free(target);
-        free(anchored);
     }
 
     /* triangles */

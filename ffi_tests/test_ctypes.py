@@ -7,7 +7,9 @@ Usage: python3 ffi_tests/test_ctypes.py <path/to/libkps.so> <repo-root> [unittes
 Loads libkps.so with ctypes.CDLL, declares argtypes/restype for every function it uses, and
 checks: version, status names, loading each bundled design from memory, the JSON round trip,
 an error message naming the JSON path, scene info, positions/layout/triangles buffers, rod
-vertices, and that freed, foreign and garbage handles return KPS_ERROR_INVALID_HANDLE (2).
+vertices, that freed, foreign and garbage handles return KPS_ERROR_INVALID_HANDLE (2), and a
+solve of disk-cross (KPS_OK, stable) plus a Python progress callback (ctypes CFUNCTYPE) that
+cancels the solve (KPS_ERROR_CANCELLED, 10).
 No NumPy needed. Exits non-zero on any failure.
 """
 
@@ -20,7 +22,8 @@ import re
 import sys
 import tempfile
 import unittest
-from ctypes import (POINTER, byref, c_char, c_char_p, c_double, c_int32, c_size_t, c_uint32, c_void_p)
+from ctypes import (CFUNCTYPE, POINTER, byref, c_bool, c_char, c_char_p, c_double, c_int32, c_size_t, c_uint32,
+                    c_void_p)
 
 # Status codes (include/kps.h).
 KPS_OK = 0
@@ -31,6 +34,8 @@ KPS_ERROR_PARSE = 4
 KPS_ERROR_INVALID_DESIGN = 5
 KPS_ERROR_IO = 6
 KPS_ERROR_BUFFER_TOO_SMALL = 7
+KPS_ERROR_NOT_CONVERGED = 8
+KPS_ERROR_CANCELLED = 10
 STATUS_NAMES = [
     "KPS_OK", "KPS_ERROR_NULL_ARGUMENT", "KPS_ERROR_INVALID_HANDLE", "KPS_ERROR_INVALID_ARGUMENT",
     "KPS_ERROR_PARSE", "KPS_ERROR_INVALID_DESIGN", "KPS_ERROR_IO", "KPS_ERROR_BUFFER_TOO_SMALL",
@@ -48,6 +53,31 @@ class KpsSceneInfo(ctypes.Structure):
         ("junctions", c_size_t),
         ("dofs", c_size_t),
         ("parameters", c_size_t),
+    ]
+
+
+# int32_t (*KpsProgressFn)(uint32_t iteration, double residual, double energy, void *user_data)
+KpsProgressFn = CFUNCTYPE(c_int32, c_uint32, c_double, c_double, c_void_p)
+
+
+class KpsSolveOptions(ctypes.Structure):
+    _fields_ = [
+        ("tolerance", c_double),
+        ("max_iterations", c_uint32),
+        ("progress", KpsProgressFn),
+        ("user_data", c_void_p),
+    ]
+
+
+class KpsSolveReport(ctypes.Structure):
+    _fields_ = [
+        ("iterations", c_uint32),
+        ("residual", c_double),
+        ("energy", c_double),
+        ("min_eigenvalue", c_double),
+        ("seconds", c_double),
+        ("stable", c_bool),
+        ("status", c_int32),
     ]
 
 
@@ -98,6 +128,9 @@ def load_library(path):
     decl("kps_scene_control_point_vertex", st, Scene, c_size_t, POINTER(c_uint32))
     decl("kps_scene_rod_vertices", st, Scene, c_size_t, POINTER(c_uint32), c_size_t, POINTER(c_size_t))
     decl("kps_scene_write_svg_layout", st, Scene, c_char_p)
+    decl("kps_solve_options_default", st, POINTER(KpsSolveOptions))
+    decl("kps_scene_solve", st, Scene, POINTER(KpsSolveOptions), POINTER(KpsSolveReport))
+    decl("kps_scene_step", st, Scene, POINTER(KpsSolveReport))
     return lib
 
 
@@ -165,32 +198,6 @@ class KpsTestCase(unittest.TestCase):
         self.assertEqual(n3.value, n.value)
         self.assertEqual(len(buf.value) + 1, n.value)
         return buf.value
-
-    def anchored_vertices(self, s, src):
-        """{vertex: target (layout + offset)} for the design's point and rod anchors."""
-        V = KpsSceneInfo()
-        self.assertOk(kps.kps_scene_info(s, byref(V)))
-        xy = (c_double * (2 * V.vertices))()
-        self.assertOk(kps.kps_scene_layout_positions(s, xy, 2 * V.vertices))
-        out = {}
-        for a in src.get("anchors") or []:
-            off = a.get("offset") or [0.0, 0.0, 0.0]
-            verts = set()
-            for cp in a.get("points") or []:
-                v = c_uint32(0)
-                self.assertOk(kps.kps_scene_control_point_vertex(s, cp, byref(v)))
-                verts.add(v.value)
-            for r in a.get("rods") or []:
-                n = c_size_t(0)
-                self.assertOk(kps.kps_scene_rod_vertices(s, r, None, 0, byref(n)))
-                idx = (c_uint32 * n.value)()
-                self.assertOk(kps.kps_scene_rod_vertices(s, r, idx, n.value, byref(n)))
-                verts.update(idx)
-            if a.get("region"):
-                verts.update(range(V.vertices))  # not used by bundled designs: exclude everything
-            for v in verts:
-                out[v] = (xy[2 * v] + off[0], xy[2 * v + 1] + off[1], float(off[2]))
-        return out
 
     def params(self, d):
         n = c_size_t(0)
@@ -283,23 +290,13 @@ class BundledDesignsTest(KpsTestCase):
                 xyz = (c_double * (3 * V))()
                 self.assertStatus(kps.kps_scene_positions(s, xyz, 3 * V - 1), KPS_ERROR_BUFFER_TOO_SMALL)
                 self.assertOk(kps.kps_scene_positions(s, xyz, 3 * V))
-                # before any solve: the flat layout at z = 0 (kps.h). Anchored vertices are checked
-                # separately (below) so that a failure names the broken contract precisely.
-                anchored = self.anchored_vertices(s, src)
+                # before any solve: the flat layout at z = 0 (kps.h; anchor offsets are applied by the
+                # solve, initial.z offsets would lift z but no bundled design has them)
+                has_initial_z = (src.get("initial") or {}).get("z") is not None
                 for i in range(V):
-                    if i not in anchored:
-                        self.assertEqual((xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]),
-                                         (xy[2 * i], xy[2 * i + 1], 0.0), "unanchored vertex %d" % i)
-                with self.subTest(design=name, check="anchored vertices flat before any solve"):
-                    moved = [i for i in sorted(anchored)
-                             if (xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]) != (xy[2 * i], xy[2 * i + 1], 0.0)]
-                    at_target = [i for i in moved
-                                 if (xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]) == anchored[i]]
-                    if moved:
-                        self.fail("LIBRARY/HEADER MISMATCH: kps.h says kps_scene_positions is the flat layout at "
-                                  "z = 0 before any solve, but %d of %d anchored vertices are not (%d of them at "
-                                  "layout + anchor offset; vertices %d..%d)"
-                                  % (len(moved), len(anchored), len(at_target), moved[0], moved[-1]))
+                    self.assertEqual((xyz[3 * i], xyz[3 * i + 1]), (xy[2 * i], xy[2 * i + 1]), "vertex %d" % i)
+                    if not has_initial_z:
+                        self.assertEqual(xyz[3 * i + 2], 0.0, "vertex %d z before any solve" % i)
                 # control points on their vertices
                 p = self.params(d)
                 for i in range(q):
@@ -458,6 +455,79 @@ class HandlesTest(KpsTestCase):
         self.assertStatus(kps.kps_design_parameter_count(d, None), KPS_ERROR_NULL_ARGUMENT)
         self.assertStatus(kps.kps_scene_new(d, None), KPS_ERROR_NULL_ARGUMENT)
         self.assertStatus(kps.kps_design_to_json(d, None, 0, None), KPS_ERROR_NULL_ARGUMENT)
+
+
+class SolveTest(KpsTestCase):
+    def disk_cross(self):
+        return self.scene(self.load(read_bytes(os.path.join(ROOT, "designs", "disk-cross.json"))))
+
+    def positions(self, s):
+        info = KpsSceneInfo()
+        self.assertOk(kps.kps_scene_info(s, byref(info)))
+        xyz = (c_double * (3 * info.vertices))()
+        self.assertOk(kps.kps_scene_positions(s, xyz, 3 * info.vertices))
+        return list(xyz)
+
+    def test_options_default(self):
+        o = KpsSolveOptions()
+        self.assertOk(kps.kps_solve_options_default(byref(o)))
+        self.assertGreater(o.tolerance, 0.0)
+        self.assertGreater(o.max_iterations, 0)
+        self.assertFalse(o.progress)  # NULL function pointer
+        self.assertIsNone(o.user_data)
+        self.assertStatus(kps.kps_solve_options_default(None), KPS_ERROR_NULL_ARGUMENT)
+
+    def test_solve_disk_cross(self):
+        s = self.disk_cross()
+        r = KpsSolveReport()
+        self.assertOk(kps.kps_scene_solve(s, None, byref(r)), "kps_scene_solve")
+        self.assertTrue(r.stable)
+        self.assertEqual(r.status, KPS_OK)
+        self.assertGreater(r.iterations, 0)
+        self.assertLessEqual(r.residual, 1e-9)
+        self.assertTrue(math.isfinite(r.energy))
+        xyz = self.positions(s)
+        self.assertTrue(all(math.isfinite(v) for v in xyz))
+        self.assertTrue(any(xyz[k] != 0.0 for k in range(2, len(xyz), 3)))
+        print("\n    disk-cross: %d iterations, residual %.3e, energy %.6f N*mm, %.3f s"
+              % (r.iterations, r.residual, r.energy, r.seconds), file=sys.stderr)
+        # from the equilibrium: nothing to do
+        r2 = KpsSolveReport()
+        self.assertOk(kps.kps_scene_solve(s, None, byref(r2)))
+        self.assertEqual(r2.iterations, 0)
+        self.assertEqual(self.positions(s), xyz)
+
+    def test_python_progress_callback_cancels(self):
+        s = self.disk_cross()
+        seen = []
+        token = ctypes.c_int(1234)
+
+        def progress(iteration, residual, energy, user_data):
+            seen.append((iteration, residual, energy, user_data))
+            return 1 if len(seen) >= 3 else 0
+
+        cb = KpsProgressFn(progress)  # keep a reference for the duration of the call
+        o = KpsSolveOptions()
+        self.assertOk(kps.kps_solve_options_default(byref(o)))
+        o.progress = cb
+        o.user_data = ctypes.cast(ctypes.pointer(token), c_void_p)
+        r = KpsSolveReport()
+        st = kps.kps_scene_solve(s, byref(o), byref(r))
+        self.assertStatus(st, KPS_ERROR_CANCELLED, "kps_scene_solve with a cancelling callback")
+        self.assertEqual(st, 10)
+        self.assertEqual(r.status, KPS_ERROR_CANCELLED)
+        self.assertEqual(r.iterations, 2)
+        self.assertFalse(r.stable)
+        self.assertIn("cancel", last_error().lower())
+        self.assertEqual([it for it, _, _, _ in seen], [0, 1, 2])
+        for _, res, en, ud in seen:
+            self.assertTrue(math.isfinite(res) and math.isfinite(en))
+            self.assertEqual(ud, ctypes.addressof(token))
+        self.assertTrue(all(math.isfinite(v) for v in self.positions(s)))
+        # the cancelled scene keeps working: one more step
+        r2 = KpsSolveReport()
+        self.assertOk(kps.kps_scene_step(s, byref(r2)))
+        self.assertEqual(r2.iterations, 1)
 
 
 def main():

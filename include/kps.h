@@ -34,6 +34,10 @@
 // Relative threshold on `|n| / Σ|e|²` below which a triangle is treated as degenerate.
 #define DEGENERATE_REL 1e-14
 
+// Stiffness of the tension film's tangential regularization relative to σ (see `Fabric`):
+// the smallest value with which Newton converges robustly (25 iterations on the catenoid).
+#define TENSION_REGULARIZATION 1e-3
+
 // Largest support displacement per anchor-continuation stage, as a fraction of the design
 // diameter.
 #define ANCHOR_STAGE 0.05

@@ -169,12 +169,14 @@ impl Scene {
             );
         }
         let t0 = std::time::Instant::now();
+        let started_flat = self.positions.iter().all(|p| p[2] == 0.0);
         let mut total = SolveReport::default();
         let stages = self.anchor_stages();
         let mut result = Ok(());
         for (k, lambda) in stages.iter().enumerate() {
             let last = k + 1 == stages.len();
-            let mut st = if *lambda > self.anchor_progress {
+            let predicted = *lambda > self.anchor_progress;
+            let mut st = if predicted {
                 self.predict_anchors(*lambda)
             } else {
                 self.state.clone()
@@ -183,10 +185,18 @@ impl Scene {
             if !last {
                 set.tolerance = settings.tolerance.max(1e-6);
             }
+            // One iteration budget for the whole call; callback numbers run on across stages.
+            set.max_iterations = settings.max_iterations.saturating_sub(total.iterations);
+            let offset = total.iterations;
+            let mut cb = |it: u32, r: f64, e: f64| progress(offset + it, r, e);
             let solver = self.solver.as_mut().expect("solver was just built");
-            let (rep, res) = solver.solve(&self.model, &mut st, &set, branch, &mut *progress);
-            // The solver only hands back accepted iterates; keep them if finite.
-            if st.z.iter().all(|v| v.is_finite()) {
+            let (rep, res) = solver.solve(&self.model, &mut st, &set, branch, &mut cb);
+            // The solver only hands back accepted iterates; keep them if finite, and keep a
+            // predicted stage start only once an iterate from it was accepted (a cancel before
+            // the first iteration leaves the scene exactly as it was).
+            if st.z.iter().all(|v| v.is_finite())
+                && (!predicted || rep.iterations > 0 || res.is_ok())
+            {
                 self.state = st;
                 self.anchor_progress = *lambda;
                 self.positions = self.model.positions(&self.state);
@@ -198,6 +208,7 @@ impl Scene {
             total.energy = rep.energy;
             total.min_eigenvalue = rep.min_eigenvalue;
             total.stable = rep.stable && last;
+            total.iteration_limit = rep.iteration_limit;
             total.message = if stages.len() > 1 {
                 format!(
                     "anchor continuation stage {}/{}: {}",
@@ -212,6 +223,18 @@ impl Scene {
                 result = res;
                 break;
             }
+        }
+        if started_flat
+            && result.is_ok()
+            && total.stable
+            && self.mirror_symmetric()
+            && self.branch_is_wrong(branch)
+        {
+            self.state = self.model.mirror(&self.state);
+            self.positions = self.model.positions(&self.state);
+            total
+                .message
+                .push_str(" (mirrored through the layout plane to the `initial` branch)");
         }
         total.seconds = t0.elapsed().as_secs_f64();
         self.last_report = Some(total.clone());
@@ -318,6 +341,38 @@ impl Scene {
         Ok(false)
     }
 
+    /// The problem is symmetric about the layout plane: no out-of-plane anchor offsets and no
+    /// `initial.z` (the layout is planar by construction), so mirrored equilibria exist.
+    fn mirror_symmetric(&self) -> bool {
+        !matches!(self.design.initial, crate::design::Initial::Z(_))
+            && self.anchors.iter().all(|(_, t)| t[2] == 0.0)
+    }
+
+    /// DESIGN.md §3's rule applied to the result: "up" means the length/area-weighted mean z
+    /// is positive, or, where it vanishes by symmetry, the largest |z| (lowest vertex on ties).
+    fn branch_is_wrong(&self, branch: Branch) -> bool {
+        let want = if branch == Branch::Up { 1.0 } else { -1.0 };
+        let w = &self.model.vertex_weight;
+        let (mut mean, mut wsum, mut big) = (0.0, 0.0, 0.0f64);
+        for (v, p) in self.positions.iter().enumerate() {
+            mean += w[v] * p[2];
+            wsum += w[v];
+            if p[2].abs() > big.abs() * (1.0 + 1e-9) {
+                big = p[2];
+            }
+        }
+        let maxz = big.abs();
+        if maxz == 0.0 {
+            return false;
+        }
+        let sign = if wsum > 0.0 && (mean / wsum).abs() > 1e-6 * maxz {
+            (mean / wsum).signum()
+        } else {
+            big.signum()
+        };
+        sign != want
+    }
+
     /// Continuation targets λ for the anchor offsets (just [1] when nothing is left to apply).
     fn anchor_stages(&self) -> Vec<f64> {
         let remaining = 1.0 - self.anchor_progress;
@@ -395,11 +450,7 @@ impl Scene {
         let (rep, res) = self.solve(&s, &mut crate::solve::newton::no_progress);
         // Reaching the one-iteration limit is the expected outcome of a step.
         match res {
-            Err(e)
-                if e.kind == crate::error::ErrorKind::NotConverged
-                    && rep.iterations == 1
-                    && rep.message.starts_with("iteration limit") =>
-            {
+            Err(e) if e.kind == crate::error::ErrorKind::NotConverged && rep.iteration_limit => {
                 (rep, Ok(()))
             }
             other => (rep, other),

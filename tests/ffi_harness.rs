@@ -1,11 +1,13 @@
 //! Runs the C-ABI harnesses against the freshly built shared library:
 //!
-//! * `ffi_tests/test_api.c`, compiled as C11 with gcc and as C++17 with g++, then run with the
-//!   repository root as its argument;
+//! * `ffi_tests/test_api.c` (handles, designs, scene queries) and `ffi_tests/test_solve.c`
+//!   (solve, step, cancel, forward edits, OBJ/PLY export, the elastica), each compiled as C11 with
+//!   gcc and as C++17 with g++, then run with the repository root as its argument;
 //! * `ffi_tests/test_ctypes.py`, run with python3 (ctypes, dlopen of `libkps.so`).
 //!
-//! The library is the `libkps.so` cargo just built next to this test executable (the parent of
-//! its `deps` directory). Missing gcc, g++ or python3 is a test FAILURE, not a skip: the C ABI is
+//! The library is `libkps.so` next to this test executable (the parent of its `deps`
+//! directory). `cargo test` builds the library target as an rlib only, so the setup first runs
+//! `cargo build --lib` for the same profile to make the cdylib current. Missing gcc, g++ or python3 is a test FAILURE, not a skip: the C ABI is
 //! the product. Run with `cargo test --release --test ffi_harness`.
 
 use std::path::PathBuf;
@@ -43,6 +45,17 @@ fn setup() -> &'static Setup {
             exe.display()
         );
         let profile_dir = deps.parent().expect("deps has a parent").to_path_buf();
+        // Rebuild the cdylib (cargo test links the rlib and leaves libkps.so stale).
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let mut build = Command::new(&cargo);
+        build
+            .current_dir(root())
+            .args(["build", "--lib", "--quiet"]);
+        if profile_dir.file_name().and_then(|n| n.to_str()) == Some("release") {
+            build.arg("--release");
+        }
+        let status = build.status().expect("run cargo build --lib");
+        assert!(status.success(), "cargo build --lib failed");
         let lib = profile_dir.join("libkps.so");
         assert!(
             lib.is_file(),
@@ -104,14 +117,18 @@ fn run(mut cmd: Command, what: &str) -> Output {
         .output()
         .unwrap_or_else(|e| panic!("{what}: cannot start {:?}: {e}", cmd));
     assert!(o.status.success(), "{what} failed\n{}", show(&cmd, &o));
-    // On success still show what ran (visible with --nocapture).
+    // On success still show what ran (visible with --nocapture), including findings on stderr.
     println!("{what}: ok\n{}", String::from_utf8_lossy(&o.stdout));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    if !stderr.trim().is_empty() {
+        println!("--- {what}: stderr ---\n{stderr}");
+    }
     o
 }
 
-/// Compile ffi_tests/test_api.c with `compiler` and `lang_flags` into `name`, then run it.
-fn build_and_run_c(compiler: &str, lang_flags: &[&str], name: &str) {
-    require_tool(compiler, "compile ffi_tests/test_api.c");
+/// Compile `ffi_tests/<source>` with `compiler` and `lang_flags` into `name`, then run it.
+fn build_and_run_c(compiler: &str, lang_flags: &[&str], source: &str, name: &str) {
+    require_tool(compiler, &format!("compile ffi_tests/{source}"));
     let s = setup();
     let root = root();
     let exe = s.out_dir.join(name);
@@ -122,16 +139,17 @@ fn build_and_run_c(compiler: &str, lang_flags: &[&str], name: &str) {
         .args(["-Wall", "-Wextra", "-Werror"])
         .arg("-I")
         .arg(root.join("include"))
-        .arg(root.join("ffi_tests/test_api.c"))
+        .arg(root.join("ffi_tests").join(source))
         .arg("-x")
         .arg("none")
         .arg(format!("-L{}", s.profile_dir.display()))
         .arg("-lkps")
+        .arg("-lm")
         .arg(format!("-Wl,-rpath,{}", s.rpath_dir.display()))
         .arg(format!("-Wl,-rpath,{}", s.profile_dir.display()))
         .arg("-o")
         .arg(&exe);
-    run(cc, &format!("compiling test_api.c with {compiler}"));
+    run(cc, &format!("compiling {source} with {compiler}"));
     assert!(
         exe.is_file(),
         "{compiler} produced no executable {}",
@@ -140,7 +158,7 @@ fn build_and_run_c(compiler: &str, lang_flags: &[&str], name: &str) {
 
     let mut t = Command::new(&exe);
     t.arg(&root).current_dir(&s.out_dir);
-    let o = run(t, &format!("{name} (test_api.c built with {compiler})"));
+    let o = run(t, &format!("{name} ({source} built with {compiler})"));
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(
         stdout.contains(" checks, 0 failures"),
@@ -150,12 +168,32 @@ fn build_and_run_c(compiler: &str, lang_flags: &[&str], name: &str) {
 
 #[test]
 fn c_api_harness_gcc_c11() {
-    build_and_run_c("gcc", &["-std=c11"], "test_api_c11");
+    build_and_run_c("gcc", &["-std=c11"], "test_api.c", "test_api_c11");
 }
 
 #[test]
 fn c_api_harness_gxx_cxx17() {
-    build_and_run_c("g++", &["-x", "c++", "-std=c++17"], "test_api_cxx17");
+    build_and_run_c(
+        "g++",
+        &["-x", "c++", "-std=c++17"],
+        "test_api.c",
+        "test_api_cxx17",
+    );
+}
+
+#[test]
+fn c_solve_harness_gcc_c11() {
+    build_and_run_c("gcc", &["-std=c11"], "test_solve.c", "test_solve_c11");
+}
+
+#[test]
+fn c_solve_harness_gxx_cxx17() {
+    build_and_run_c(
+        "g++",
+        &["-x", "c++", "-std=c++17"],
+        "test_solve.c",
+        "test_solve_cxx17",
+    );
 }
 
 #[test]

@@ -62,13 +62,22 @@ pub enum Fabric {
         thickness: f64,
         csts: Vec<CstEl>,
     },
-    /// σ·area; the in-plane reparametrization null space is handled by a proximal term in the
-    /// solver (zero at convergence, so it does not bias the result).
+    /// σ·area plus a weak tangential regularization: in-plane motion of film vertices is an
+    /// exact null space of σ·area (and the discrete area even rewards collapsing triangles),
+    /// so each film triangle also carries an isotropic StVK membrane (ν = 0, rest = layout) of
+    /// stiffness E·t = `TENSION_REGULARIZATION`·σ. Measured on the catenoid (area is
+    /// stationary, so its error is second order): ε = 1e-2 → 1e-3 changes the area by 6.4e-6
+    /// relative, so ε = 1e-3 affects it by ≈ 7e-7; ε = 1e-4 no longer converges in 500 steps.
     Tension {
         sigma: f64,
-        films: Vec<[usize; 3]>,
+        films: Vec<CstEl>,
+        reg: PlaneStress,
     },
 }
+
+/// Stiffness of the tension film's tangential regularization relative to σ (see `Fabric`):
+/// the smallest value with which Newton converges robustly (25 iterations on the catenoid).
+pub const TENSION_REGULARIZATION: f64 = 1e-3;
 
 /// The time-parallel state at a base point (sheet §1.6): DOF values plus rod frames.
 #[derive(Clone, Debug, PartialEq)]
@@ -270,9 +279,20 @@ impl Model {
                     }
                 }
                 FabricMaterial::Tension { tension } => {
+                    let l = |v: usize| Vector2::new(layout[v][0], layout[v][1]);
                     fabric = Fabric::Tension {
                         sigma: *tension,
-                        films: triangles.to_vec(),
+                        films: triangles
+                            .iter()
+                            .map(|t| CstEl {
+                                v: *t,
+                                rest: stvk::rest(&l(t[0]), &l(t[1]), &l(t[2])),
+                            })
+                            .collect(),
+                        reg: PlaneStress::isotropic(TENSION_REGULARIZATION * tension, 0.0)
+                            .map_err(|e| {
+                                Error::invalid_design(format!("membrane.material.tension: {e}"))
+                            })?,
                     };
                     if m.bending > 0.0 {
                         hinge_k = 0.0; // a soap film has no bending stiffness
@@ -496,7 +516,7 @@ impl Model {
         match &self.fabric {
             Fabric::None => {}
             Fabric::Stvk { csts, .. } => out.extend(csts.iter().map(|c| tri(&c.v))),
-            Fabric::Tension { films, .. } => out.extend(films.iter().map(tri)),
+            Fabric::Tension { films, .. } => out.extend(films.iter().map(|c| tri(&c.v))),
         }
         for h in &self.hinges {
             out.push(
@@ -554,9 +574,11 @@ impl Model {
                     );
                 }
             }
-            Fabric::Tension { sigma, films } => {
-                for t in films {
-                    e += tension::energy(&v3(z, t[0]), &v3(z, t[1]), &v3(z, t[2]), *sigma);
+            Fabric::Tension { sigma, films, reg } => {
+                for c in films {
+                    let (x0, x1, x2) = (v3(z, c.v[0]), v3(z, c.v[1]), v3(z, c.v[2]));
+                    e += tension::energy(&x0, &x1, &x2, *sigma)
+                        + stvk::energy(&x0, &x1, &x2, &c.rest, reg, 1.0);
                 }
             }
         }
@@ -669,18 +691,18 @@ impl Model {
                     el += 1;
                 }
             }
-            Fabric::Tension { sigma, films } => {
-                for t in films {
-                    let (x0, x1, x2) = (v3(z, t[0]), v3(z, t[1]), v3(z, t[2]));
-                    energy += tension::energy(&x0, &x1, &x2, *sigma);
-                    scatter(
-                        &tri(t),
-                        tension::gradient(&x0, &x1, &x2, *sigma).as_slice(),
-                        g,
-                        gabs,
-                    );
+            Fabric::Tension { sigma, films, reg } => {
+                for c in films {
+                    let (x0, x1, x2) = (v3(z, c.v[0]), v3(z, c.v[1]), v3(z, c.v[2]));
+                    energy += tension::energy(&x0, &x1, &x2, *sigma)
+                        + stvk::energy(&x0, &x1, &x2, &c.rest, reg, 1.0);
+                    let ge = tension::gradient(&x0, &x1, &x2, *sigma)
+                        + stvk::gradient(&x0, &x1, &x2, &c.rest, reg, 1.0);
+                    scatter(&tri(&c.v), ge.as_slice(), g, gabs);
                     if let Some(asm) = asm.as_deref_mut() {
-                        asm.add(el, 9, tension::hessian(&x0, &x1, &x2, *sigma).as_slice());
+                        let he = tension::hessian(&x0, &x1, &x2, *sigma)
+                            + stvk::hessian(&x0, &x1, &x2, &c.rest, reg, 1.0);
+                        asm.add(el, 9, he.as_slice());
                     }
                     el += 1;
                 }
@@ -784,23 +806,47 @@ impl Model {
         State { z, a1, m_ref, att }
     }
 
+    /// The mirror image of a state through the layout plane (z → −z): positions mirrored,
+    /// material frames m1' = M m1 (so a1' = M a1, θ' = −θ, reference twists negated), junction
+    /// rotations R' = M R M. For a design symmetric about its plane (planar layout, no
+    /// out-of-plane anchor offsets) this maps an equilibrium to an equilibrium of equal energy
+    /// and stability; `initial: up/down` uses it to pick the branch of the result.
+    pub fn mirror(&self, st: &State) -> State {
+        let m = nalgebra::Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, -1.0));
+        let mut z = st.z.clone();
+        for v in 0..self.n_vertices {
+            z[3 * v + 2] = -z[3 * v + 2];
+        }
+        for e in 0..self.n_edges {
+            let i = self.twist(e);
+            z[i] = -z[i];
+        }
+        for j in 0..self.n_junctions {
+            let o = self.omega(j);
+            // ω is 0 at a base point; mirror it anyway (a pseudo-vector: (−ωx, −ωy, ωz)).
+            z[o] = -z[o];
+            z[o + 1] = -z[o + 1];
+        }
+        State {
+            z,
+            a1: st.a1.iter().map(|a| m * a).collect(),
+            m_ref: st.m_ref.iter().map(|x| -x).collect(),
+            att: st
+                .att
+                .iter()
+                .map(|a| AttachmentState {
+                    r_prev: m * a.r_prev * m,
+                    a1_end: m * a.a1_end,
+                    m_ref: -a.m_ref,
+                })
+                .collect(),
+        }
+    }
+
     /// Positions of the state.
     pub fn positions(&self, st: &State) -> Vec<[f64; 3]> {
         (0..self.n_vertices)
             .map(|v| [st.z[3 * v], st.z[3 * v + 1], st.z[3 * v + 2]])
             .collect()
-    }
-
-    /// Whether this model has the tension film's in-plane null space (handled by the solver).
-    pub fn film_vertices(&self) -> Vec<usize> {
-        match &self.fabric {
-            Fabric::Tension { films, .. } => {
-                let mut v: Vec<usize> = films.iter().flatten().copied().collect();
-                v.sort_unstable();
-                v.dedup();
-                v
-            }
-            _ => Vec::new(),
-        }
     }
 }

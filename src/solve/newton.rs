@@ -37,17 +37,11 @@ pub struct NewtonSettings {
     /// Residual below which an indefinite Hessian triggers the negative-curvature escape
     /// (the point is a saddle, not just far from equilibrium). Default 1e-4.
     pub escape_residual: f64,
-    /// A negative-curvature direction d counts as orthogonal to the gradient (so the
-    /// regularized step cannot follow it) when |g·d| ≤ this × |g||d|. Default 1e-6.
-    pub saddle_alignment: f64,
     /// Escape step: largest vertex displacement of the first trial, as a fraction of the
     /// design diameter. Default 0.05.
     pub escape_fraction: f64,
     /// Inverse-iteration sweeps for the negative-curvature direction. Default 60.
     pub inverse_iterations: usize,
-    /// Proximal weight on tension-film vertices, relative to their mean Hessian diagonal; it
-    /// removes the exact in-plane null space of σ·area and vanishes at convergence (bias-free); large values only slow the normal convergence. Default 1.
-    pub film_proximal: f64,
     /// faer parallelism. Default `Par::Seq` (~2× faster than rayon on 2 cores).
     pub par: Par,
 }
@@ -62,9 +56,7 @@ impl Default for NewtonSettings {
             max_twist_increment: std::f64::consts::FRAC_PI_2,
             escape_residual: f64::INFINITY,
             escape_fraction: 0.05,
-            saddle_alignment: 1e-6,
             inverse_iterations: 60,
-            film_proximal: 1.0,
             par: Par::Seq,
         }
     }
@@ -84,6 +76,8 @@ pub struct SolveReport {
     pub stable: bool,
     /// Saddle escapes taken.
     pub escapes: u32,
+    /// Stopped because the iteration budget was used up (not for any other failure).
+    pub iteration_limit: bool,
     /// (residual, energy) per iteration.
     pub history: Vec<(f64, f64)>,
     /// Why it stopped, in words.
@@ -98,7 +92,6 @@ pub struct Solver {
     chol: SparseCholesky,
     g: Vec<f64>,
     gabs: Vec<f64>,
-    film_dofs: Vec<usize>,
     /// Design diameter (mm), for the escape step size.
     pub diameter: f64,
     /// Current regularization level (adapted across iterations and calls).
@@ -130,12 +123,6 @@ impl Solver {
         }
         let asm = Assembler::new(&free, free_dofs.len(), &model.element_dofs());
         let chol = SparseCholesky::analyze(asm.mat.symbolic(), par)?;
-        let film_dofs = model
-            .film_vertices()
-            .iter()
-            .flat_map(|&v| (0..3).map(move |k| 3 * v + k))
-            .filter_map(|d| free[d])
-            .collect();
         Ok(Solver {
             free,
             free_dofs,
@@ -143,7 +130,6 @@ impl Solver {
             chol,
             g: vec![0.0; nd],
             gabs: vec![0.0; nd],
-            film_dofs,
             diameter,
             mu: 0.0,
         })
@@ -157,22 +143,6 @@ impl Solver {
         }
         let (a, b) = (a.sqrt(), b.sqrt());
         (if a == 0.0 { 0.0 } else { a / b.max(1e-300) }, a)
-    }
-
-    fn add_film_proximal(&mut self, rel: f64) {
-        if self.film_dofs.is_empty() {
-            return;
-        }
-        let vals = self.asm.mat.val_mut();
-        let mean = self
-            .film_dofs
-            .iter()
-            .map(|&i| vals[self.asm.diag[i]].abs())
-            .sum::<f64>()
-            / self.film_dofs.len() as f64;
-        for &i in &self.film_dofs {
-            vals[self.asm.diag[i]] += rel * mean.max(1e-300);
-        }
     }
 
     /// Run Newton from `st` (the last accepted iterate). On every exit `st` is the last
@@ -213,7 +183,6 @@ impl Solver {
                     "cancelled by the progress callback",
                 ));
             }
-            self.add_film_proximal(set.film_proximal);
             let pd = self.chol.factorize(&self.asm.mat);
             if pd && res <= set.tolerance {
                 rep.stable = true;
@@ -225,6 +194,7 @@ impl Solver {
                 break Ok(());
             }
             if rep.iterations >= set.max_iterations {
+                rep.iteration_limit = true;
                 rep.message =
                     format!(
                     "iteration limit {} reached: residual {res:.3e} (tolerance {:.1e}), Hessian {}",
@@ -303,24 +273,15 @@ impl Solver {
                     break Err(Error::numerical("regularized factorization failed"));
                 }
                 mu = hi;
-                // Regularized Newton direction. With μ just above −λ_min it already moves along
-                // the negative-curvature mode wherever the gradient has a component on it; only
-                // when it has none (a symmetric saddle such as the flat layout, where g_z = 0
-                // exactly) must the solver step along that mode explicitly, signed by `initial`.
+                // Regularized Newton direction, and the most negative curvature direction as a
+                // competing step (at a symmetric saddle such as the flat layout, where g_z = 0
+                // exactly, only the latter can leave; its sign comes from `initial`).
                 self.newton_direction(&mut step);
                 if res <= set.escape_residual {
                     let (d, lambda) =
                         self.negative_curvature(&saved, &dscale, set.inverse_iterations);
                     rep.min_eigenvalue = lambda;
-                    let gd: f64 = (0..nf).map(|i| self.g[self.free_dofs[i]] * d[i]).sum();
-                    let gn = self
-                        .free_dofs
-                        .iter()
-                        .map(|&k| self.g[k] * self.g[k])
-                        .sum::<f64>()
-                        .sqrt();
-                    let dn = d.iter().map(|a| a * a).sum::<f64>().sqrt();
-                    if lambda < 0.0 && gd.abs() <= set.saddle_alignment * gn * dn {
+                    if lambda < 0.0 {
                         let s = self.escape_sign(model, st, &d, branch);
                         let maxd = (0..model.n_vertices)
                             .map(|v| {
@@ -340,55 +301,48 @@ impl Solver {
                     }
                 }
             }
-            // Line search on E_k: x + α p, or x + α d along negative curvature.
+            // Line searches on E_k: x + α p (Armijo), and, when negative curvature was found,
+            // x + α d (sufficient decrease on the curvature term ½α²dᵀHd). The lower energy
+            // wins: near a saddle the regularized step only creeps along g·d, while the
+            // curvature step leaves it; far from one the Newton step usually wins.
             let slope: f64 = (0..nf).map(|i| self.g[self.free_dofs[i]] * step[i]).sum();
-            let mut alpha = 1.0;
-            let mut accepted = false;
-            for _ in 0..60 {
-                trial.copy_from_slice(&st.z);
-                if escape {
-                    for i in 0..nf {
-                        trial[self.free_dofs[i]] += alpha * curv[i];
-                    }
-                } else {
-                    for i in 0..nf {
-                        trial[self.free_dofs[i]] += alpha * step[i];
-                    }
-                }
-                let (rot, inc) = model.step_limits(st, &trial);
-                if std::env::var("KPS_DEBUG_LS").is_ok() {
-                    let e = model.energy_trial(st, &trial);
-                    eprintln!("ls it {} escape {escape} alpha {alpha:.3e} rot {rot:.3e} inc {inc:.3e} dE {:.3e} slope*a {:.3e}", rep.iterations, e - energy, alpha * slope);
-                }
-                if rot.is_finite()
-                    && inc.is_finite()
-                    && rot <= set.max_tangent_rotation
-                    && inc <= set.max_twist_increment
-                {
-                    let e = model.energy_trial(st, &trial);
-                    let armijo = if escape {
-                        e <= energy + set.armijo * alpha * alpha * 0.5 * curv_hd
-                    } else {
-                        e <= energy + set.armijo * alpha * slope
-                    };
-                    // At round-off level the energy cannot decide: accept a full PD Newton step.
-                    let roundoff = pd
-                        && alpha == 1.0
-                        && e.is_finite()
-                        && (e - energy).abs() <= 1e-13 * energy.abs().max(1e-300);
-                    if e.is_finite() && (armijo || roundoff) {
-                        accepted = true;
-                        break;
+            let newton = self.line_search(
+                model, st, energy, &step, slope, false, 0.0, pd, set, &mut trial,
+            );
+            let mut chosen = newton.map(|(a, e)| (a, e, false));
+            if escape {
+                let mut trial2 = st.z.clone();
+                if let Some((a2, e2)) = self.line_search(
+                    model,
+                    st,
+                    energy,
+                    &curv,
+                    0.0,
+                    true,
+                    curv_hd,
+                    false,
+                    set,
+                    &mut trial2,
+                ) {
+                    if chosen.map(|c| e2 < c.1).unwrap_or(true) {
+                        trial.copy_from_slice(&trial2);
+                        chosen = Some((a2, e2, true));
                     }
                 }
-                alpha *= 0.5;
             }
-            if !accepted {
+            let Some((alpha, _, took_escape)) = chosen else {
                 rep.message = format!(
                     "line search failed at residual {res:.3e}: no step decreases the energy"
                 );
                 break Err(Error::new(ErrorKind::NotConverged, rep.message.clone()));
+            };
+            if chosen.is_some() && std::env::var("KPS_DEBUG_LS").is_ok() {
+                eprintln!(
+                    "ls it {} alpha {alpha:.3e} escape {took_escape}",
+                    rep.iterations
+                );
             }
+            let escape = took_escape;
             if escape {
                 rep.escapes += 1;
             }
@@ -419,6 +373,57 @@ impl Solver {
             }
         }
         (rep, result)
+    }
+
+    /// Backtracking along `dir` (x + α dir) on E_k with the step limits; Armijo on `slope`, or
+    /// for a curvature direction sufficient decrease on ½α²·`hd`. On success `trial` holds the
+    /// accepted point and (α, energy) is returned.
+    #[allow(clippy::too_many_arguments)]
+    fn line_search(
+        &self,
+        model: &Model,
+        st: &State,
+        energy: f64,
+        dir: &[f64],
+        slope: f64,
+        curvature: bool,
+        hd: f64,
+        pd: bool,
+        set: &NewtonSettings,
+        trial: &mut [f64],
+    ) -> Option<(f64, f64)> {
+        let nf = self.free_dofs.len();
+        let mut alpha = 1.0;
+        for _ in 0..60 {
+            trial.copy_from_slice(&st.z);
+            for i in 0..nf {
+                trial[self.free_dofs[i]] += alpha * dir[i];
+            }
+            let (rot, inc) = model.step_limits(st, trial);
+            if rot.is_finite()
+                && inc.is_finite()
+                && rot <= set.max_tangent_rotation
+                && inc <= set.max_twist_increment
+            {
+                let e = model.energy_trial(st, trial);
+                let sufficient = if curvature {
+                    e <= energy + set.armijo * alpha * alpha * 0.5 * hd
+                } else {
+                    e <= energy + set.armijo * alpha * slope
+                };
+                // At round-off level the energy cannot decide: accept a full PD Newton step.
+                let roundoff = pd
+                    && !curvature
+                    && alpha == 1.0
+                    && e.is_finite()
+                    && (e - energy).abs() <= 1e-13 * energy.abs().max(1e-300);
+                if e.is_finite() && (sufficient || roundoff) {
+                    return Some((alpha, e));
+                }
+            }
+            alpha *= 0.5;
+        }
+        None
     }
 
     /// step = −H⁻¹ g over free DOFs with the current factorization.
