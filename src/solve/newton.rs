@@ -96,6 +96,8 @@ pub struct Solver {
     pub diameter: f64,
     /// Current regularization level (adapted across iterations and calls).
     mu: f64,
+    /// Last negative-curvature direction (warm start of the inverse iteration).
+    last_dir: Vec<f64>,
 }
 
 /// Progress callback: (iteration, residual, energy) → true to cancel.
@@ -132,6 +134,7 @@ impl Solver {
             gabs: vec![0.0; nd],
             diameter,
             mu: 0.0,
+            last_dir: Vec::new(),
         })
     }
 
@@ -235,42 +238,60 @@ impl Solver {
                     }
                     this.chol.factorize(&this.asm.mat)
                 };
-                let mut hi = if mu == 0.0 { 1e-6 } else { mu };
-                let mut lo = 0.0;
-                let mut ok = false;
-                for _ in 0..40 {
-                    if try_mu(self, hi) {
-                        ok = true;
-                        break;
-                    }
-                    lo = hi;
-                    hi *= 10.0;
-                }
-                if !ok {
-                    break Err(Error::numerical(
-                        "the Hessian could not be regularized to positive definite",
-                    ));
-                }
-                if lo == 0.0 {
-                    lo = hi * 1e-3;
-                    if try_mu(self, lo) {
-                        hi = lo;
-                        lo = 0.0;
-                    }
-                }
-                if lo > 0.0 {
-                    for _ in 0..4 {
-                        let mid = (lo * hi).sqrt();
-                        if try_mu(self, mid) {
-                            hi = mid;
-                        } else {
-                            lo = mid;
+                // Warm: from the last μ try μ/4, then μ, then grow ×4 (1–2 factorizations in the
+                // common case). Cold: grow ×10 from 1e-6, then bisect (log scale) 3 times.
+                let mut hi;
+                if mu > 0.0 {
+                    let mut ok = try_mu(self, 0.25 * mu);
+                    hi = 0.25 * mu;
+                    if !ok {
+                        hi = mu;
+                        for _ in 0..40 {
+                            if try_mu(self, hi) {
+                                ok = true;
+                                break;
+                            }
+                            hi *= 4.0;
                         }
                     }
-                }
-                // Leave the factorization of H + hi·D in place.
-                if !try_mu(self, hi) {
-                    break Err(Error::numerical("regularized factorization failed"));
+                    if !ok {
+                        break Err(Error::numerical(
+                            "the Hessian could not be regularized to positive definite",
+                        ));
+                    }
+                } else {
+                    hi = 1e-6;
+                    let mut lo = 0.0;
+                    let mut ok = false;
+                    for _ in 0..40 {
+                        if try_mu(self, hi) {
+                            ok = true;
+                            break;
+                        }
+                        lo = hi;
+                        hi *= 10.0;
+                    }
+                    if !ok {
+                        break Err(Error::numerical(
+                            "the Hessian could not be regularized to positive definite",
+                        ));
+                    }
+                    if lo > 0.0 {
+                        let mut last_ok = true;
+                        for _ in 0..3 {
+                            let mid = (lo * hi).sqrt();
+                            last_ok = try_mu(self, mid);
+                            if last_ok {
+                                hi = mid;
+                            } else {
+                                lo = mid;
+                            }
+                        }
+                        // Leave the factorization of H + hi·D in place.
+                        if !last_ok && !try_mu(self, hi) {
+                            break Err(Error::numerical("regularized factorization failed"));
+                        }
+                    }
                 }
                 mu = hi;
                 // Regularized Newton direction, and the most negative curvature direction as a
@@ -447,10 +468,17 @@ impl Solver {
         sweeps: usize,
     ) -> (Vec<f64>, f64) {
         let nf = self.free_dofs.len();
-        // Deterministic start with all components non-zero.
+        // Start from the previous direction (the mode changes little between iterations) plus
+        // a deterministic all-non-zero vector so that no component is missing.
         let mut v: Vec<f64> = (0..nf)
             .map(|i| 1.0 + 0.25 * ((i as f64) * 0.7548776662).sin())
             .collect();
+        if self.last_dir.len() == nf {
+            let scale = 1e3 / (nf as f64).sqrt();
+            for (a, d) in v.iter_mut().zip(&self.last_dir) {
+                *a = 1e-3 * *a + scale * d;
+            }
+        }
         let dnorm = |v: &[f64]| {
             v.iter()
                 .zip(dscale)
@@ -460,7 +488,9 @@ impl Solver {
         };
         let n0 = dnorm(&v);
         v.iter_mut().for_each(|a| *a /= n0);
-        for _ in 0..sweeps {
+        // Stop when the growth factor 1/(λ + μ) settles (relative change < 1e-4, ≥ 4 sweeps).
+        let mut growth_prev = 0.0;
+        for k in 0..sweeps {
             for (a, d) in v.iter_mut().zip(dscale) {
                 *a *= d;
             }
@@ -470,7 +500,12 @@ impl Solver {
                 break;
             }
             v.iter_mut().for_each(|a| *a /= n);
+            if k >= 3 && (n - growth_prev).abs() <= 1e-4 * n {
+                break;
+            }
+            growth_prev = n;
         }
+        self.last_dir.clone_from(&v);
         let reg: Vec<f64> = self.asm.mat.val().to_vec();
         self.asm.mat.val_mut().copy_from_slice(unreg);
         let mut hv = vec![0.0; nf];
