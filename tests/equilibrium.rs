@@ -223,18 +223,6 @@ fn euler_plateau_ring_below_critical_tension_stays_circular() {
     assert!(s.positions.iter().all(|p| p[2].abs() < 1e-9));
 }
 
-// Above the critical tension (σR³/a = 3.3) the ring should buckle in-plane into mode 2. The
-// solver does not get there yet: the discrete σ·area functional has strongly negative
-// tangential curvature, so both the regularized Newton step and the negative-curvature step
-// stall (line search at residual 3e-4). Tracked in the mechanics issue note; the shape check
-// below is what the test will assert once it does.
-#[allow(dead_code)]
-fn euler_plateau_above_critical_buckles_in_plane() {
-    let (s, rep) = euler_plateau(1.1);
-    assert!(rep.stable);
-    assert!(radius_spread(&s) > 1e-2);
-}
-
 /// `initial: up` applies to the result: the elastica ends on the positive-z branch, and the
 /// mirror that puts it there is an exact equilibrium (a re-solve takes no iteration) with the
 /// same energy as the branch the path found.
