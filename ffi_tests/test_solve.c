@@ -796,11 +796,15 @@ static void test_edits(struct solved *b) {
         print_info("before", &info0);
         print_info("after", &info1);
     }
-    /* the next solve starts warm from the current equilibrium (no anchors here) */
+    /* the next solve starts warm from the current equilibrium carried along by the first-order
+       push-forward of the rest change: positions move by about the 1 mm edit (F is near a
+       rotation times the 1.3 pre-stretch), never by much more */
     pos1 = positions(b->scene, NULL);
-    if (CHECK(pos1 != NULL) && !CHECK(memcmp(pos1, b->xyz, 3 * b->V * sizeof(double)) == 0))
-        fprintf(stderr, "    set_design moved the current positions by up to %.3e mm\n",
-                max_abs_diff(pos1, b->xyz, 3 * b->V));
+    if (CHECK(pos1 != NULL)) {
+        double moved = max_abs_diff(pos1, b->xyz, 3 * b->V);
+        if (!CHECK(moved > 0.1 && moved < 3.0))
+            fprintf(stderr, "    set_design moved the current positions by up to %.3e mm\n", moved);
+    }
     /* the rest layout follows the new parameters */
     xy1 = layout(b->scene, NULL);
     if (xy1 && centre < b->V) {

@@ -241,6 +241,70 @@ impl Scene {
         (total, result)
     }
 
+    /// Current DOFs with every vertex moved by F·Δr̄: Δr̄ the change of its rest layout to
+    /// `layout`, F the area-weighted deformation gradient of its fabric triangles (layout →
+    /// deformed), or for vertices on rods only, the rotation taking the rest tangent of an
+    /// incident rod edge to its deformed tangent (about their common normal).
+    fn push_forward(&self, layout: &[[f64; 2]]) -> Vec<f64> {
+        use nalgebra::{Matrix2, Matrix3x2, Vector2, Vector3};
+        let n = self.layout.len();
+        let x = &self.positions;
+        let mut f_acc = vec![Matrix3x2::<f64>::zeros(); n];
+        let mut w = vec![0.0; n];
+        let p3 = |i: usize| Vector3::new(x[i][0], x[i][1], x[i][2]);
+        let p2 = |i: usize| Vector2::new(self.layout[i][0], self.layout[i][1]);
+        for t in self.triangles() {
+            let dm = Matrix2::from_columns(&[p2(t[1]) - p2(t[0]), p2(t[2]) - p2(t[0])]);
+            let Some(dm_inv) = dm.try_inverse() else {
+                continue;
+            };
+            let ds = Matrix3x2::from_columns(&[p3(t[1]) - p3(t[0]), p3(t[2]) - p3(t[0])]);
+            let f = ds * dm_inv;
+            let area = 0.5 * dm.determinant().abs();
+            for &v in t {
+                f_acc[v] += area * f;
+                w[v] += area;
+            }
+        }
+        // Vertices without fabric: mean over incident rod edges of the tangent rotation.
+        let mut rod_acc = vec![Matrix3x2::<f64>::zeros(); n];
+        let mut rod_n = vec![0usize; n];
+        for s in &self.model.stretch {
+            let (a, b) = (s.v[0], s.v[1]);
+            if w[a] > 0.0 && w[b] > 0.0 {
+                continue;
+            }
+            let tr = p2(b) - p2(a);
+            let tr3 = Vector3::new(tr.x, tr.y, 0.0).normalize();
+            let td = (p3(b) - p3(a)).normalize();
+            let rot = |u: Vector3<f64>| crate::model::frames::parallel_transport(&tr3, &td, &u);
+            let f = Matrix3x2::from_columns(&[rot(Vector3::x()), rot(Vector3::y())]);
+            for v in [a, b] {
+                rod_acc[v] += f;
+                rod_n[v] += 1;
+            }
+        }
+        let mut z = self.state.z.clone();
+        for v in 0..n {
+            let f = if w[v] > 0.0 {
+                f_acc[v] / w[v]
+            } else if rod_n[v] > 0 {
+                rod_acc[v] / rod_n[v] as f64
+            } else {
+                continue;
+            };
+            let d = Vector2::new(
+                layout[v][0] - self.layout[v][0],
+                layout[v][1] - self.layout[v][1],
+            );
+            let dx = f * d;
+            for k in 0..3 {
+                z[3 * v + k] += dx[k];
+            }
+        }
+        z
+    }
+
     /// Whether `d` has this scene's topology (same control-point count, rods, splits, fabric
     /// presence and holes, resolution, anchors): then an edit reuses mesh, DOFs and pattern.
     pub fn same_topology(&self, d: &Design) -> bool {
@@ -283,13 +347,18 @@ impl Scene {
                 let triangles = self.triangles().to_vec();
                 let (wn, wb) = rod_widths(d, &self.sampling);
                 let model = Model::new(d, &self.network, &layout, &triangles, &wn, &wb)?;
-                let mut state = self.state.clone();
+                // Push-forward predictor: move each vertex by its rest-layout change mapped
+                // through the local deformation (F of the incident fabric triangles, or the rod
+                // tangent rotation), so the warm start carries the edit into the 3D shape
+                // instead of straining stiff rods against an unchanged shape.
+                let z_pred = self.push_forward(&layout);
+                let mut state = self.model.accept(&self.state, &z_pred);
                 state.att = model
                     .attachments
                     .iter()
                     .enumerate()
                     .map(|(i, a)| {
-                        self.state.att[i].with_body_frame(&a.att, &model.attach_y(&state.z, a))
+                        state.att[i].with_body_frame(&a.att, &model.attach_y(&state.z, a))
                     })
                     .collect();
                 let anchors = gauge::anchors(d, &self.sampling, &layout);

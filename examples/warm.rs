@@ -1,0 +1,27 @@
+//! Developer tool: warm re-solve history after moving one control point.
+fn main() {
+    let path = std::env::args().nth(1).unwrap();
+    let cp: usize = std::env::args()
+        .nth(2)
+        .map(|s| s.parse().unwrap())
+        .unwrap_or(0);
+    let d = kps::design::from_json(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let mut s = kps::Scene::new(&d).unwrap();
+    let set = kps::solve::newton::NewtonSettings::default();
+    let (r, _) = s.solve(&set, &mut kps::solve::newton::no_progress);
+    println!("cold {} iterations {:.1} ms", r.iterations, r.seconds * 1e3);
+    let mut p = d.parameters();
+    p[2 * cp] += 1.0;
+    let d2 = d.with_parameters(&p).unwrap();
+    s.set_design(&d2).unwrap();
+    let (r, res) = s.solve(&set, &mut kps::solve::newton::no_progress);
+    println!(
+        "warm {:?} {} iterations {:.1} ms",
+        res.err().map(|e| e.kind),
+        r.iterations,
+        r.seconds * 1e3
+    );
+    for (i, h) in r.history.iter().enumerate() {
+        println!("  {i}: res {:.3e} E {:.12e}", h.0, h.1);
+    }
+}
