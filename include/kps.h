@@ -26,27 +26,6 @@
 // Patch version.
 #define KPS_VERSION_PATCH 0
 
-// `c` in `E = k c θ² |ē|²/(Ā_A + Ā_B)`: ½, so that `k = D` gives `½ D κ²` per area on a
-// cylinder for regular meshes (right-triangle grid aligned with the axis, equilateral at any
-// orientation). See the module documentation for the derivation.
-#define CYLINDER_CONSTANT 0.5
-
-// Relative threshold on `|n| / Σ|e|²` below which a triangle is treated as degenerate.
-#define DEGENERATE_REL 1e-14
-
-// Stiffness of the tension film's tangential regularization relative to σ (see `Fabric`):
-// the smallest value with which Newton converges robustly (25 iterations on the catenoid).
-#define TENSION_REGULARIZATION 1e-3
-
-// Largest support displacement per anchor-continuation stage, as a fraction of the design
-// diameter.
-#define ANCHOR_STAGE 0.05
-
-// A same-topology edit whose moved mesh has a triangle angle below this (degrees) remeshes.
-#define MIN_ANGLE_DEG 5.0
-
-
-
 // Result of every fallible kps call. `KPS_OK` is 0; everything else is an error whose
 // details are available from `kps_last_error_message` on the same thread.
 typedef enum KpsStatus {
@@ -103,8 +82,9 @@ typedef struct KpsSceneInfo {
   size_t parameters;
 } KpsSceneInfo;
 
-// Progress callback: called before every Newton iteration with the iteration number, the
-// dimensionless residual and the energy (N·mm); a non-zero return cancels the solve
+// Progress callback: called at every iterate — before each Newton iteration and once more at
+// the final state, so `iterations + 1` times — with the number of iterations done so far in
+// this call, the dimensionless residual and the energy (N·mm); a non-zero return cancels the solve
 // (KPS_ERROR_CANCELLED; the scene keeps the last accepted iterate). Called on the solving
 // thread; it must not call kps functions on the same scene (that returns KPS_ERROR_BUSY).
 typedef int32_t (*KpsProgressFn)(uint32_t iteration, double residual, double energy, void *user_data);
@@ -146,7 +126,8 @@ extern "C" {
 #endif // __cplusplus
 
 // Parse and validate a design from `len` bytes of UTF-8 JSON at `json` (no NUL needed).
-// On success `*out` receives a new handle owned by the caller.
+// On success `*out_design` receives a new handle owned by the caller (free it with
+// `kps_design_free`).
 // Errors: KPS_ERROR_NULL_ARGUMENT, KPS_ERROR_PARSE (invalid UTF-8 or JSON, with line and
 // column), KPS_ERROR_INVALID_DESIGN (the message names the JSON path and the reason).
 // Thread-safe.
@@ -231,12 +212,13 @@ enum KpsStatus kps_solve_options_default(struct KpsSolveOptions *options);
 // layout, left deterministically along `initial`, for a new scene). Returns KPS_OK when the
 // residual reached the tolerance and the equilibrium is stable; KPS_ERROR_NOT_CONVERGED,
 // KPS_ERROR_CANCELLED or KPS_ERROR_NUMERICAL otherwise, with the scene at the last accepted
-// iterate and `*report` (if non-NULL) describing what happened. `options` may be NULL
+// iterate and `*report_out` (if non-NULL) describing what happened. `options` may be NULL
 // (defaults). The message (kps_last_error_message) says why it stopped.
 enum KpsStatus kps_scene_solve(struct KpsScene *scene, const struct KpsSolveOptions *options, struct KpsSolveReport *report_out);
 
-// One Newton iteration from the current state; `*report` describes the state reached
-// (`stable` only if it is already converged). KPS_OK unless the step failed.
+// One Newton iteration from the current state (none if it is already a stable equilibrium:
+// then `iterations` is 0); `*report_out` describes the state reached. KPS_OK unless the step
+// failed. Not thread-safe per scene (KPS_ERROR_BUSY on concurrent use).
 enum KpsStatus kps_scene_step(struct KpsScene *scene, struct KpsSolveReport *report_out);
 
 // Forward edit: give the scene a new design (the design handle is copied). With the same

@@ -26,7 +26,8 @@ pub(crate) fn with_design<R>(
 }
 
 /// Parse and validate a design from `len` bytes of UTF-8 JSON at `json` (no NUL needed).
-/// On success `*out` receives a new handle owned by the caller.
+/// On success `*out_design` receives a new handle owned by the caller (free it with
+/// `kps_design_free`).
 /// Errors: KPS_ERROR_NULL_ARGUMENT, KPS_ERROR_PARSE (invalid UTF-8 or JSON, with line and
 /// column), KPS_ERROR_INVALID_DESIGN (the message names the JSON path and the reason).
 /// Thread-safe.

@@ -8,8 +8,9 @@ use crate::error::Error;
 use crate::solve::newton::{NewtonSettings, SolveReport};
 use std::os::raw::{c_char, c_void};
 
-/// Progress callback: called before every Newton iteration with the iteration number, the
-/// dimensionless residual and the energy (N·mm); a non-zero return cancels the solve
+/// Progress callback: called at every iterate — before each Newton iteration and once more at
+/// the final state, so `iterations + 1` times — with the number of iterations done so far in
+/// this call, the dimensionless residual and the energy (N·mm); a non-zero return cancels the solve
 /// (KPS_ERROR_CANCELLED; the scene keeps the last accepted iterate). Called on the solving
 /// thread; it must not call kps functions on the same scene (that returns KPS_ERROR_BUSY).
 pub type KpsProgressFn = Option<
@@ -107,7 +108,7 @@ fn settings(o: &KpsSolveOptions) -> Result<NewtonSettings, FfiError> {
 /// layout, left deterministically along `initial`, for a new scene). Returns KPS_OK when the
 /// residual reached the tolerance and the equilibrium is stable; KPS_ERROR_NOT_CONVERGED,
 /// KPS_ERROR_CANCELLED or KPS_ERROR_NUMERICAL otherwise, with the scene at the last accepted
-/// iterate and `*report` (if non-NULL) describing what happened. `options` may be NULL
+/// iterate and `*report_out` (if non-NULL) describing what happened. `options` may be NULL
 /// (defaults). The message (kps_last_error_message) says why it stopped.
 #[no_mangle]
 pub extern "C" fn kps_scene_solve(
@@ -168,8 +169,9 @@ pub extern "C" fn kps_scene_solve(
     status
 }
 
-/// One Newton iteration from the current state; `*report` describes the state reached
-/// (`stable` only if it is already converged). KPS_OK unless the step failed.
+/// One Newton iteration from the current state (none if it is already a stable equilibrium:
+/// then `iterations` is 0); `*report_out` describes the state reached. KPS_OK unless the step
+/// failed. Not thread-safe per scene (KPS_ERROR_BUSY on concurrent use).
 #[no_mangle]
 pub extern "C" fn kps_scene_step(
     scene: *mut KpsScene,

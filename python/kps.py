@@ -1,0 +1,780 @@
+"""kps — Python bindings for the kps C API (Kirchhoff-Plateau Surfaces), with ctypes only.
+
+No compiled extension: the module loads ``libkps.so`` with :mod:`ctypes` and wraps the opaque
+handles of ``include/kps.h`` in classes that own them::
+
+    import kps
+    with kps.Design.from_file("designs/disk-cross.json") as design, kps.Scene(design) as scene:
+        report = scene.solve(tolerance=1e-9)          # raises kps.KpsError unless KPS_OK
+        xyz = scene.positions()                       # (V, 3) float64 array in mm (NumPy) or lists
+        tri = scene.triangles()                       # (T, 3) uint32 array
+        scene.write_obj("deployed.obj")
+
+Units are those of the C API: millimetre, newton, megapascal; energies in N·mm.
+
+Library lookup (first match): the environment variable ``KPS_LIB`` (a path), ``libkps.so`` /
+``libkps.so.MAJOR`` next to this file, ``../target/release/libkps.so`` relative to this file (a
+source checkout), then ``libkps.so.MAJOR`` through the dynamic loader (an installed prefix
+known to ld.so). :func:`load` picks a library explicitly.
+
+Arrays: when NumPy can be imported (and ``KPS_NO_NUMPY`` is not set to a non-empty value other
+than ``0``), outputs are ``numpy.ndarray`` (float64 positions, uint32 indices) and inputs may be
+any array-like; otherwise outputs are plain (nested) lists and inputs any sequence of numbers.
+``HAVE_NUMPY`` tells which.
+
+Ownership: :class:`Design` and :class:`Scene` own one C handle each and free it exactly once —
+on :meth:`~_Handle.close`, at the end of a ``with`` block, or by a finalizer when the object is
+garbage collected. Using a closed object raises :class:`KpsError` with ``KPS_ERROR_INVALID_HANDLE``.
+
+Errors: every failing C call raises :class:`KpsError` carrying ``status`` (a :class:`Status`),
+``name`` (``"KPS_ERROR_…"``) and ``message`` (the library's message for this thread).
+
+Threads: ctypes releases the GIL during C calls, so different scenes can be solved in parallel
+threads. One object must be used by one thread at a time; a concurrent call on the same object
+raises ``KPS_ERROR_BUSY`` (the C API never corrupts a handle).
+
+Not yet available: :class:`Modes`, :class:`Edit` and :meth:`Scene.sensitivity` are placeholders
+that raise :class:`NotImplementedError` naming the C functions (DESIGN.md §6–§8) that libkps
+does not export yet.
+"""
+
+import collections
+import ctypes
+import enum
+import json as _json
+import os
+import threading
+import weakref
+from ctypes import (CFUNCTYPE, POINTER, byref, c_bool, c_char, c_char_p, c_double, c_int32, c_size_t,
+                    c_uint32, c_void_p)
+
+__all__ = [
+    "Design", "Scene", "Modes", "Edit", "KpsError", "Status", "SceneInfo", "SolveReport",
+    "load", "library_path", "version", "version_string", "status_name", "HAVE_NUMPY",
+]
+
+
+def _numpy_disabled():
+    v = os.environ.get("KPS_NO_NUMPY", "")
+    return v not in ("", "0")
+
+
+if _numpy_disabled():
+    np = None
+else:
+    try:
+        import numpy as np
+    except ImportError:  # plain lists then
+        np = None
+
+#: True when arrays are NumPy arrays, False when they are lists.
+HAVE_NUMPY = np is not None
+
+#: The soname major version these bindings are written for (kps.h KPS_VERSION_MAJOR).
+SONAME_MAJOR = 0
+
+
+# ---------------------------------------------------------------------------------------------
+# Status codes and errors
+# ---------------------------------------------------------------------------------------------
+
+class Status(enum.IntEnum):
+    """``KpsStatus`` of include/kps.h (the names without the ``KPS_`` prefix)."""
+    OK = 0
+    ERROR_NULL_ARGUMENT = 1
+    ERROR_INVALID_HANDLE = 2
+    ERROR_INVALID_ARGUMENT = 3
+    ERROR_PARSE = 4
+    ERROR_INVALID_DESIGN = 5
+    ERROR_IO = 6
+    ERROR_BUFFER_TOO_SMALL = 7
+    ERROR_NOT_CONVERGED = 8
+    ERROR_NUMERICAL = 9
+    ERROR_CANCELLED = 10
+    ERROR_BUSY = 11
+    ERROR_PANIC = 12
+
+
+# Statuses with which a solve or step still wrote its report.
+_SOLVER_STATUSES = (Status.ERROR_NOT_CONVERGED, Status.ERROR_CANCELLED, Status.ERROR_NUMERICAL)
+
+
+class KpsError(Exception):
+    """A kps call failed.
+
+    Attributes: ``status`` (:class:`Status`, or the raw int for an unknown code), ``name`` (the
+    C name, e.g. ``"KPS_ERROR_INVALID_DESIGN"``), ``message`` (the library's message, e.g.
+    ``"rods[0].points[3]: control point 9 does not exist (4 control points)"``), ``function``
+    (the C function that failed, or None) and ``report`` (a :class:`SolveReport` when a solve
+    or step failed after running, else None).
+    """
+
+    def __init__(self, status, name, message, function=None, report=None):
+        try:
+            status = Status(status)
+        except ValueError:
+            pass
+        self.status = status
+        self.name = name
+        self.message = message
+        self.function = function
+        self.report = report
+        super().__init__(status, name, message)
+
+    def __str__(self):
+        # libkps messages usually start with the failing function already.
+        where = self.function and not self.message.startswith(self.function + ":")
+        return "%s%s: %s" % (self.function + ": " if where else "", self.name, self.message)
+
+
+# ---------------------------------------------------------------------------------------------
+# C declarations
+# ---------------------------------------------------------------------------------------------
+
+class _SceneInfo(ctypes.Structure):
+    _fields_ = [
+        ("vertices", c_size_t),
+        ("triangles", c_size_t),
+        ("rods", c_size_t),
+        ("rod_vertices", c_size_t),
+        ("junctions", c_size_t),
+        ("dofs", c_size_t),
+        ("parameters", c_size_t),
+    ]
+
+
+_ProgressFn = CFUNCTYPE(c_int32, c_uint32, c_double, c_double, c_void_p)
+
+
+class _SolveOptions(ctypes.Structure):
+    _fields_ = [
+        ("tolerance", c_double),
+        ("max_iterations", c_uint32),
+        ("progress", _ProgressFn),
+        ("user_data", c_void_p),
+    ]
+
+
+class _SolveReport(ctypes.Structure):
+    _fields_ = [
+        ("iterations", c_uint32),
+        ("residual", c_double),
+        ("energy", c_double),
+        ("min_eigenvalue", c_double),
+        ("seconds", c_double),
+        ("stable", c_bool),
+        ("status", c_int32),
+    ]
+
+
+#: Sizes of a scene (``KpsSceneInfo``).
+SceneInfo = collections.namedtuple(
+    "SceneInfo", "vertices triangles rods rod_vertices junctions dofs parameters")
+
+#: What a step or solve did (``KpsSolveReport``); ``status`` is a :class:`Status`.
+SolveReport = collections.namedtuple(
+    "SolveReport", "iterations residual energy min_eigenvalue seconds stable status")
+
+_st = c_int32  # enum KpsStatus: an int-sized C enum
+_H = c_void_p  # opaque handles
+
+# name -> (restype, argtypes). Every function of include/kps.h these bindings use.
+_DECLS = {
+    "kps_version": (c_uint32, []),
+    "kps_version_string": (c_char_p, []),
+    "kps_status_name": (c_char_p, [c_int32]),
+    "kps_last_error_message": (c_size_t, [POINTER(c_char), c_size_t]),
+    "kps_design_from_json": (_st, [c_char_p, c_size_t, POINTER(_H)]),
+    "kps_design_from_file": (_st, [c_char_p, POINTER(_H)]),
+    "kps_design_to_json": (_st, [_H, POINTER(c_char), c_size_t, POINTER(c_size_t)]),
+    "kps_design_free": (_st, [_H]),
+    "kps_design_clone": (_st, [_H, POINTER(_H)]),
+    "kps_design_parameter_count": (_st, [_H, POINTER(c_size_t)]),
+    "kps_design_get_parameters": (_st, [_H, POINTER(c_double), c_size_t]),
+    "kps_design_set_parameters": (_st, [_H, POINTER(c_double), c_size_t]),
+    "kps_scene_new": (_st, [_H, POINTER(_H)]),
+    "kps_scene_free": (_st, [_H]),
+    "kps_scene_info": (_st, [_H, POINTER(_SceneInfo)]),
+    "kps_scene_get_design": (_st, [_H, POINTER(_H)]),
+    "kps_scene_layout_positions": (_st, [_H, POINTER(c_double), c_size_t]),
+    "kps_scene_positions": (_st, [_H, POINTER(c_double), c_size_t]),
+    "kps_scene_triangles": (_st, [_H, POINTER(c_uint32), c_size_t]),
+    "kps_scene_control_point_vertex": (_st, [_H, c_size_t, POINTER(c_uint32)]),
+    "kps_scene_rod_vertices": (_st, [_H, c_size_t, POINTER(c_uint32), c_size_t, POINTER(c_size_t)]),
+    "kps_scene_write_svg_layout": (_st, [_H, c_char_p]),
+    "kps_scene_write_obj": (_st, [_H, c_char_p]),
+    "kps_scene_write_ply": (_st, [_H, c_char_p]),
+    "kps_solve_options_default": (_st, [POINTER(_SolveOptions)]),
+    "kps_scene_solve": (_st, [_H, POINTER(_SolveOptions), POINTER(_SolveReport)]),
+    "kps_scene_step": (_st, [_H, POINTER(_SolveReport)]),
+    "kps_scene_set_design": (_st, [_H, _H]),
+}
+
+# C functions of DESIGN.md §6–§8 that the placeholders below stand for.
+MODES_C_FUNCTIONS = ("kps_scene_modes", "kps_modes_count", "kps_modes_singular_values", "kps_modes_shape",
+                     "kps_modes_parameters", "kps_modes_free")
+EDIT_C_FUNCTIONS = ("kps_edit_new", "kps_edit_set_goal", "kps_edit_target", "kps_edit_result", "kps_edit_free")
+SENSITIVITY_C_FUNCTIONS = ("kps_scene_sensitivity",)
+#: Every C function these bindings know of: bound ones and those behind placeholders.
+KNOWN_C_FUNCTIONS = tuple(_DECLS) + MODES_C_FUNCTIONS + EDIT_C_FUNCTIONS + SENSITIVITY_C_FUNCTIONS
+
+_lock = threading.Lock()
+_loaded = None  # (path, CDLL)
+
+
+def _candidates():
+    here = os.path.dirname(os.path.abspath(__file__))
+    soname = "libkps.so.%d" % SONAME_MAJOR
+    return [
+        os.path.join(here, "libkps.so"),
+        os.path.join(here, soname),
+        os.path.join(os.path.dirname(here), "target", "release", "libkps.so"),
+    ], soname
+
+
+def load(path=None):
+    """Load libkps (once per process) and return the path it was loaded from.
+
+    ``path`` defaults to the lookup described in the module documentation. Calling it again with
+    another path raises :class:`RuntimeError`: ctypes cannot unload a library safely while
+    handles may be alive.
+    """
+    global _loaded
+    with _lock:
+        if _loaded is not None:
+            if path is not None and os.path.realpath(path) != os.path.realpath(_loaded[0]):
+                raise RuntimeError("kps: %s is already loaded; cannot switch to %s" % (_loaded[0], path))
+            return _loaded[0]
+        tried = []
+        if path is None:
+            path = os.environ.get("KPS_LIB") or None
+            if path is not None and not os.path.exists(path):
+                raise OSError("kps: KPS_LIB=%s does not exist" % path)
+        if path is None:
+            files, soname = _candidates()
+            for f in files:
+                tried.append(f)
+                if os.path.exists(f):
+                    path = f
+                    break
+            else:
+                path = soname  # through the dynamic loader's search path
+                tried.append(soname + " (dynamic loader)")
+        try:
+            lib = ctypes.CDLL(path)
+        except OSError as e:
+            raise OSError("kps: cannot load libkps (tried %s): %s; set KPS_LIB to the path of libkps.so"
+                          % (", ".join(tried) or path, e)) from e
+        missing = []
+        for name, (restype, argtypes) in _DECLS.items():
+            try:
+                f = getattr(lib, name)
+            except AttributeError:
+                missing.append(name)
+                continue
+            f.restype = restype
+            f.argtypes = argtypes
+        if missing:
+            raise OSError("kps: %s lacks %s (too old a libkps?)" % (path, ", ".join(missing)))
+        major = lib.kps_version() // 10000
+        if major != SONAME_MAJOR:
+            raise OSError("kps: %s is version %s; these bindings need major version %d"
+                          % (path, lib.kps_version_string().decode(), SONAME_MAJOR))
+        _loaded = (path, lib)
+        return path
+
+
+def _lib():
+    if _loaded is None:
+        load()
+    return _loaded[1]
+
+
+def library_path():
+    """Path (or soname) of the loaded libkps."""
+    _lib()
+    return _loaded[0]
+
+
+def has_c_function(name):
+    """Whether the loaded libkps exports the C function ``name``."""
+    try:
+        getattr(_lib(), name)
+        return True
+    except AttributeError:
+        return False
+
+
+def version():
+    """The library's version as a tuple (major, minor, patch)."""
+    v = _lib().kps_version()
+    return (v // 10000, v // 100 % 100, v % 100)
+
+
+def version_string():
+    """The library's version string, e.g. ``"0.1.0"``."""
+    return _lib().kps_version_string().decode()
+
+
+def status_name(status):
+    """The C name of a status code (``"KPS_UNKNOWN_STATUS"`` for a value that is none)."""
+    return _lib().kps_status_name(int(status)).decode()
+
+
+def last_error_message():
+    """This thread's last error message from libkps."""
+    lib = _lib()
+    n = lib.kps_last_error_message(None, 0)
+    buf = ctypes.create_string_buffer(n)
+    lib.kps_last_error_message(buf, n)
+    return buf.value.decode("utf-8", "replace")
+
+
+def _error(status, function, report=None):
+    return KpsError(status, status_name(status), last_error_message(), function, report)
+
+
+def _call(name, *args):
+    st = getattr(_lib(), name)(*args)
+    if st != Status.OK:
+        raise _error(st, name)
+
+
+def _path_arg(path):
+    return os.fsencode(os.fspath(path))
+
+
+# ---------------------------------------------------------------------------------------------
+# Arrays (NumPy or lists)
+# ---------------------------------------------------------------------------------------------
+
+def _out_array(ctype, n):
+    """A writable buffer of n elements and the pointer to pass to C."""
+    if np is not None:
+        a = np.empty(n, dtype=np.float64 if ctype is c_double else np.uint32)
+        return a, a.ctypes.data_as(POINTER(ctype))
+    a = (ctype * n)()
+    return a, a
+
+
+def _result(buf, width):
+    """The buffer as an (N, width) array / list of lists, or 1-D for width None."""
+    if np is not None:
+        return buf if width is None else buf.reshape(-1, width)
+    flat = list(buf)
+    if width is None:
+        return flat
+    return [flat[k:k + width] for k in range(0, len(flat), width)]
+
+
+def _in_doubles(values):
+    """A contiguous float64 buffer from an array-like (flattened), its pointer and length."""
+    if np is not None:
+        a = np.ascontiguousarray(values, dtype=np.float64).reshape(-1)
+        return a, a.ctypes.data_as(POINTER(c_double)), a.size
+    flat = []
+
+    def walk(v):
+        if isinstance(v, (list, tuple)):
+            for x in v:
+                walk(x)
+        else:
+            flat.append(float(v))
+
+    walk(list(values))
+    buf = (c_double * len(flat))(*flat)
+    return buf, buf, len(flat)
+
+
+# ---------------------------------------------------------------------------------------------
+# Handles
+# ---------------------------------------------------------------------------------------------
+
+#: Counters of the finalizers (for tests and leak checks): handles freed, and frees that failed.
+free_stats = {"freed": 0, "failed": 0}
+
+
+def _release(lib, free_name, ptr):
+    """Free one C handle. Runs exactly once per handle (weakref.finalize guarantees it)."""
+    st = getattr(lib, free_name)(c_void_p(ptr))
+    if st == Status.OK:
+        free_stats["freed"] += 1
+    else:
+        free_stats["failed"] += 1
+    return st
+
+
+class _Handle:
+    """Owns one C handle; frees it exactly once (close, ``with``, or garbage collection)."""
+
+    _free_name = None
+    _kind = "handle"
+
+    def __init__(self, ptr):
+        if not ptr:
+            raise ValueError("kps: a NULL %s handle" % self._kind)
+        self._ptr = ptr
+        self._finalizer = weakref.finalize(self, _release, _lib(), self._free_name, ptr)
+
+    def _c(self):
+        """The handle to pass to C; KpsError (ERROR_INVALID_HANDLE) when closed."""
+        if self._ptr is None:
+            raise KpsError(Status.ERROR_INVALID_HANDLE, "KPS_ERROR_INVALID_HANDLE",
+                           "this %s is closed" % self._kind)
+        return c_void_p(self._ptr)
+
+    @property
+    def closed(self):
+        """True once the handle was freed."""
+        return self._ptr is None
+
+    @property
+    def handle(self):
+        """The raw C handle as an int (None when closed); still owned by this object."""
+        return self._ptr
+
+    def close(self):
+        """Free the C handle now (idempotent)."""
+        if self._ptr is None:
+            return
+        self._ptr = None
+        st = self._finalizer()
+        if st is not None and st != Status.OK:
+            raise _error(st, self._free_name)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+    def __repr__(self):
+        state = "closed" if self._ptr is None else "0x%x" % self._ptr
+        return "<kps.%s %s>" % (type(self).__name__, state)
+
+
+class Design(_Handle):
+    """A validated design (``KpsDesign``): control points, rods, widths, fabric, materials.
+
+    Create with :meth:`from_json`, :meth:`from_file`, :meth:`from_dict` or :meth:`clone`.
+    The format is documented in docs/DESIGN_FORMAT.md.
+    """
+
+    _free_name = "kps_design_free"
+    _kind = "design"
+
+    @classmethod
+    def _adopt(cls, ptr):
+        obj = cls.__new__(cls)
+        _Handle.__init__(obj, ptr)
+        return obj
+
+    def __init__(self, source):
+        """``Design(x)``: from a dict (JSON document), JSON text (str/bytes) or another Design (a copy)."""
+        if isinstance(source, Design):
+            ptr = source._clone_ptr()
+        elif isinstance(source, dict):
+            ptr = Design._parse(_json.dumps(source).encode("utf-8"))
+        elif isinstance(source, (str, bytes, bytearray)):
+            ptr = Design._parse(source)
+        else:
+            raise TypeError("Design(): expected a dict, JSON text or a Design, got %s" % type(source).__name__)
+        _Handle.__init__(self, ptr)
+
+    @staticmethod
+    def _parse(text):
+        data = text.encode("utf-8") if isinstance(text, str) else bytes(text)
+        h = c_void_p()
+        _call("kps_design_from_json", data, len(data), byref(h))
+        return h.value
+
+    @classmethod
+    def from_json(cls, text):
+        """Parse and validate JSON text (str or UTF-8 bytes). Raises KpsError (ERROR_PARSE,
+        ERROR_INVALID_DESIGN with the JSON path in the message)."""
+        return cls._adopt(cls._parse(text))
+
+    @classmethod
+    def from_dict(cls, doc):
+        """From a JSON document as Python objects (dicts, lists, numbers)."""
+        return cls._adopt(cls._parse(_json.dumps(doc)))
+
+    @classmethod
+    def from_file(cls, path):
+        """Load a design file (str or os.PathLike). Raises KpsError (ERROR_IO, ERROR_PARSE, ...)."""
+        h = c_void_p()
+        _call("kps_design_from_file", _path_arg(path), byref(h))
+        return cls._adopt(h.value)
+
+    def to_json(self):
+        """Canonical JSON text (every field explicit); loading it gives an equal design."""
+        lib = _lib()
+        n = c_size_t(0)
+        st = lib.kps_design_to_json(self._c(), None, 0, byref(n))
+        if st != Status.OK:
+            raise _error(st, "kps_design_to_json")
+        buf = ctypes.create_string_buffer(n.value)
+        st = lib.kps_design_to_json(self._c(), buf, n.value, byref(n))
+        if st != Status.OK:
+            raise _error(st, "kps_design_to_json")
+        return buf.value.decode("utf-8")
+
+    def to_dict(self):
+        """The canonical JSON document as Python objects."""
+        return _json.loads(self.to_json())
+
+    def _clone_ptr(self):
+        h = c_void_p()
+        _call("kps_design_clone", self._c(), byref(h))
+        return h.value
+
+    def clone(self):
+        """A new, independent copy (its own handle)."""
+        return Design._adopt(self._clone_ptr())
+
+    __copy__ = clone
+
+    def __deepcopy__(self, memo):
+        return self.clone()
+
+    @property
+    def parameter_count(self):
+        """n = 4 Q for Q control points."""
+        n = c_size_t(0)
+        _call("kps_design_parameter_count", self._c(), byref(n))
+        return n.value
+
+    def get_parameters(self):
+        """p = (q₁x, q₁y, …, q_Qx, q_Qy, w_n₁ … w_nQ, w_b₁ … w_bQ) in mm: float64 array or list."""
+        n = self.parameter_count
+        buf, ptr = _out_array(c_double, n)
+        _call("kps_design_get_parameters", self._c(), ptr, n)
+        return _result(buf, None)
+
+    def set_parameters(self, p):
+        """Replace all parameters (length 4 Q, any array-like). The result is fully validated; on
+        error (KpsError ERROR_INVALID_ARGUMENT / ERROR_INVALID_DESIGN) the design is unchanged.
+        Widths become per-control-point arrays."""
+        buf, ptr, n = _in_doubles(p)
+        _call("kps_design_set_parameters", self._c(), ptr, n)
+        del buf
+
+    parameters = property(get_parameters, set_parameters, doc="The parameter vector (get/set).")
+
+    @property
+    def name(self):
+        """The design's ``name`` field."""
+        return self.to_dict().get("name", "")
+
+
+class Scene(_Handle):
+    """A design sampled and meshed with its current state (``KpsScene``).
+
+    ``Scene(design)`` builds it (the scene keeps its own copy of the design, which may be closed
+    afterwards). Positions are in mm, vertex i is row i; rod vertices come first.
+    """
+
+    _free_name = "kps_scene_free"
+    _kind = "scene"
+
+    def __init__(self, design):
+        if not isinstance(design, Design):
+            raise TypeError("Scene(): expected a kps.Design, got %s" % type(design).__name__)
+        h = c_void_p()
+        _call("kps_scene_new", design._c(), byref(h))
+        _Handle.__init__(self, h.value)
+
+    @classmethod
+    def from_file(cls, path):
+        """Load a design file and build its scene."""
+        with Design.from_file(path) as d:
+            return cls(d)
+
+    def info(self):
+        """Sizes of the scene as a :data:`SceneInfo` named tuple."""
+        i = _SceneInfo()
+        _call("kps_scene_info", self._c(), byref(i))
+        return SceneInfo(*(getattr(i, f) for f, _ in _SceneInfo._fields_))
+
+    def _vertex_array(self, width, fn):
+        v = self.info().vertices
+        buf, ptr = _out_array(c_double, width * v)
+        _call(fn, self._c(), ptr, width * v)
+        return _result(buf, width)
+
+    def layout_positions(self):
+        """Flat layout (print) positions, mm: (V, 2)."""
+        return self._vertex_array(2, "kps_scene_layout_positions")
+
+    def positions(self):
+        """Current deformed positions, mm: (V, 3)."""
+        return self._vertex_array(3, "kps_scene_positions")
+
+    def triangles(self):
+        """Fabric triangles, counter-clockwise in the layout: (T, 3) vertex indices (uint32)."""
+        t = self.info().triangles
+        buf, ptr = _out_array(c_uint32, 3 * t)
+        if t:
+            _call("kps_scene_triangles", self._c(), ptr, 3 * t)
+        return _result(buf, 3)
+
+    def control_point_vertex(self, i):
+        """The mesh vertex at control point ``i`` (KpsError ERROR_INVALID_ARGUMENT if none)."""
+        if i < 0:
+            raise KpsError(Status.ERROR_INVALID_ARGUMENT, "KPS_ERROR_INVALID_ARGUMENT",
+                           "control point index %d is negative" % i, "kps_scene_control_point_vertex")
+        v = c_uint32(0)
+        _call("kps_scene_control_point_vertex", self._c(), i, byref(v))
+        return v.value
+
+    def rod_vertices(self, rod):
+        """Mesh vertices of design rod ``rod`` in order along it (uint32 array / list of ints)."""
+        if rod < 0:
+            raise KpsError(Status.ERROR_INVALID_ARGUMENT, "KPS_ERROR_INVALID_ARGUMENT",
+                           "rod index %d is negative" % rod, "kps_scene_rod_vertices")
+        count = c_size_t(0)
+        _call("kps_scene_rod_vertices", self._c(), rod, None, 0, byref(count))
+        buf, ptr = _out_array(c_uint32, count.value)
+        _call("kps_scene_rod_vertices", self._c(), rod, ptr, count.value, byref(count))
+        return _result(buf, None)
+
+    def get_design(self):
+        """A new :class:`Design` holding the scene's current design."""
+        h = c_void_p()
+        _call("kps_scene_get_design", self._c(), byref(h))
+        return Design._adopt(h.value)
+
+    def set_design(self, design):
+        """Forward edit: with the same topology the mesh is kept and the next solve starts warm;
+        otherwise the scene is rebuilt. On error the scene is unchanged."""
+        if not isinstance(design, Design):
+            raise TypeError("set_design(): expected a kps.Design, got %s" % type(design).__name__)
+        _call("kps_scene_set_design", self._c(), design._c())
+
+    design = property(get_design, set_design, doc="The scene's design (a new Design on get).")
+
+    @staticmethod
+    def _report(r):
+        try:
+            status = Status(r.status)
+        except ValueError:
+            status = r.status
+        return SolveReport(r.iterations, r.residual, r.energy, r.min_eigenvalue, r.seconds, bool(r.stable), status)
+
+    def solve(self, tolerance=None, max_iterations=None, progress=None, check=True):
+        """Newton to static equilibrium from the current state; returns a :data:`SolveReport`.
+
+        ``tolerance`` (dimensionless residual, default 1e-9) and ``max_iterations`` (default 500)
+        override the library defaults. ``progress(iteration, residual, energy)`` is called before
+        every iteration on this thread; a true return value cancels the solve. An exception
+        raised by ``progress`` cancels the solve and is re-raised here. It must not use this
+        scene (that raises ERROR_BUSY).
+
+        With ``check`` (default) a solve that does not end converged and stable raises
+        :class:`KpsError` (ERROR_NOT_CONVERGED, ERROR_CANCELLED, ERROR_NUMERICAL) with the report
+        in ``.report``; with ``check=False`` the report is returned and its ``status`` tells.
+        The scene keeps the last accepted iterate either way.
+        """
+        lib = _lib()
+        opts = _SolveOptions()
+        st = lib.kps_solve_options_default(byref(opts))
+        if st != Status.OK:
+            raise _error(st, "kps_solve_options_default")
+        if tolerance is not None:
+            opts.tolerance = float(tolerance)
+        if max_iterations is not None:
+            if max_iterations < 0:
+                raise KpsError(Status.ERROR_INVALID_ARGUMENT, "KPS_ERROR_INVALID_ARGUMENT",
+                               "max_iterations %d is negative" % max_iterations, "kps_scene_solve")
+            opts.max_iterations = int(max_iterations)
+        raised = []
+        cb = None
+        if progress is not None:
+            def trampoline(iteration, residual, energy, _user_data):
+                try:
+                    return 1 if progress(iteration, residual, energy) else 0
+                except BaseException as e:  # re-raised after the C call returns
+                    raised.append(e)
+                    return 1
+
+            cb = _ProgressFn(trampoline)  # referenced until the call returns
+            opts.progress = cb
+        rep = _SolveReport()
+        st = lib.kps_scene_solve(self._c(), byref(opts), byref(rep))
+        if raised:
+            raise raised[0]
+        if st == Status.OK:
+            return self._report(rep)
+        if st in _SOLVER_STATUSES:
+            report = self._report(rep)
+            if not check:
+                return report
+            raise _error(st, "kps_scene_solve", report)
+        raise _error(st, "kps_scene_solve")
+
+    def step(self):
+        """One Newton iteration; returns its :data:`SolveReport` (``stable`` only if converged)."""
+        rep = _SolveReport()
+        st = _lib().kps_scene_step(self._c(), byref(rep))
+        if st == Status.OK:
+            return self._report(rep)
+        raise _error(st, "kps_scene_step", self._report(rep) if st in _SOLVER_STATUSES else None)
+
+    def write_obj(self, path):
+        """The current shape as Wavefront OBJ (mm; triangles; rods as polylines)."""
+        _call("kps_scene_write_obj", self._c(), _path_arg(path))
+
+    def write_ply(self, path):
+        """The current shape as ASCII PLY with per-vertex min_stretch and rod_strain."""
+        _call("kps_scene_write_ply", self._c(), _path_arg(path))
+
+    def write_svg_layout(self, path):
+        """The flat print layout as SVG at 1:1 mm."""
+        _call("kps_scene_write_svg_layout", self._c(), _path_arg(path))
+
+    # --- not in the C API yet ---------------------------------------------------------------
+
+    def sensitivity(self):
+        """PLACEHOLDER: S = dx/dp (DESIGN.md §6) needs ``kps_scene_sensitivity``."""
+        _not_implemented("Scene.sensitivity()", SENSITIVITY_C_FUNCTIONS)
+
+    def modes(self, k):
+        """PLACEHOLDER: the k dominant sensitivity modes (DESIGN.md §6); see :class:`Modes`."""
+        return Modes(self, k)
+
+
+def _not_implemented(what, c_functions):
+    present = [f for f in c_functions if has_c_function(f)]
+    missing = [f for f in c_functions if f not in present]
+    if missing:
+        detail = "libkps (%s) does not export %s yet" % (version_string(), ", ".join(missing))
+    else:
+        detail = "libkps exports %s, but python/kps.py does not bind them yet" % ", ".join(present)
+    raise NotImplementedError("kps: %s is not available: %s" % (what, detail))
+
+
+class Modes:
+    """PLACEHOLDER for ``KpsModes`` (dominant sensitivity modes, DESIGN.md §6).
+
+    Needs the C functions kps_scene_modes, kps_modes_count, kps_modes_singular_values,
+    kps_modes_shape, kps_modes_parameters and kps_modes_free, which libkps does not export yet;
+    constructing one raises :class:`NotImplementedError`. Planned interface: ``len(modes)``,
+    ``singular_values()``, ``shape(i)`` (V, 3), ``parameters(i)`` (4 Q), context manager.
+    """
+
+    def __init__(self, scene, k):
+        _not_implemented("Modes (scene.modes(k))", MODES_C_FUNCTIONS)
+
+
+class Edit:
+    """PLACEHOLDER for ``KpsEdit`` (inverse editing, DESIGN.md §7).
+
+    Needs the C functions kps_edit_new, kps_edit_set_goal, kps_edit_target, kps_edit_result and
+    kps_edit_free, which libkps does not export yet; constructing one raises
+    :class:`NotImplementedError`. Planned interface: ``Edit(scene)``, ``set_goal(vertices, xyz,
+    weights)``, ``target()`` → (V, 3) and report, ``result(...)`` → report, context manager.
+    """
+
+    def __init__(self, scene):
+        _not_implemented("Edit(scene)", EDIT_C_FUNCTIONS)
