@@ -19,7 +19,10 @@ fn main() {
         println!("{path}: {:?} iters {} escapes {} res {:.2e} E {:.6e} stable {} λmin {:.3e} {:.1} ms z∈[{zmin:.3},{zmax:.3}] {}", res.as_ref().err().map(|e| e.kind), rep.iterations, rep.escapes, rep.residual, rep.energy, rep.stable, rep.min_eigenvalue, rep.seconds*1e3, rep.message);
         if std::env::var("HIST").is_ok() {
             for (i, h) in rep.history.iter().enumerate() {
-                println!("  {i}: res {:.3e} E {:.9e}", h.0, h.1);
+                println!(
+                    "  {i}: res {:.3e} E {:.9e} alpha {:.2e} mu {:.1e} escape {}",
+                    h.residual, h.energy, h.alpha, h.regularization, h.escape
+                );
             }
         }
     }

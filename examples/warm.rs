@@ -22,6 +22,9 @@ fn main() {
         r.seconds * 1e3
     );
     for (i, h) in r.history.iter().enumerate() {
-        println!("  {i}: res {:.3e} E {:.12e}", h.0, h.1);
+        println!(
+            "  {i}: res {:.3e} E {:.12e} alpha {:.2e}",
+            h.residual, h.energy, h.alpha
+        );
     }
 }

@@ -62,6 +62,19 @@ impl Default for NewtonSettings {
     }
 }
 
+/// One Newton iterate: its residual and energy, and the step taken from it.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct IterationRecord {
+    pub residual: f64,
+    pub energy: f64,
+    /// Accepted step length (0 for the final iterate).
+    pub alpha: f64,
+    /// Diagonal regularization μ used (0 when the Hessian was positive definite).
+    pub regularization: f64,
+    /// The step was the negative-curvature (saddle escape) step.
+    pub escape: bool,
+}
+
 /// What a solve did.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct SolveReport {
@@ -78,8 +91,8 @@ pub struct SolveReport {
     pub escapes: u32,
     /// Stopped because the iteration budget was used up (not for any other failure).
     pub iteration_limit: bool,
-    /// (residual, energy) per iteration.
-    pub history: Vec<(f64, f64)>,
+    /// One record per iterate visited (the last one is the final state).
+    pub history: Vec<IterationRecord>,
     /// Why it stopped, in words.
     pub message: String,
 }
@@ -174,7 +187,11 @@ impl Solver {
             let (res, _gnorm) = self.residual();
             rep.residual = res;
             rep.energy = energy;
-            rep.history.push((res, energy));
+            rep.history.push(IterationRecord {
+                residual: res,
+                energy,
+                ..Default::default()
+            });
             if !energy.is_finite() || !res.is_finite() {
                 break Err(Error::numerical(
                     "non-finite energy or gradient at the current iterate",
@@ -357,32 +374,14 @@ impl Solver {
                 );
                 break Err(Error::new(ErrorKind::NotConverged, rep.message.clone()));
             };
-            if chosen.is_some() && std::env::var("KPS_DEBUG_LS").is_ok() {
-                eprintln!(
-                    "ls it {} alpha {alpha:.3e} escape {took_escape}",
-                    rep.iterations
-                );
-            }
             let escape = took_escape;
             if escape {
                 rep.escapes += 1;
             }
-            if std::env::var("KPS_DEBUG_NEWTON").is_ok() {
-                let pmax = (0..model.n_vertices)
-                    .map(|v| {
-                        (0..3)
-                            .filter_map(|k| self.free[3 * v + k])
-                            .map(|i| step[i] * step[i])
-                            .sum::<f64>()
-                            .sqrt()
-                    })
-                    .fold(0.0, f64::max);
-                let tmax = (3 * model.n_vertices..model.n_dofs())
-                    .filter_map(|d| self.free[d])
-                    .map(|i| step[i].abs())
-                    .fold(0.0, f64::max);
-                let e_new = model.energy_trial(st, &trial);
-                eprintln!("it {} res {res:.3e} E {energy:.6e} pd {pd} mu {mu:.2e} escape {escape} lambda {:.2e} alpha {alpha:.2e} |p|x {pmax:.2e} |p|th {tmax:.2e} pred {:.2e} act {:.2e}", rep.iterations, rep.min_eigenvalue, 0.5 * alpha * slope, e_new - energy);
+            if let Some(h) = rep.history.last_mut() {
+                h.alpha = alpha;
+                h.regularization = if pd { 0.0 } else { mu };
+                h.escape = escape;
             }
             *st = model.accept(st, &trial);
         };
