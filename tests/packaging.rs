@@ -186,12 +186,17 @@ fn dynamic_section(bin: &Path) -> String {
 }
 
 fn needed_libkps(bin: &Path) -> bool {
-    dynamic_section(bin).lines().any(|l| l.contains("(NEEDED)") && l.contains("libkps"))
+    dynamic_section(bin)
+        .lines()
+        .any(|l| l.contains("(NEEDED)") && l.contains("libkps"))
 }
 
 /// A deploy run's output must say the solve reached KPS_OK and a stable equilibrium.
 fn assert_deployed(out: &str, what: &str) {
-    assert!(out.contains("KPS_OK"), "{what}: no KPS_OK in the output:\n{out}");
+    assert!(
+        out.contains("KPS_OK"),
+        "{what}: no KPS_OK in the output:\n{out}"
+    );
     assert!(
         out.contains("stable") && !out.contains("NOT stable"),
         "{what}: the equilibrium is not reported stable:\n{out}"
@@ -237,13 +242,18 @@ fn install_layout() {
     let inst = install();
     let lib = inst.lib();
     let real = lib.join(format!("libkps.so.{VERSION}"));
-    assert!(real.is_file() && !real.is_symlink(), "{} missing", real.display());
+    assert!(
+        real.is_file() && !real.is_symlink(),
+        "{} missing",
+        real.display()
+    );
     for (link, target) in [
         (format!("libkps.so.{MAJOR}"), format!("libkps.so.{VERSION}")),
         ("libkps.so".to_string(), format!("libkps.so.{MAJOR}")),
     ] {
         let p = lib.join(&link);
-        let t = std::fs::read_link(&p).unwrap_or_else(|e| panic!("{} is not a symlink: {e}", p.display()));
+        let t = std::fs::read_link(&p)
+            .unwrap_or_else(|e| panic!("{} is not a symlink: {e}", p.display()));
         assert_eq!(t, PathBuf::from(&target), "{link} should point to {target}");
     }
     let soname = dynamic_section(&real);
@@ -259,11 +269,26 @@ fn install_layout() {
     );
 
     let pc = read(&lib.join("pkgconfig/kps.pc"));
-    assert!(pc.contains(&format!("prefix={}\n", inst.prefix.display())), "kps.pc prefix:\n{pc}");
-    assert!(pc.contains(&format!("Version: {VERSION}\n")), "kps.pc version:\n{pc}");
-    assert!(pc.contains("Libs: -L${libdir} -lkps\n"), "kps.pc Libs:\n{pc}");
-    assert!(pc.contains("Libs.private: -lm -lpthread -ldl\n"), "kps.pc Libs.private:\n{pc}");
-    assert!(pc.contains("Cflags: -I${includedir}\n"), "kps.pc Cflags:\n{pc}");
+    assert!(
+        pc.contains(&format!("prefix={}\n", inst.prefix.display())),
+        "kps.pc prefix:\n{pc}"
+    );
+    assert!(
+        pc.contains(&format!("Version: {VERSION}\n")),
+        "kps.pc version:\n{pc}"
+    );
+    assert!(
+        pc.contains("Libs: -L${libdir} -lkps\n"),
+        "kps.pc Libs:\n{pc}"
+    );
+    assert!(
+        pc.contains("Libs.private: -lm -lpthread -ldl\n"),
+        "kps.pc Libs.private:\n{pc}"
+    );
+    assert!(
+        pc.contains("Cflags: -I${includedir}\n"),
+        "kps.pc Cflags:\n{pc}"
+    );
     assert_eq!(pkg_config(inst, &["--modversion"]), VERSION);
     assert_eq!(
         pkg_config(inst, &["--variable=libdir"]),
@@ -272,13 +297,28 @@ fn install_layout() {
 
     let cm = lib.join("cmake/kps");
     let cfg = read(&cm.join("kpsConfig.cmake"));
-    assert!(cfg.contains("kps::kps") && cfg.contains("kps::kps_static"), "kpsConfig.cmake targets");
-    assert!(!cfg.contains('@'), "unsubstituted placeholder in kpsConfig.cmake:\n{cfg}");
+    assert!(
+        cfg.contains("kps::kps") && cfg.contains("kps::kps_static"),
+        "kpsConfig.cmake targets"
+    );
+    assert!(
+        !cfg.contains('@'),
+        "unsubstituted placeholder in kpsConfig.cmake:\n{cfg}"
+    );
     let ver = read(&cm.join("kpsConfigVersion.cmake"));
-    assert!(ver.contains(&format!("set(PACKAGE_VERSION \"{VERSION}\")")), "kpsConfigVersion.cmake:\n{ver}");
-    assert!(!ver.contains('@'), "unsubstituted placeholder in kpsConfigVersion.cmake");
+    assert!(
+        ver.contains(&format!("set(PACKAGE_VERSION \"{VERSION}\")")),
+        "kpsConfigVersion.cmake:\n{ver}"
+    );
+    assert!(
+        !ver.contains('@'),
+        "unsubstituted placeholder in kpsConfigVersion.cmake"
+    );
     for doc in ["API.md", "DESIGN_FORMAT.md", "INSTALL.md"] {
-        assert!(inst.prefix.join("share/doc/kps").join(doc).is_file(), "share/doc/kps/{doc} missing");
+        assert!(
+            inst.prefix.join("share/doc/kps").join(doc).is_file(),
+            "share/doc/kps/{doc} missing"
+        );
     }
 }
 
@@ -316,7 +356,10 @@ fn c_program_with_pkg_config() {
     let mut link = split(&libs);
     link.push(format!("-Wl,-rpath,{}", inst.lib().display()));
     let exe = build_deploy_c(inst, &dir, &link);
-    assert!(needed_libkps(&exe), "the program does not link libkps dynamically");
+    assert!(
+        needed_libkps(&exe),
+        "the program does not link libkps dynamically"
+    );
     assert!(
         dynamic_section(&exe).contains(&format!("[libkps.so.{MAJOR}]")),
         "the program should record the soname libkps.so.{MAJOR}"
@@ -331,15 +374,27 @@ fn c_program_static_with_pkg_config() {
     let dir = inst.work("pkg-config-static");
     let libs = pkg_config(inst, &["--static", "--libs"]);
     for l in ["-lkps", "-lm", "-lpthread", "-ldl"] {
-        assert!(libs.split_whitespace().any(|f| f == l), "pkg-config --static --libs lacks {l}: {libs}");
+        assert!(
+            libs.split_whitespace().any(|f| f == l),
+            "pkg-config --static --libs lacks {l}: {libs}"
+        );
     }
     // -lkps would pick the shared object; name the archive explicitly.
     let link: Vec<String> = split(&libs)
         .into_iter()
-        .map(|f| if f == "-lkps" { "-l:libkps.a".to_string() } else { f })
+        .map(|f| {
+            if f == "-lkps" {
+                "-l:libkps.a".to_string()
+            } else {
+                f
+            }
+        })
         .collect();
     let exe = build_deploy_c(inst, &dir, &link);
-    assert!(!needed_libkps(&exe), "the static build still needs a shared libkps");
+    assert!(
+        !needed_libkps(&exe),
+        "the static build still needs a shared libkps"
+    );
     run_deploy(&exe, &dir, "deploy (C11, pkg-config --static, libkps.a)");
 }
 
@@ -360,16 +415,26 @@ fn cmake_configure(inst: &Install, build: &Path, extra: &[&str]) -> Command {
 fn cmake_build_and_run(inst: &Install, name: &str, extra: &[&str], shared: bool) {
     let dir = inst.work(name);
     let build = dir.join("build");
-    let out = stdout(&run(cmake_configure(inst, &build, extra), "cmake configure"));
+    let out = stdout(&run(
+        cmake_configure(inst, &build, extra),
+        "cmake configure",
+    ));
     assert!(
-        out.contains(&format!("kps {VERSION} from {}", inst.lib().join("cmake/kps").display())),
+        out.contains(&format!(
+            "kps {VERSION} from {}",
+            inst.lib().join("cmake/kps").display()
+        )),
         "find_package(kps) did not find the installed package:\n{out}"
     );
     let mut b = cmd("cmake");
     b.arg("--build").arg(&build);
     run(b, "cmake --build");
     let exe = build.join("kps_cpp_deploy");
-    assert_eq!(needed_libkps(&exe), shared, "{name}: shared={shared} expected");
+    assert_eq!(
+        needed_libkps(&exe),
+        shared,
+        "{name}: shared={shared} expected"
+    );
     if shared {
         assert_links_installed(&exe, inst);
     }
@@ -377,9 +442,15 @@ fn cmake_build_and_run(inst: &Install, name: &str, extra: &[&str], shared: bool)
     let mut r = cmd(&exe);
     r.arg(design()).arg(&obj);
     let out = stdout(&run(r, &format!("kps_cpp_deploy ({name})")));
-    assert!(out.contains("C++17") && out.contains(" stable"), "{name}: not stable:\n{out}");
+    assert!(
+        out.contains("C++17") && out.contains(" stable"),
+        "{name}: not stable:\n{out}"
+    );
     assert_deployed(&out, name);
-    assert!(read(&obj).lines().any(|l| l.starts_with("v ")), "{name}: empty OBJ");
+    assert!(
+        read(&obj).lines().any(|l| l.starts_with("v ")),
+        "{name}: empty OBJ"
+    );
 }
 
 #[test]
@@ -400,7 +471,13 @@ fn cmake_package_version_check() {
     // must be refused. A one-line project is enough to ask.
     let src = dir.join("src");
     std::fs::create_dir_all(&src).unwrap();
-    for (want, ok) in [("0.1", true), ("0.1.0", true), ("0.2", false), ("1.0", false), ("0.0.9", false)] {
+    for (want, ok) in [
+        ("0.1", true),
+        ("0.1.0", true),
+        ("0.2", false),
+        ("1.0", false),
+        ("0.0.9", false),
+    ] {
         std::fs::write(
             src.join("CMakeLists.txt"),
             format!(
@@ -435,19 +512,37 @@ fn plugin_host_loads_libkps_at_run_time() {
     let dir = inst.work("plugin-host");
     let exe = dir.join("plugin_host");
     let mut c = cmd("gcc");
-    c.args(["-std=c11", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic"])
-        .arg(format!("-I{}", inst.prefix.join("include").display()))
-        .arg(root().join("examples_c/plugin_host.c"))
-        .arg("-ldl")
-        .arg("-o")
-        .arg(&exe);
+    c.args([
+        "-std=c11",
+        "-O2",
+        "-Wall",
+        "-Wextra",
+        "-Werror",
+        "-pedantic",
+    ])
+    .arg(format!("-I{}", inst.prefix.join("include").display()))
+    .arg(root().join("examples_c/plugin_host.c"))
+    .arg("-ldl")
+    .arg("-o")
+    .arg(&exe);
     run(c, "gcc examples_c/plugin_host.c");
-    assert!(!needed_libkps(&exe), "plugin_host must not link libkps (it loads it with dlopen)");
+    assert!(
+        !needed_libkps(&exe),
+        "plugin_host must not link libkps (it loads it with dlopen)"
+    );
     // Valid C++ too (CAD hosts are mostly C++).
     let mut cxx = cmd("g++");
-    cxx.args(["-x", "c++", "-std=c++17", "-Wall", "-Wextra", "-Werror", "-fsyntax-only"])
-        .arg(format!("-I{}", inst.prefix.join("include").display()))
-        .arg(root().join("examples_c/plugin_host.c"));
+    cxx.args([
+        "-x",
+        "c++",
+        "-std=c++17",
+        "-Wall",
+        "-Wextra",
+        "-Werror",
+        "-fsyntax-only",
+    ])
+    .arg(format!("-I{}", inst.prefix.join("include").display()))
+    .arg(root().join("examples_c/plugin_host.c"));
     run(cxx, "g++ -std=c++17 examples_c/plugin_host.c");
 
     // An explicit path to the installed library.
@@ -457,7 +552,10 @@ fn plugin_host_loads_libkps_at_run_time() {
         .arg(design())
         .arg(&obj);
     let out = stdout(&run(r, "plugin_host <installed libkps.so.MAJOR>"));
-    assert!(out.contains(&format!("kps {VERSION}")), "no version line:\n{out}");
+    assert!(
+        out.contains(&format!("kps {VERSION}")),
+        "no version line:\n{out}"
+    );
     assert_deployed(&out, "plugin_host");
     let text = read(&obj);
     let v = text.lines().filter(|l| l.starts_with("v ")).count();
@@ -542,7 +640,10 @@ fn run_python_suite(inst: &Install, python: &str, numpy: bool) {
     } else {
         c.env("KPS_NO_NUMPY", "1");
     }
-    let what = format!("{python} python/test_kps.py ({})", if numpy { "NumPy" } else { "lists" });
+    let what = format!(
+        "{python} python/test_kps.py ({})",
+        if numpy { "NumPy" } else { "lists" }
+    );
     let t = std::time::Instant::now();
     let o = run(c, &what);
     let err = String::from_utf8_lossy(&o.stderr);
@@ -593,7 +694,10 @@ fn api_docs_are_up_to_date() {
                     .chars()
                     .take_while(|c| c.is_alphanumeric() || *c == '_')
                     .collect();
-                assert!(api.contains(&format!("#### `{name}`")), "docs/API.md lacks {name}");
+                assert!(
+                    api.contains(&format!("#### `{name}`")),
+                    "docs/API.md lacks {name}"
+                );
             }
         }
     }
@@ -619,7 +723,11 @@ fn design_format_doc_names_every_key() {
             }
         }
     }
-    assert!(keys.len() >= 30, "found only {} keys in json.rs: {keys:?}", keys.len());
+    assert!(
+        keys.len() >= 30,
+        "found only {} keys in json.rs: {keys:?}",
+        keys.len()
+    );
     let missing: Vec<_> = keys
         .iter()
         .filter(|k| !doc.contains(&format!("`{k}`")))
