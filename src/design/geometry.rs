@@ -186,7 +186,51 @@ fn check_crossings(lines: &[Vec<PVert>]) -> Result<()> {
     Ok(())
 }
 
+/// Documented size limits: designs whose resolution would exceed them are rejected up front,
+/// before any sampling or meshing work.
+pub const MAX_ROD_VERTICES: usize = 200_000;
+pub const MAX_FABRIC_VERTICES: usize = 2_000_000;
+
+fn check_size(d: &Design) -> Result<()> {
+    let q = &d.control_points;
+    let mut est = 0.0;
+    for rod in &d.rods {
+        let n = rod.points.len();
+        let m = if rod.closed { n } else { n - 1 };
+        for k in 0..m {
+            let (a, b) = (q[rod.points[k]], q[rod.points[(k + 1) % n]]);
+            est += ((a[0] - b[0]).hypot(a[1] - b[1]) / d.resolution.rod_edge)
+                .ceil()
+                .max(1.0);
+        }
+    }
+    if est > MAX_ROD_VERTICES as f64 {
+        return Err(Error::invalid_design(format!(
+            "resolution.rod_edge: {} mm gives about {est:.0} rod vertices, above the limit of {MAX_ROD_VERTICES}",
+            d.resolution.rod_edge
+        )));
+    }
+    if d.membrane.is_some() {
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for p in q {
+            for k in 0..2 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        let h = d.resolution.membrane_edge;
+        let fabric = (hi[0] - lo[0]) * (hi[1] - lo[1]) / (0.25 * 3f64.sqrt() * h * h) / 2.0;
+        if fabric > MAX_FABRIC_VERTICES as f64 {
+            return Err(Error::invalid_design(format!(
+                "resolution.membrane_edge: {h} mm gives about {fabric:.0} fabric vertices, above the limit of {MAX_FABRIC_VERTICES}"
+            )));
+        }
+    }
+    Ok(())
+}
+
 pub(super) fn validate_geometry(d: &Design) -> Result<()> {
+    check_size(d)?;
     let lines = polylines(d);
     check_crossings(&lines)?;
     if d.membrane.is_some() {

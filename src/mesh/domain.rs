@@ -44,7 +44,11 @@ pub fn build_cdt(d: &Design, s: &Sampling, pos: &[[f64; 2]]) -> Result<Cdt> {
             hi[k] = hi[k].max(p[k]);
         }
     }
-    let margin = 2.0 * d.resolution.membrane_edge.max(d.resolution.rod_edge);
+    // A margin of a tenth of the extent (at least 1 mm): independent of the resolution fields,
+    // so absurd edge lengths cannot push the box beyond spade's coordinate range.
+    let extent = (hi[0] - lo[0]).max(hi[1] - lo[1]);
+    let margin = (0.1 * extent).max(1.0);
+    let _ = d;
     for (x, y) in [
         (lo[0], lo[1]),
         (hi[0], lo[1]),
@@ -56,7 +60,7 @@ pub fn build_cdt(d: &Design, s: &Sampling, pos: &[[f64; 2]]) -> Result<Cdt> {
             y + margin * if y == lo[1] { -1.0 } else { 1.0 },
         );
         cdt.insert(Point2::new(bx, by)).map_err(|e| {
-            Error::invalid_design(format!("layout bounding box cannot be meshed: {e:?}"))
+            Error::invalid_design(format!("control_points: the layout cannot be meshed ({e:?}: coordinates beyond ±1e7 mm or degenerate)"))
         })?;
     }
     let handles: Vec<_> = cdt.fixed_vertices().collect();
