@@ -6,7 +6,8 @@
 #                 with its soname links, the static library, the header, kps.pc and the CMake
 #                 package kps::kps (see docs/INSTALL.md); `make uninstall` removes it again
 #   make docs     regenerate docs/API.md from include/kps.h (docs/gen_api.py)
-#   make examples build the C examples (deploy, plugin_host) into $(OUT)
+#   make examples build the C examples (deploy, plugin_host, modes) into $(OUT)
+#   make modes    write the dominant design-space modes of disk-cross (OBJ + PNG) to $(OUT)/modes
 CARGO   ?= cargo
 CC      ?= gcc
 DESIGN  ?= designs/square-frame.json
@@ -14,7 +15,7 @@ OUT     ?= build
 LIBDIR  := $(CURDIR)/target/release
 VERSION := $(shell sed -n 's/^version = "\(.*\)"/\1/p' Cargo.toml | head -n1)
 
-.PHONY: all lib pc deploy test header clean install uninstall docs docs-check examples python-test
+.PHONY: all lib pc deploy test header clean install uninstall docs docs-check examples modes python-test
 
 all: lib pc
 
@@ -100,7 +101,16 @@ $(OUT)/plugin_host: examples_c/plugin_host.c include/kps.h
 	@mkdir -p $(OUT)
 	$(CC) -std=c11 -O2 -Wall -Wextra -Werror -Iinclude $< -ldl -o $@
 
-examples: $(OUT)/deploy $(OUT)/plugin_host
+# modes: the dominant design-space modes of a design as OBJ files and a PNG strip.
+$(OUT)/modes: examples_c/modes.c include/kps.h lib
+	@mkdir -p $(OUT)
+	$(CC) -std=c11 -O2 -Wall -Wextra -Werror -Iinclude $< -L$(LIBDIR) -lkps -lm -Wl,-rpath,$(LIBDIR) -o $@
+
+modes: $(OUT)/modes
+	@mkdir -p $(OUT)/modes
+	./$(OUT)/modes designs/disk-cross.json $(OUT)/modes 4
+
+examples: $(OUT)/deploy $(OUT)/plugin_host $(OUT)/modes
 
 # The Python module's test suite alone (make test runs it through tests/packaging.rs).
 python-test: lib

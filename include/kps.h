@@ -26,6 +26,9 @@
 // Patch version.
 #define KPS_VERSION_PATCH 0
 
+// Smallest σ_k/σ₁ for which the Gram route is trusted (see the module doc).
+#define GRAM_MIN_RATIO 1e-4
+
 // Result of every fallible kps call. `KPS_OK` is 0; everything else is an error whose
 // details are available from `kps_last_error_message` on the same thread.
 typedef enum KpsStatus {
@@ -60,6 +63,9 @@ typedef enum KpsStatus {
 // Opaque design handle: a validated design (DESIGN.md §3). Create with
 // `kps_design_from_json` / `kps_design_from_file`, release with `kps_design_free`.
 typedef struct KpsDesign KpsDesign;
+
+// Opaque handle to a set of design-space modes (a copy: independent of its scene).
+typedef struct KpsModes KpsModes;
 
 // Opaque scene handle: one design sampled and meshed, with its current state.
 typedef struct KpsScene KpsScene;
@@ -204,6 +210,40 @@ enum KpsStatus kps_scene_rod_vertices(const struct KpsScene *scene, size_t rod, 
 // centrelines at their in-plane width, the fabric outline, ghost rods dashed, junctions
 // (circles) and split pins (diamonds) marked. Errors: KPS_ERROR_IO.
 enum KpsStatus kps_scene_write_svg_layout(const struct KpsScene *scene, const char *path);
+
+// S = dx/dp at the current equilibrium, dense column-major: `S[i + rows·j]` is the derivative
+// of position coordinate i (vertex i/3, axis i%3) by parameter j (DESIGN.md §8 order). `rows`
+// must be 3·vertices and `cols` the parameter count. Gauge: anchored and gauge-fixed x/y
+// coordinates follow the layout, fixed z coordinates stay (so S is the derivative of what
+// `kps_scene_set_design` + `kps_scene_solve` produce). Computed on first use with one
+// factorization and one multi-right-hand-side solve, cached until the state changes.
+// Errors: KPS_ERROR_NOT_CONVERGED when the scene is not at a converged, stable equilibrium
+// (solve first); KPS_ERROR_INVALID_ARGUMENT for wrong `rows`/`cols`.
+enum KpsStatus kps_scene_sensitivity(struct KpsScene *scene, double *s, size_t rows, size_t cols);
+
+// The `k` dominant design-space modes at the current equilibrium: SVD of S P (P removes
+// parameter changes that move the design's `constraints` vertices and in-plane rigid motions
+// of the control points; position and width columns scaled to equal average norm). Fewer
+// than `k` modes are returned when the projected space is smaller (see `kps_modes_count`).
+// Errors: KPS_ERROR_INVALID_ARGUMENT (k = 0), KPS_ERROR_NOT_CONVERGED (not at equilibrium).
+enum KpsStatus kps_scene_modes(struct KpsScene *scene, size_t k, struct KpsModes **out_modes);
+
+// Number of modes held.
+enum KpsStatus kps_modes_count(const struct KpsModes *modes, size_t *k);
+
+// Singular values σ₀ ≥ σ₁ ≥ … into `s` (`k` ≥ count). Units: mm of shape change per unit of
+// the scaled parameter vector (columns scaled as described at `kps_scene_modes`).
+enum KpsStatus kps_modes_singular_values(const struct KpsModes *modes, double *s, size_t k);
+
+// Shape change of mode i, ΔX = S P Δp̃ (= σ_i u_i), 3 per vertex (`n` ≥ 3·vertices).
+enum KpsStatus kps_modes_shape(const struct KpsModes *modes, size_t i, double *dxyz, size_t n);
+
+// Parameter direction of mode i in parameter units (`n` ≥ parameter count): moving the
+// parameters by t·Δp changes the equilibrium by t·ΔX to first order.
+enum KpsStatus kps_modes_parameters(const struct KpsModes *modes, size_t i, double *dp, size_t n);
+
+// Release a modes handle. NULL is a no-op.
+enum KpsStatus kps_modes_free(struct KpsModes *modes);
 
 // Default options (tolerance 1e-9, 500 iterations, no callback).
 enum KpsStatus kps_solve_options_default(struct KpsSolveOptions *options);

@@ -33,9 +33,8 @@ Threads: ctypes releases the GIL during C calls, so different scenes can be solv
 threads. One object must be used by one thread at a time; a concurrent call on the same object
 raises ``KPS_ERROR_BUSY`` (the C API never corrupts a handle).
 
-Not yet available: :class:`Modes`, :class:`Edit` and :meth:`Scene.sensitivity` are placeholders
-that raise :class:`NotImplementedError` naming the C functions (DESIGN.md §6–§8) that libkps
-does not export yet.
+Not yet available: :class:`Edit` is a placeholder that raises :class:`NotImplementedError`
+naming the C functions (DESIGN.md §7) that libkps does not export yet.
 """
 
 import collections
@@ -208,15 +207,19 @@ _DECLS = {
     "kps_scene_solve": (_st, [_H, POINTER(_SolveOptions), POINTER(_SolveReport)]),
     "kps_scene_step": (_st, [_H, POINTER(_SolveReport)]),
     "kps_scene_set_design": (_st, [_H, _H]),
+    "kps_scene_sensitivity": (_st, [_H, POINTER(c_double), c_size_t, c_size_t]),
+    "kps_scene_modes": (_st, [_H, c_size_t, POINTER(_H)]),
+    "kps_modes_count": (_st, [_H, POINTER(c_size_t)]),
+    "kps_modes_singular_values": (_st, [_H, POINTER(c_double), c_size_t]),
+    "kps_modes_shape": (_st, [_H, c_size_t, POINTER(c_double), c_size_t]),
+    "kps_modes_parameters": (_st, [_H, c_size_t, POINTER(c_double), c_size_t]),
+    "kps_modes_free": (_st, [_H]),
 }
 
-# C functions of DESIGN.md §6–§8 that the placeholders below stand for.
-MODES_C_FUNCTIONS = ("kps_scene_modes", "kps_modes_count", "kps_modes_singular_values", "kps_modes_shape",
-                     "kps_modes_parameters", "kps_modes_free")
+# C functions of DESIGN.md §7 that the placeholder below stands for.
 EDIT_C_FUNCTIONS = ("kps_edit_new", "kps_edit_set_goal", "kps_edit_target", "kps_edit_result", "kps_edit_free")
-SENSITIVITY_C_FUNCTIONS = ("kps_scene_sensitivity",)
 #: Every C function these bindings know of: bound ones and those behind placeholders.
-KNOWN_C_FUNCTIONS = tuple(_DECLS) + MODES_C_FUNCTIONS + EDIT_C_FUNCTIONS + SENSITIVITY_C_FUNCTIONS
+KNOWN_C_FUNCTIONS = tuple(_DECLS) + EDIT_C_FUNCTIONS
 
 _lock = threading.Lock()
 _loaded = None  # (path, CDLL)
@@ -733,14 +736,21 @@ class Scene(_Handle):
         """The flat print layout as SVG at 1:1 mm."""
         _call("kps_scene_write_svg_layout", self._c(), _path_arg(path))
 
-    # --- not in the C API yet ---------------------------------------------------------------
-
     def sensitivity(self):
-        """PLACEHOLDER: S = dx/dp (DESIGN.md §6) needs ``kps_scene_sensitivity``."""
-        _not_implemented("Scene.sensitivity()", SENSITIVITY_C_FUNCTIONS)
+        """S = dx/dp at the current equilibrium (DESIGN.md §6): (3V, P) — numpy array when numpy
+        is available, else a list of P columns. Raises ERROR_NOT_CONVERGED before a converged,
+        stable solve. Cached by the library until the state changes."""
+        i = self.info()
+        rows, cols = 3 * i.vertices, i.parameters
+        buf, ptr = _out_array(c_double, rows * cols)
+        _call("kps_scene_sensitivity", self._c(), ptr, rows, cols)
+        if np is not None:
+            return buf.reshape(cols, rows).T
+        flat = list(buf)
+        return [flat[j * rows:(j + 1) * rows] for j in range(cols)]
 
     def modes(self, k):
-        """PLACEHOLDER: the k dominant sensitivity modes (DESIGN.md §6); see :class:`Modes`."""
+        """The ``k`` dominant design-space modes at the current equilibrium (:class:`Modes`)."""
         return Modes(self, k)
 
 
@@ -754,17 +764,58 @@ def _not_implemented(what, c_functions):
     raise NotImplementedError("kps: %s is not available: %s" % (what, detail))
 
 
-class Modes:
-    """PLACEHOLDER for ``KpsModes`` (dominant sensitivity modes, DESIGN.md §6).
+class Modes(_Handle):
+    """Dominant design-space modes (``KpsModes``, DESIGN.md §6): SVD of S P at an equilibrium.
 
-    Needs the C functions kps_scene_modes, kps_modes_count, kps_modes_singular_values,
-    kps_modes_shape, kps_modes_parameters and kps_modes_free, which libkps does not export yet;
-    constructing one raises :class:`NotImplementedError`. Planned interface: ``len(modes)``,
-    ``singular_values()``, ``shape(i)`` (V, 3), ``parameters(i)`` (4 Q), context manager.
+    ``len(modes)`` modes (at most the ``k`` asked for), ``singular_values()``, ``shape(i)``
+    (V, 3) — the shape change S P Δp̃ of mode i — and ``parameters(i)`` (4 Q) — its parameter
+    direction in parameter units. Independent of the scene once built; a context manager.
     """
 
+    _free_name = "kps_modes_free"
+    _kind = "modes"
+
     def __init__(self, scene, k):
-        _not_implemented("Modes (scene.modes(k))", MODES_C_FUNCTIONS)
+        if not isinstance(scene, Scene):
+            raise TypeError("Modes(): expected a kps.Scene, got %s" % type(scene).__name__)
+        if k < 1:
+            raise KpsError(Status.ERROR_INVALID_ARGUMENT, "KPS_ERROR_INVALID_ARGUMENT",
+                           "k must be at least 1 (got %d)" % k, "kps_scene_modes")
+        h = c_void_p()
+        _call("kps_scene_modes", scene._c(), int(k), byref(h))
+        _Handle.__init__(self, h.value)
+        n = c_size_t(0)
+        _call("kps_modes_count", self._c(), byref(n))
+        self._count = n.value
+        self._vertices = scene.info().vertices
+        self._parameters = scene.info().parameters
+
+    def __len__(self):
+        return self._count
+
+    def _index(self, i):
+        if not 0 <= i < self._count:
+            raise KpsError(Status.ERROR_INVALID_ARGUMENT, "KPS_ERROR_INVALID_ARGUMENT",
+                           "mode %d does not exist (%d modes)" % (i, self._count), "kps_modes_shape")
+        return i
+
+    def singular_values(self):
+        """σ₀ ≥ σ₁ ≥ … (1-D)."""
+        buf, ptr = _out_array(c_double, self._count)
+        _call("kps_modes_singular_values", self._c(), ptr, self._count)
+        return _result(buf, None)
+
+    def shape(self, i):
+        """Shape change of mode i, mm per unit step: (V, 3)."""
+        buf, ptr = _out_array(c_double, 3 * self._vertices)
+        _call("kps_modes_shape", self._c(), self._index(i), ptr, 3 * self._vertices)
+        return _result(buf, 3)
+
+    def parameters(self, i):
+        """Parameter direction of mode i (parameter units, DESIGN.md §8 order): 1-D."""
+        buf, ptr = _out_array(c_double, self._parameters)
+        _call("kps_modes_parameters", self._c(), self._index(i), ptr, self._parameters)
+        return _result(buf, None)
 
 
 class Edit:

@@ -543,19 +543,50 @@ class SolveControlTest(Base):
 
 
 class PlaceholderTest(Base):
-    def test_modes_edit_sensitivity_not_implemented(self):
+    def test_edit_not_implemented(self):
         with kps.Scene.from_file(DISK) as s:
-            for what, call, names in (("modes", lambda: s.modes(3), kps.MODES_C_FUNCTIONS),
-                                      ("Modes", lambda: kps.Modes(s, 3), kps.MODES_C_FUNCTIONS),
-                                      ("Edit", lambda: kps.Edit(s), kps.EDIT_C_FUNCTIONS),
-                                      ("sensitivity", s.sensitivity, kps.SENSITIVITY_C_FUNCTIONS)):
-                with self.subTest(what=what):
-                    with self.assertRaises(NotImplementedError) as cm:
-                        call()
-                    msg = str(cm.exception)
-                    missing = [n for n in names if not kps.has_c_function(n)]
-                    for n in missing or names:
-                        self.assertIn(n, msg)
+            with self.assertRaises(NotImplementedError) as cm:
+                kps.Edit(s)
+            msg = str(cm.exception)
+            missing = [n for n in kps.EDIT_C_FUNCTIONS if not kps.has_c_function(n)]
+            for n in missing or kps.EDIT_C_FUNCTIONS:
+                self.assertIn(n, msg)
+
+
+class SensitivityTest(Base):
+    """S and modes through the bindings; the numerics are checked by ffi_tests/test_sensitivity.c,
+    here: shapes, errors, and the first-order relation shape(i) = S · parameters(i)."""
+
+    def test_sensitivity_and_modes(self):
+        with kps.Scene.from_file(DISK) as s:
+            with self.assertRaises(kps.KpsError) as cm:
+                s.sensitivity()
+            self.assertEqual(cm.exception.status, Status.ERROR_NOT_CONVERGED)
+            s.solve()
+            info = s.info()
+            S = s.sensitivity()
+            with s.modes(3) as m:
+                self.assertEqual(len(m), 3)
+                sig = list(m.singular_values())
+                self.assertEqual(sig, sorted(sig, reverse=True))
+                for i in range(len(m)):
+                    x = m.shape(i)
+                    p = m.parameters(i)
+                    self.assertEqual(len(x), info.vertices)
+                    self.assertEqual(len(p), info.parameters)
+                    # S p against the shape, row by row (works with and without numpy).
+                    col = lambda j: S[:, j] if kps.HAVE_NUMPY else S[j]
+                    err = big = 0.0
+                    for r in range(0, 3 * info.vertices, 97):
+                        sp = sum(col(j)[r] * p[j] for j in range(info.parameters))
+                        want = x[r // 3][r % 3]
+                        err = max(err, abs(sp - want))
+                        big = max(big, abs(want))
+                    self.assertLessEqual(err, 1e-9 * max(big, 1e-300))
+                with self.assertRaises(kps.KpsError):
+                    m.shape(3)
+            with self.assertRaises(kps.KpsError):
+                s.modes(0)
 
 
 class DesignFormatDocTest(Base):

@@ -15,6 +15,7 @@ pub mod ffi;
 pub mod mesh;
 pub mod model;
 pub mod scene;
+pub mod sensitivity;
 pub mod solve;
 
 pub use design::Design;

@@ -8,6 +8,8 @@ use crate::mesh::harmonic::Harmonic;
 use crate::mesh::{self, FabricMesh, MeshSettings};
 use crate::model::gauge;
 use crate::model::system::{Model, State};
+use crate::sensitivity::rest_map::RestJacobian;
+use crate::sensitivity::Sensitivity;
 use crate::solve::newton::{Branch, NewtonSettings, SolveReport, Solver};
 
 /// Largest support displacement per anchor-continuation stage, as a fraction of the design
@@ -51,6 +53,15 @@ pub struct Scene {
     pub last_report: Option<SolveReport>,
     /// Fraction of the anchor offsets applied in `state` (continuation progress, 0 … 1).
     pub anchor_progress: f64,
+    /// `state` is the result of a converged solve with a positive definite Hessian.
+    pub at_equilibrium: bool,
+    /// ∂x̄/∂q, constant per topology (built on first use).
+    rest_jacobian: Option<RestJacobian>,
+    /// S at the current state (cleared whenever the state or the design changes).
+    sensitivity: Option<Sensitivity>,
+    /// Use z + S Δp as the warm start of same-topology edits when S is cached (default true;
+    /// the benchmark switches it off to measure the push-forward alone).
+    pub use_sensitivity_predictor: bool,
 }
 
 impl Scene {
@@ -122,6 +133,10 @@ impl Scene {
             fixed,
             last_report: None,
             anchor_progress: if has_offsets { 0.0 } else { 1.0 },
+            at_equilibrium: false,
+            rest_jacobian: None,
+            sensitivity: None,
+            use_sensitivity_predictor: true,
         })
     }
 
@@ -135,6 +150,59 @@ impl Scene {
             }
         }
         (hi[0] - lo[0]).hypot(hi[1] - lo[1])
+    }
+
+    /// The rest Jacobian ∂x̄/∂q (built once per topology).
+    pub fn ensure_rest_jacobian(&mut self) -> Result<()> {
+        if self.rest_jacobian.is_none() {
+            let nq = self.design.control_points.len();
+            self.rest_jacobian = Some(RestJacobian::new(
+                &self.sampling,
+                self.harmonic.as_mut(),
+                nq,
+            )?);
+        }
+        Ok(())
+    }
+
+    pub fn rest_jacobian(&self) -> Option<&RestJacobian> {
+        self.rest_jacobian.as_ref()
+    }
+
+    /// S = dz/dp at the current equilibrium, computed on first use and cached until the state
+    /// or the design changes (DESIGN.md §6).
+    pub fn sensitivity(&mut self) -> Result<&Sensitivity> {
+        if self.sensitivity.is_none() {
+            let s = crate::sensitivity::compute(self)?;
+            self.sensitivity = Some(s);
+        }
+        Ok(self.sensitivity.as_ref().expect("just computed"))
+    }
+
+    /// The k dominant design-space modes at the current equilibrium (DESIGN.md §6).
+    pub fn modes(&mut self, k: usize) -> Result<crate::sensitivity::modes::Modes> {
+        let nv = self.layout.len();
+        let mut cv: Vec<usize> = self
+            .design
+            .constraints
+            .iter()
+            .flat_map(|c| gauge::select(&self.design, &self.sampling, &self.layout, c))
+            .collect();
+        cv.sort_unstable();
+        cv.dedup();
+        let q = self.design.control_points.clone();
+        let s = self.sensitivity()?;
+        let pos = s.dz.subrows(0, 3 * nv).to_owned();
+        crate::sensitivity::modes::compute(&pos, &q, &cv, k)
+    }
+
+    /// The cached S, if any (no computation).
+    pub fn cached_sensitivity(&self) -> Option<&Sensitivity> {
+        self.sensitivity.as_ref()
+    }
+
+    pub fn ensure_solver_default(&mut self) -> Result<()> {
+        self.ensure_solver(&NewtonSettings::default())
     }
 
     fn ensure_solver(&mut self, settings: &NewtonSettings) -> Result<()> {
@@ -169,6 +237,7 @@ impl Scene {
             );
         }
         let t0 = std::time::Instant::now();
+        let z_before = self.state.z.clone();
         let started_flat = self.positions.iter().all(|p| p[2] == 0.0);
         let mut total = SolveReport::default();
         let stages = self.anchor_stages();
@@ -238,14 +307,20 @@ impl Scene {
         }
         total.seconds = t0.elapsed().as_secs_f64();
         self.last_report = Some(total.clone());
+        if self.state.z != z_before {
+            self.sensitivity = None;
+        }
+        if self.state.z != z_before || result.is_ok() {
+            self.at_equilibrium = result.is_ok() && total.stable;
+        }
         (total, result)
     }
 
-    /// Current DOFs with every vertex moved by F·Δr̄: Δr̄ the change of its rest layout to
-    /// `layout`, F the area-weighted deformation gradient of its fabric triangles (layout →
-    /// deformed), or for vertices on rods only, the rotation taking the rest tangent of an
-    /// incident rod edge to its deformed tangent (about their common normal).
-    fn push_forward(&self, layout: &[[f64; 2]]) -> Vec<f64> {
+    /// Per vertex, the linear map F (3×2) of the push-forward predictor: the area-weighted
+    /// deformation gradient of its fabric triangles (layout → deformed), or for vertices on
+    /// rods only, the mean rotation taking the rest tangents of incident rod edges to their
+    /// deformed tangents (about their common normal). None for a vertex with neither.
+    pub fn deformation_maps(&self) -> Vec<Option<nalgebra::Matrix3x2<f64>>> {
         use nalgebra::{Matrix2, Matrix3x2, Vector2, Vector3};
         let n = self.layout.len();
         let x = &self.positions;
@@ -266,7 +341,6 @@ impl Scene {
                 w[v] += area;
             }
         }
-        // Vertices without fabric: mean over incident rod edges of the tangent rotation.
         let mut rod_acc = vec![Matrix3x2::<f64>::zeros(); n];
         let mut rod_n = vec![0usize; n];
         for s in &self.model.stretch {
@@ -284,16 +358,26 @@ impl Scene {
                 rod_n[v] += 1;
             }
         }
+        (0..n)
+            .map(|v| {
+                if w[v] > 0.0 {
+                    Some(f_acc[v] / w[v])
+                } else if rod_n[v] > 0 {
+                    Some(rod_acc[v] / rod_n[v] as f64)
+                } else {
+                    None
+                }
+            })
+            .collect()
+    }
+
+    /// Current DOFs with every vertex moved by F·Δr̄ (`deformation_maps`), Δr̄ the change of
+    /// its rest layout to `layout`.
+    fn push_forward(&self, layout: &[[f64; 2]]) -> Vec<f64> {
         let mut z = self.state.z.clone();
-        for v in 0..n {
-            let f = if w[v] > 0.0 {
-                f_acc[v] / w[v]
-            } else if rod_n[v] > 0 {
-                rod_acc[v] / rod_n[v] as f64
-            } else {
-                continue;
-            };
-            let d = Vector2::new(
+        for (v, f) in self.deformation_maps().iter().enumerate() {
+            let Some(f) = f else { continue };
+            let d = nalgebra::Vector2::new(
                 layout[v][0] - self.layout[v][0],
                 layout[v][1] - self.layout[v][1],
             );
@@ -303,6 +387,31 @@ impl Scene {
             }
         }
         z
+    }
+
+    /// Warm start for a same-topology edit to `d` (rest layout `layout`): the first-order
+    /// predictor z + S Δp when S is cached (DESIGN.md §5/§6), else the push-forward.
+    fn predict(&self, d: &Design, layout: &[[f64; 2]]) -> Vec<f64> {
+        match &self.sensitivity {
+            Some(s) if self.use_sensitivity_predictor => {
+                let dp: Vec<f64> = d
+                    .parameters()
+                    .iter()
+                    .zip(self.design.parameters())
+                    .map(|(a, b)| a - b)
+                    .collect();
+                let mut z = self.state.z.clone();
+                for (j, &dpj) in dp.iter().enumerate() {
+                    if dpj != 0.0 {
+                        for (zi, sij) in z.iter_mut().zip(s.dz.col(j).iter()) {
+                            *zi += sij * dpj;
+                        }
+                    }
+                }
+                z
+            }
+            _ => self.push_forward(layout),
+        }
     }
 
     /// Whether `d` has this scene's topology (same control-point count, rods, splits, fabric
@@ -351,7 +460,34 @@ impl Scene {
                 // through the local deformation (F of the incident fabric triangles, or the rod
                 // tangent rotation), so the warm start carries the edit into the 3D shape
                 // instead of straining stiff rods against an unchanged shape.
-                let z_pred = self.push_forward(&layout);
+                let mut z_pred = self.predict(d, &layout);
+                let anchors = gauge::anchors(d, &self.sampling, &layout);
+                let has_offsets = anchors
+                    .iter()
+                    .any(|(v, t)| (0..3).any(|k| t[k] != if k < 2 { layout[*v][k] } else { 0.0 }));
+                // Fixed x/y gauge coordinates follow the layout (the gauge rule of a cold solve
+                // and of S, see `sensitivity`); anchored vertices follow their (possibly moved)
+                // targets at the current continuation progress. Set before `accept`, so the
+                // rod frames are transported to these positions.
+                for &dof in &self.fixed {
+                    let (v, k) = (dof / 3, dof % 3);
+                    if dof < 3 * self.layout.len() {
+                        let shift = if k < 2 {
+                            layout[v][k] - self.layout[v][k]
+                        } else {
+                            0.0
+                        };
+                        z_pred[dof] = self.state.z[dof] + shift;
+                    } else {
+                        z_pred[dof] = self.state.z[dof]; // a twist gauge DOF stays put
+                    }
+                }
+                for (v, t) in &anchors {
+                    for k in 0..3 {
+                        let base = if k < 2 { layout[*v][k] } else { 0.0 };
+                        z_pred[3 * v + k] = base + self.anchor_progress * (t[k] - base);
+                    }
+                }
                 let mut state = self.model.accept(&self.state, &z_pred);
                 state.att = model
                     .attachments
@@ -361,18 +497,6 @@ impl Scene {
                         state.att[i].with_body_frame(&a.att, &model.attach_y(&state.z, a))
                     })
                     .collect();
-                let anchors = gauge::anchors(d, &self.sampling, &layout);
-                let has_offsets = anchors
-                    .iter()
-                    .any(|(v, t)| (0..3).any(|k| t[k] != if k < 2 { layout[*v][k] } else { 0.0 }));
-                // Anchored vertices follow their (possibly moved) targets at the current
-                // continuation progress.
-                for (v, t) in &anchors {
-                    for k in 0..3 {
-                        let base = if k < 2 { layout[*v][k] } else { 0.0 };
-                        state.z[3 * v + k] = base + self.anchor_progress * (t[k] - base);
-                    }
-                }
                 let same_support = anchors
                     .iter()
                     .map(|a| a.0)
@@ -400,6 +524,8 @@ impl Scene {
                 self.state = state;
                 self.positions = self.model.positions(&self.state);
                 self.anchors = anchors;
+                self.at_equilibrium = false;
+                self.sensitivity = None;
                 if !has_offsets {
                     self.anchor_progress = 1.0;
                 }

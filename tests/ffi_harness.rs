@@ -128,6 +128,17 @@ fn run(mut cmd: Command, what: &str) -> Output {
 
 /// Compile `ffi_tests/<source>` with `compiler` and `lang_flags` into `name`, then run it.
 fn build_and_run_c(compiler: &str, lang_flags: &[&str], source: &str, name: &str) {
+    build_and_run_c_env(compiler, lang_flags, source, name, &[]);
+}
+
+/// As `build_and_run_c`, with extra environment variables for the run.
+fn build_and_run_c_env(
+    compiler: &str,
+    lang_flags: &[&str],
+    source: &str,
+    name: &str,
+    env: &[(&str, &str)],
+) {
     require_tool(compiler, &format!("compile ffi_tests/{source}"));
     let s = setup();
     let root = root();
@@ -157,7 +168,9 @@ fn build_and_run_c(compiler: &str, lang_flags: &[&str], source: &str, name: &str
     );
 
     let mut t = Command::new(&exe);
-    t.arg(&root).current_dir(&s.out_dir);
+    t.arg(&root)
+        .current_dir(&s.out_dir)
+        .envs(env.iter().copied());
     let o = run(t, &format!("{name} ({source} built with {compiler})"));
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(
@@ -197,6 +210,28 @@ fn c_solve_harness_gxx_cxx17() {
 }
 
 #[test]
+fn c_sensitivity_harness_gcc_c11() {
+    build_and_run_c(
+        "gcc",
+        &["-std=c11"],
+        "test_sensitivity.c",
+        "test_sensitivity_c11",
+    );
+}
+
+/// The C++17 build runs a sample of the S columns (the C11 run checks all of them).
+#[test]
+fn c_sensitivity_harness_gxx_cxx17() {
+    build_and_run_c_env(
+        "g++",
+        &["-x", "c++", "-std=c++17"],
+        "test_sensitivity.c",
+        "test_sensitivity_cxx17",
+        &[("KPS_QUICK", "1")],
+    );
+}
+
+#[test]
 fn python_ctypes_harness() {
     require_tool("python3", "run ffi_tests/test_ctypes.py");
     let s = setup();
@@ -213,4 +248,63 @@ fn python_ctypes_harness() {
         stderr.contains("\nOK"),
         "test_ctypes.py did not report OK:\n{stderr}"
     );
+}
+
+/// examples_c/modes.c (the mode-strip program): builds, runs on disk-cross, writes a PNG
+/// of the right size and OBJ files with one `v` line per scene vertex, ± shapes differing.
+#[test]
+fn modes_example_writes_obj_files_and_a_png_strip() {
+    require_tool("gcc", "compile examples_c/modes.c");
+    let s = setup();
+    let root = root();
+    let exe = s.out_dir.join("modes_example");
+    let mut cc = Command::new("gcc");
+    cc.current_dir(&root)
+        .args(["-std=c11", "-O2", "-Wall", "-Wextra", "-Werror", "-I"])
+        .arg(root.join("include"))
+        .arg(root.join("examples_c").join("modes.c"))
+        .arg(format!("-L{}", s.profile_dir.display()))
+        .args(["-lkps", "-lm"])
+        .arg(format!("-Wl,-rpath,{}", s.rpath_dir.display()))
+        .arg("-o")
+        .arg(&exe);
+    run(cc, "compiling examples_c/modes.c");
+    let out = s.out_dir.join("modes_example_out");
+    let _ = std::fs::remove_dir_all(&out);
+    std::fs::create_dir_all(&out).unwrap();
+    let mut t = Command::new(&exe);
+    t.arg(root.join("designs").join("disk-cross.json"))
+        .arg(&out)
+        .arg("3");
+    let o = run(t, "modes example");
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("mode 2: sigma"), "{stdout}");
+    let png = std::fs::read(out.join("modes.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    assert_eq!(&png[12..16], b"IHDR");
+    let w = u32::from_be_bytes(png[16..20].try_into().unwrap());
+    let h = u32::from_be_bytes(png[20..24].try_into().unwrap());
+    assert_eq!((w, h), (3 * 360, 300));
+    let design = std::fs::read_to_string(root.join("designs/disk-cross.json")).unwrap();
+    let nv = kps::Scene::new(&kps::design::from_json(&design).unwrap())
+        .unwrap()
+        .info()
+        .vertices;
+    let verts = |name: &str| -> Vec<String> {
+        std::fs::read_to_string(out.join(name))
+            .unwrap()
+            .lines()
+            .filter(|l| l.starts_with("v "))
+            .map(String::from)
+            .collect()
+    };
+    for i in 0..3 {
+        let (p, m) = (
+            verts(&format!("mode{i}_plus.obj")),
+            verts(&format!("mode{i}_minus.obj")),
+        );
+        assert_eq!(p.len(), nv);
+        assert_eq!(m.len(), nv);
+        assert_ne!(p, m);
+    }
 }

@@ -13,12 +13,14 @@ mod design;
 mod guard;
 mod handles;
 mod scene;
+mod sensitivity;
 mod solve;
 mod status;
 mod version;
 
 pub use design::*;
 pub use scene::*;
+pub use sensitivity::*;
 pub use solve::*;
 pub use status::*;
 pub use version::*;

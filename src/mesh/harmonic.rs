@@ -90,4 +90,23 @@ impl Harmonic {
         chol.solve_in_place(faer::MatMut::from_column_major_slice_mut(&mut b, n, 2))?;
         Ok((0..n).map(|i| [b[i], b[n + i]]).collect())
     }
+
+    /// The same map applied to `m` scalar fields given at the rod vertices (columns of `rod`,
+    /// n_rod × m): interior values −L_m⁻¹ L_r rod (n_int × m), one multi-right-hand-side solve.
+    /// Used for the constant rest Jacobian ∂m̄/∂q = −L_m⁻¹ L_r H (DESIGN.md §6).
+    pub fn interpolate_columns(&mut self, rod: faer::MatRef<'_, f64>) -> Result<faer::Mat<f64>> {
+        assert_eq!(rod.nrows(), self.n_rod);
+        let m = rod.ncols();
+        let mut b = faer::Mat::<f64>::zeros(self.n_int, m);
+        let Some(chol) = self.chol.as_mut() else {
+            return Ok(b);
+        };
+        for &(r, c, w) in &self.coupling {
+            for j in 0..m {
+                b[(r, j)] -= w * rod[(c, j)];
+            }
+        }
+        chol.solve_in_place(b.as_mut())?;
+        Ok(b)
+    }
 }

@@ -445,7 +445,7 @@ impl Model {
         q.fixed_rows_mut::<3>(8).copy_from(&v3(z, s.v[2]));
         q
     }
-    fn stencil_dofs(&self, s: &StencilEl) -> [usize; 11] {
+    pub fn stencil_dofs(&self, s: &StencilEl) -> [usize; 11] {
         let (a, b, c) = (3 * s.v[0], 3 * s.v[1], 3 * s.v[2]);
         [
             a,
@@ -472,7 +472,7 @@ impl Model {
         y.fixed_rows_mut::<3>(7).copy_from(&v3(z, a.xb));
         y
     }
-    fn attach_dofs(&self, a: &AttachEl) -> [usize; 10] {
+    pub fn attach_dofs(&self, a: &AttachEl) -> [usize; 10] {
         let (o, xa, xb) = (self.omega(a.junction), 3 * a.xa, 3 * a.xb);
         [
             o,
@@ -487,7 +487,7 @@ impl Model {
             xb + 2,
         ]
     }
-    fn stencil_frames(&self, st: &State, i: usize) -> StencilFrames {
+    pub fn stencil_frames(&self, st: &State, i: usize) -> StencilFrames {
         let s = &self.stencils[i];
         StencilFrames {
             a1: [st.a1[s.e[0]], st.a1[s.e[1]]],

@@ -151,6 +151,18 @@ impl Solver {
         })
     }
 
+    /// Assemble the Hessian at `st` and factorize it without regularization; true when it is
+    /// positive definite (then `solve_free` solves with it).
+    pub fn factor_at(&mut self, model: &Model, st: &State) -> bool {
+        model.assemble(st, &mut self.g, &mut self.gabs, Some(&mut self.asm));
+        self.chol.factorize(&self.asm.mat)
+    }
+
+    /// Solve K_ff X = B in place (columns of `b`, free-DOF order) with the last factorization.
+    pub fn solve_free(&mut self, b: faer::MatMut<'_, f64>) -> Result<()> {
+        self.chol.solve_in_place(b)
+    }
+
     fn residual(&self) -> (f64, f64) {
         let (mut a, mut b) = (0.0, 0.0);
         for &d in &self.free_dofs {

@@ -1,0 +1,243 @@
+//! The exact parameter derivative of the internal forces, ∂g/∂p = ∂g/∂w + ∂g/∂x̄ · ∂x̄/∂p
+//! (paper eq. 4, DESIGN.md §6), assembled from the elements' analytic mixed derivatives.
+//!
+//! p = (q₁x, q₁y, …, q_Qx, q_Qy, w_n₁ … w_nQ, w_b₁ … w_bQ). The rest state depends on q through
+//! the constant rest Jacobian `RestJacobian` (rod vertices H q, interior vertices harmonic);
+//! the fabric rest is layout / s (a factor 1/s), the tension film's regularization rest is the
+//! layout itself. Widths enter the rod stiffnesses of each edge through the mean of its two
+//! vertex widths, which use the same Catmull-Rom basis as the positions.
+
+use super::rest_map::RestJacobian;
+use crate::design::Design;
+use crate::model::fabric_hinge as hinge;
+use crate::model::fabric_stvk as stvk;
+use crate::model::junction;
+use crate::model::materials::Section;
+use crate::model::rod_bend_twist as bt;
+use crate::model::rod_stretch as stretch;
+use crate::model::system::{Fabric, Model, State};
+use faer::Mat;
+use nalgebra::{Vector2, Vector3};
+
+/// Parameter column of control point i's coordinate c (0 = x, 1 = y).
+pub fn col_q(i: usize, c: usize) -> usize {
+    2 * i + c
+}
+
+fn v3(z: &[f64], v: usize) -> Vector3<f64> {
+    Vector3::new(z[3 * v], z[3 * v + 1], z[3 * v + 2])
+}
+
+/// Scatter a local mixed block `m` (k × 2·|verts|, columns (x, y) per rest vertex) into the
+/// position columns of `out`: out[dofs[a], 2i+c] += scale · m[a, 2u+c] · ∂x̄_u/∂q_i.
+fn scatter_rest(
+    out: &mut Mat<f64>,
+    rj: &RestJacobian,
+    dofs: &[usize],
+    verts: &[usize],
+    m: &[f64],
+    scale: f64,
+) {
+    let k = dofs.len();
+    let nc = 2 * verts.len();
+    for (u, &v) in verts.iter().enumerate() {
+        rj.for_each_weight(v, |i, w| {
+            for c in 0..2 {
+                let col = col_q(i, c);
+                let ws = w * scale;
+                for (a, &d) in dofs.iter().enumerate() {
+                    // nalgebra storage is column-major: entry (a, j) at a + k·j.
+                    out[(d, col)] += ws * m[a + k * (2 * u + c)];
+                }
+            }
+        });
+        debug_assert!(2 * u + 1 < nc);
+    }
+}
+
+/// Scatter a gradient column `ge` (∂g/∂(edge width)) into the width columns through the edge's
+/// two vertex rows (edge width = mean of its vertex widths).
+fn scatter_width(
+    out: &mut Mat<f64>,
+    rj: &RestJacobian,
+    dofs: &[usize],
+    edge: [usize; 2],
+    ge: &[f64],
+    first_col: usize,
+) {
+    for &v in &edge {
+        rj.for_each_weight(v, |i, w| {
+            let col = first_col + i;
+            for (a, &d) in dofs.iter().enumerate() {
+                out[(d, col)] += 0.5 * w * ge[a];
+            }
+        });
+    }
+}
+
+/// ∂g/∂p (n_dofs × 4Q, dense) at the base point `st` of `model` built from design `d` with
+/// rest layout `layout` and rod-vertex widths `wn`, `wb`.
+pub fn force_parameter_derivative(
+    model: &Model,
+    st: &State,
+    d: &Design,
+    layout: &[[f64; 2]],
+    wn: &[f64],
+    wb: &[f64],
+    rj: &RestJacobian,
+) -> Mat<f64> {
+    let nq = d.control_points.len();
+    let mut out = Mat::<f64>::zeros(model.n_dofs(), 4 * nq);
+    let z = &st.z;
+    let l2 = |v: usize| Vector2::new(layout[v][0], layout[v][1]);
+    let (ey, nu) = (d.rod_material.young, d.rod_material.poisson);
+    let (col_wn, col_wb) = (2 * nq, 3 * nq);
+    // Per rod edge: its section derivatives (∂/∂wn, ∂/∂wb).
+    let dsec: Vec<(Section, Section)> = model
+        .edge_v
+        .iter()
+        .map(|&[a, b]| {
+            Section::width_derivatives(ey, nu, 0.5 * (wn[a] + wn[b]), 0.5 * (wb[a] + wb[b]))
+        })
+        .collect();
+
+    for (k, s) in model.stretch.iter().enumerate() {
+        let (x0, x1) = (v3(z, s.v[0]), v3(z, s.v[1]));
+        let (a, b) = (3 * s.v[0], 3 * s.v[1]);
+        let dofs = [a, a + 1, a + 2, b, b + 1, b + 2];
+        let m = stretch::d_gradient_d_rest(&s.p, &x0, &x1, &l2(s.v[0]), &l2(s.v[1]));
+        scatter_rest(&mut out, rj, &dofs, &s.v, m.as_slice(), 1.0);
+        let gk = stretch::d_gradient_d_ks(&s.p, &x0, &x1);
+        let (dn, db) = dsec[k];
+        scatter_width(&mut out, rj, &dofs, s.v, (gk * dn.ea).as_slice(), col_wn);
+        scatter_width(&mut out, rj, &dofs, s.v, (gk * db.ea).as_slice(), col_wb);
+    }
+
+    for (i, s) in model.stencils.iter().enumerate() {
+        let q = model.stencil_q(z, s);
+        let f = model.stencil_frames(st, i);
+        let dofs = model.stencil_dofs(s);
+        let m = bt::d_gradient_d_rest(
+            &q,
+            &f,
+            s.rest.bend,
+            s.rest.beta,
+            &l2(s.v[0]),
+            &l2(s.v[1]),
+            &l2(s.v[2]),
+        );
+        scatter_rest(&mut out, rj, &dofs, &s.v, m.as_slice(), 1.0);
+        let c = bt::d_gradient_d_stiffness(&q, &f, &s.rest);
+        for (j, &e) in s.e.iter().enumerate() {
+            let (dn, db) = dsec[e];
+            for (ds, col) in [(dn, col_wn), (db, col_wb)] {
+                // β = ½ (GJ₀ + GJ₁).
+                let ge = c.column(2 * j) * ds.bend[0]
+                    + c.column(2 * j + 1) * ds.bend[1]
+                    + c.column(4) * (0.5 * ds.gj);
+                scatter_width(&mut out, rj, &dofs, model.edge_v[e], ge.as_slice(), col);
+            }
+        }
+    }
+
+    for (i, a) in model.attachments.iter().enumerate() {
+        let y = model.attach_y(z, a);
+        let dofs = model.attach_dofs(a);
+        let e_bar = l2(a.xb) - l2(a.xa);
+        let m = junction::d_gradient_d_rest_edge(&y, &a.att, &st.att[i], &e_bar);
+        // ē = x̄_b − x̄_a: columns for x̄_a are −M, for x̄_b +M.
+        let mut m4 = nalgebra::SMatrix::<f64, 10, 4>::zeros();
+        m4.fixed_columns_mut::<2>(0).copy_from(&(-m));
+        m4.fixed_columns_mut::<2>(2).copy_from(&m);
+        scatter_rest(&mut out, rj, &dofs, &[a.xa, a.xb], m4.as_slice(), 1.0);
+        let c = junction::d_gradient_d_stiffness(&y, &a.att, &st.att[i]);
+        let (dn, db) = dsec[a.edge];
+        for (ds, col) in [(dn, col_wn), (db, col_wb)] {
+            // The virtual and the real edge both carry the end edge's section.
+            let ge = (c.column(0) + c.column(2)) * ds.bend[0]
+                + (c.column(1) + c.column(3)) * ds.bend[1]
+                + c.column(4) * ds.gj;
+            scatter_width(
+                &mut out,
+                rj,
+                &dofs,
+                model.edge_v[a.edge],
+                ge.as_slice(),
+                col,
+            );
+        }
+    }
+
+    let tri = |t: &[usize; 3]| {
+        let (a, b, c) = (3 * t[0], 3 * t[1], 3 * t[2]);
+        [a, a + 1, a + 2, b, b + 1, b + 2, c, c + 1, c + 2]
+    };
+    let stretch_s = d.membrane.as_ref().map(|m| m.stretch).unwrap_or(1.0);
+    match &model.fabric {
+        Fabric::None => {}
+        Fabric::Stvk {
+            mat,
+            thickness,
+            csts,
+        } => {
+            let r = |v: usize| l2(v) / stretch_s;
+            for c in csts {
+                let m = stvk::d_gradient_d_rest(
+                    &v3(z, c.v[0]),
+                    &v3(z, c.v[1]),
+                    &v3(z, c.v[2]),
+                    &r(c.v[0]),
+                    &r(c.v[1]),
+                    &r(c.v[2]),
+                    mat,
+                    *thickness,
+                );
+                scatter_rest(
+                    &mut out,
+                    rj,
+                    &tri(&c.v),
+                    &c.v,
+                    m.as_slice(),
+                    1.0 / stretch_s,
+                );
+            }
+        }
+        Fabric::Tension { films, reg, .. } => {
+            // σ·area has no rest state; the regularization's rest is the layout.
+            for c in films {
+                let m = stvk::d_gradient_d_rest(
+                    &v3(z, c.v[0]),
+                    &v3(z, c.v[1]),
+                    &v3(z, c.v[2]),
+                    &l2(c.v[0]),
+                    &l2(c.v[1]),
+                    &l2(c.v[2]),
+                    reg,
+                    1.0,
+                );
+                scatter_rest(&mut out, rj, &tri(&c.v), &c.v, m.as_slice(), 1.0);
+            }
+        }
+    }
+    let r = |v: usize| l2(v) / stretch_s;
+    for h in &model.hinges {
+        let x = [v3(z, h.v[0]), v3(z, h.v[1]), v3(z, h.v[2]), v3(z, h.v[3])];
+        let m = hinge::d_gradient_d_rest(
+            &x[0],
+            &x[1],
+            &x[2],
+            &x[3],
+            &r(h.v[0]),
+            &r(h.v[1]),
+            &r(h.v[2]),
+            &r(h.v[3]),
+            model.hinge_k,
+        );
+        let dofs: Vec<usize> =
+            h.v.iter()
+                .flat_map(|&v| [3 * v, 3 * v + 1, 3 * v + 2])
+                .collect();
+        scatter_rest(&mut out, rj, &dofs, &h.v, m.as_slice(), 1.0 / stretch_s);
+    }
+    out
+}

@@ -1,0 +1,199 @@
+//! Design-space modes (paper eqs. 5–6, §5.2; DESIGN.md §6): the dominant right singular
+//! vectors of S P, with P the projection onto parameter changes that keep the design's
+//! constraint vertices in place and contain no in-plane rigid motion of the control points.
+//!
+//! Column scaling: position and width parameters have different units and S has very
+//! different column norms for them, so the columns are scaled by D (each group to average
+//! norm 1) and everything below works in scaled coordinates p̃ (Δp = D Δp̃).
+//!
+//! Projection: J̃ = J D with J = [S_c; R] (S_c: S rows of the constraint vertices, R: the three
+//! in-plane rigid motions of q). Rows are normalized and an orthonormal basis B of the row
+//! space is taken from the thin SVD of J̃ᵀ, dropping singular values ≤ 1e-10 of the largest, so a
+//! redundant constraint set just has a lower rank; P̃ = I − B Bᵀ (never (JJᵀ)⁻¹).
+//!
+//! SVD of A = S̃ P̃ (3V × 4Q): by the Gram route A ᵀA (one GEMM plus a small symmetric
+//! eigenproblem, ~10× cheaper than a thin SVD at these sizes) when every requested singular
+//! value is ≥ `GRAM_MIN_RATIO` of the largest: the Gram eigenvalues carry an absolute error of
+//! ≈ eps·σ₁², i.e. a relative error of eps (σ₁/σ_k)² ≤ 2.2e-8 in σ_k² there. Otherwise the
+//! thin SVD of A is used (crate notes: the Gram route loses every σ below √eps σ₁).
+
+use crate::error::{Error, Result};
+use faer::{Mat, Side};
+
+/// Smallest σ_k/σ₁ for which the Gram route is trusted (see the module doc).
+pub const GRAM_MIN_RATIO: f64 = 1e-4;
+
+/// Which factorization produced the modes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Route {
+    Gram,
+    Svd,
+}
+
+pub struct Modes {
+    /// σ_i, nonincreasing.
+    pub singular_values: Vec<f64>,
+    /// Shape change ΔX_i = S P Δp̃_i per vertex (3V), i.e. σ_i u_i.
+    pub shapes: Vec<Vec<f64>>,
+    /// Parameter direction Δp_i = D ṽ_i in parameter units (4Q).
+    pub parameters: Vec<Vec<f64>>,
+    /// Rank of the constraint-and-rigid-motion set J (rows removed by P).
+    pub constraint_rank: usize,
+    pub route: Route,
+    pub seconds: f64,
+}
+
+/// Inputs: `s` the positions block of S (3V × 4Q), `q` the control points, `constraint_vertices`
+/// the vertices whose equilibrium positions must stay, `k` the number of modes wanted.
+pub fn compute(
+    s: &Mat<f64>,
+    q: &[[f64; 2]],
+    constraint_vertices: &[usize],
+    k: usize,
+) -> Result<Modes> {
+    let t0 = std::time::Instant::now();
+    let (m, np) = (s.nrows(), s.ncols());
+    let nq = q.len();
+    if np != 4 * nq {
+        return Err(Error::invalid_argument(
+            "modes: S has the wrong number of columns",
+        ));
+    }
+    if k == 0 {
+        return Err(Error::invalid_argument("k: must be at least 1"));
+    }
+    // Column scaling D.
+    let col_norm = |j: usize| s.col(j).norm_l2();
+    let mean = |r: std::ops::Range<usize>| {
+        let n = r.len().max(1) as f64;
+        r.map(col_norm).sum::<f64>() / n
+    };
+    let (a_pos, a_w) = (mean(0..2 * nq), mean(2 * nq..np));
+    let dpos = if a_pos > 0.0 { 1.0 / a_pos } else { 1.0 };
+    let dw = if a_w > 0.0 { 1.0 / a_w } else { 1.0 };
+    let dscale: Vec<f64> = (0..np)
+        .map(|j| if j < 2 * nq { dpos } else { dw })
+        .collect();
+    let mut st = s.clone();
+    for j in 0..np {
+        let c = dscale[j];
+        st.col_mut(j).iter_mut().for_each(|x| *x *= c);
+    }
+    // J̃ᵀ (np × rows), rows normalized.
+    let mut rows: Vec<Vec<f64>> = Vec::new();
+    for &v in constraint_vertices {
+        for kk in 0..3 {
+            rows.push((0..np).map(|j| st[(3 * v + kk, j)]).collect());
+        }
+    }
+    let (cx, cy) = (
+        q.iter().map(|p| p[0]).sum::<f64>() / nq as f64,
+        q.iter().map(|p| p[1]).sum::<f64>() / nq as f64,
+    );
+    for r in 0..3 {
+        let mut row = vec![0.0; np];
+        for (i, p) in q.iter().enumerate() {
+            let (dx, dy) = match r {
+                0 => (1.0, 0.0),
+                1 => (0.0, 1.0),
+                _ => (-(p[1] - cy), p[0] - cx),
+            };
+            // Δp = D Δp̃: the rigid row in scaled coordinates is R D.
+            row[2 * i] = dx * dscale[2 * i];
+            row[2 * i + 1] = dy * dscale[2 * i + 1];
+        }
+        rows.push(row);
+    }
+    let rows: Vec<Vec<f64>> = rows
+        .into_iter()
+        .filter_map(|r| {
+            let n = r.iter().map(|x| x * x).sum::<f64>().sqrt();
+            (n > 0.0).then(|| r.iter().map(|x| x / n).collect())
+        })
+        .collect();
+    let basis = if rows.is_empty() {
+        Mat::<f64>::zeros(np, 0)
+    } else {
+        let jt = Mat::<f64>::from_fn(np, rows.len(), |i, j| rows[j][i]);
+        let svd = jt
+            .thin_svd()
+            .map_err(|e| Error::numerical(format!("constraint SVD failed: {e:?}")))?;
+        let sv = svd.S().column_vector();
+        let smax = if sv.nrows() > 0 { sv[0] } else { 0.0 };
+        let rank = (0..sv.nrows()).filter(|&i| sv[i] > 1e-10 * smax).count();
+        svd.U().subcols(0, rank).to_owned()
+    };
+    let rank = basis.ncols();
+    let free_dim = np - rank;
+    if free_dim == 0 {
+        return Err(Error::invalid_argument(
+            "modes: the constraints and rigid motions leave no free parameter direction",
+        ));
+    }
+    let k = k.min(free_dim);
+    // A = S̃ P̃ = S̃ − (S̃ B) Bᵀ.
+    let a = if rank > 0 {
+        let sb = &st * &basis;
+        &st - &sb * basis.transpose()
+    } else {
+        st
+    };
+    let gram = a.transpose() * &a;
+    let evd = gram
+        .self_adjoint_eigen(Side::Lower)
+        .map_err(|e| Error::numerical(format!("Gram eigendecomposition failed: {e:?}")))?;
+    let lam = evd.S().column_vector();
+    let sig = |i: usize| lam[np - 1 - i].max(0.0).sqrt();
+    let (route, sigma, v): (Route, Vec<f64>, Mat<f64>) =
+        if sig(0) > 0.0 && sig(k - 1) >= GRAM_MIN_RATIO * sig(0) {
+            let v = Mat::from_fn(np, k, |i, j| evd.U()[(i, np - 1 - j)]);
+            (Route::Gram, (0..k).map(sig).collect(), v)
+        } else {
+            let svd = a
+                .thin_svd()
+                .map_err(|e| Error::numerical(format!("SVD of S P failed: {e:?}")))?;
+            let sv = svd.S().column_vector();
+            let v = svd.V().subcols(0, k).to_owned();
+            (Route::Svd, (0..k).map(|i| sv[i]).collect(), v)
+        };
+    let mut shapes = Vec::with_capacity(k);
+    let mut parameters = Vec::with_capacity(k);
+    for i in 0..k {
+        // Remove round-off components along the constraint row space (exact J̃ṽ = 0).
+        let mut vi = v.col(i).to_owned();
+        if rank > 0 {
+            let c = basis.transpose() * &vi;
+            vi -= &basis * c;
+        }
+        let mut x: Vec<f64> = (0..m)
+            .map(|r| (0..np).map(|j| a[(r, j)] * vi[j]).sum())
+            .collect();
+        let mut p: Vec<f64> = (0..np).map(|j| dscale[j] * vi[j]).collect();
+        // Deterministic sign: the largest |ΔX| entry (lowest index on ties) is positive.
+        let big = x
+            .iter()
+            .enumerate()
+            .fold((0usize, 0.0f64), |b, (i, &xv)| {
+                if xv.abs() > b.1.abs() * (1.0 + 1e-12) {
+                    (i, xv)
+                } else {
+                    b
+                }
+            })
+            .1;
+        if big < 0.0 {
+            x.iter_mut().for_each(|t| *t = -*t);
+            p.iter_mut().for_each(|t| *t = -*t);
+        }
+        shapes.push(x);
+        parameters.push(p);
+    }
+    Ok(Modes {
+        singular_values: sigma,
+        shapes,
+        parameters,
+        constraint_rank: rank,
+        route,
+        seconds: t0.elapsed().as_secs_f64(),
+    })
+}
