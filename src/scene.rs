@@ -57,8 +57,12 @@ pub struct Scene {
     pub at_equilibrium: bool,
     /// ∂x̄/∂q, constant per topology (built on first use).
     rest_jacobian: Option<RestJacobian>,
+    /// Block pattern of ∂g/∂x̄ (per topology, built on first use).
+    pub(crate) rest_force_pattern: Option<crate::sensitivity::rest_force::RestForcePattern>,
     /// S at the current state (cleared whenever the state or the design changes).
     sensitivity: Option<Sensitivity>,
+    /// Storage of the last dropped S (S itself, the right-hand-side block).
+    sensitivity_buffers: Option<(faer::Mat<f64>, faer::Mat<f64>)>,
     /// Use z + S Δp as the warm start of same-topology edits when S is cached (default true;
     /// the benchmark switches it off to measure the push-forward alone).
     pub use_sensitivity_predictor: bool,
@@ -135,8 +139,10 @@ impl Scene {
             anchor_progress: if has_offsets { 0.0 } else { 1.0 },
             at_equilibrium: false,
             rest_jacobian: None,
+            rest_force_pattern: None,
             sensitivity: None,
             use_sensitivity_predictor: true,
+            sensitivity_buffers: None,
         })
     }
 
@@ -192,8 +198,21 @@ impl Scene {
         cv.dedup();
         let q = self.design.control_points.clone();
         let s = self.sensitivity()?;
-        let pos = s.dz.subrows(0, 3 * nv).to_owned();
-        crate::sensitivity::modes::compute(&pos, &q, &cv, k)
+        crate::sensitivity::modes::compute(s.dz.as_ref().subrows(0, 3 * nv), &q, &cv, k)
+    }
+
+    /// Invalidate the cached S, keeping its storage for the next computation (S and the solve's
+    /// right-hand sides are dense n_dofs × 4Q: first-touching them costs ~40 ms each at Car
+    /// size).
+    fn drop_sensitivity(&mut self) {
+        if let Some(s) = self.sensitivity.take() {
+            self.sensitivity_buffers = Some(s.into_buffers());
+        }
+    }
+
+    /// Spare dense buffers of a dropped S (taken by the next computation).
+    pub(crate) fn take_sensitivity_buffers(&mut self) -> Option<(faer::Mat<f64>, faer::Mat<f64>)> {
+        self.sensitivity_buffers.take()
     }
 
     /// The cached S, if any (no computation).
@@ -308,7 +327,7 @@ impl Scene {
         total.seconds = t0.elapsed().as_secs_f64();
         self.last_report = Some(total.clone());
         if self.state.z != z_before {
-            self.sensitivity = None;
+            self.drop_sensitivity();
         }
         if self.state.z != z_before || result.is_ok() {
             self.at_equilibrium = result.is_ok() && total.stable;
@@ -525,7 +544,7 @@ impl Scene {
                 self.positions = self.model.positions(&self.state);
                 self.anchors = anchors;
                 self.at_equilibrium = false;
-                self.sensitivity = None;
+                self.drop_sensitivity();
                 if !has_offsets {
                     self.anchor_progress = 1.0;
                 }

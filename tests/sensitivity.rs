@@ -74,15 +74,29 @@ fn force_parameter_derivative_matches_central_differences() {
         let st = bent_state(&s);
         s.ensure_rest_jacobian().unwrap();
         let (wn, wb) = rod_widths(&d, &s.sampling);
-        let g = force_parameter_derivative(
-            &s.model,
-            &st,
-            &d,
-            &s.layout,
-            &wn,
-            &wb,
-            s.rest_jacobian().unwrap(),
-        );
+        // The first call builds the block pattern, the second fills it: bit-identical.
+        let mut pattern = None;
+        let mut g = None;
+        for _ in 0..2 {
+            let gi = force_parameter_derivative(
+                &s.model,
+                &st,
+                &d,
+                &s.layout,
+                &wn,
+                &wb,
+                s.rest_jacobian().unwrap(),
+                &mut pattern,
+            );
+            if let Some(g0) = &g {
+                assert!(
+                    *g0 == gi,
+                    "{name}: the pattern fill differs from the build pass"
+                );
+            }
+            g = Some(gi);
+        }
+        let g = g.unwrap();
         let p0 = d.parameters();
         let nq = d.control_points.len();
         let mut cols = Vec::new();

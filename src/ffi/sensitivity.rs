@@ -48,9 +48,9 @@ pub extern "C" fn kps_scene_sensitivity(
             if s.is_null() {
                 return Err(FfiError::null("S"));
             }
-            let data = sc.sensitivity()?.positions_column_major(nv);
+            let sens = sc.sensitivity()?;
             let o = out_slice(s, rows * cols, rows * cols, "S")?;
-            o.copy_from_slice(&data);
+            sens.write_positions_column_major(nv, o);
             Ok(())
         })
     })

@@ -19,8 +19,16 @@ fn tri_dofs(t: &[usize]) -> Vec<usize> {
         .collect()
 }
 
-/// Add K_e[:, moving] · s[moving, :] of one element (k×k column-major `he`) to `out`.
-fn apply(out: &mut Mat<f64>, dofs: &[usize], he: &[f64], moving: &[bool], s: &Mat<f64>) {
+/// Add K_e[:, moving] · s[moving, :] of one element (k×k column-major `he`) to `out` (row of
+/// DOF d: `rows[d]`).
+fn apply(
+    out: &mut Mat<f64>,
+    rows: &[Option<usize>],
+    dofs: &[usize],
+    he: &[f64],
+    moving: &[bool],
+    s: &Mat<f64>,
+) {
     let k = dofs.len();
     for (b, &db) in dofs.iter().enumerate() {
         if !moving[db] {
@@ -32,18 +40,22 @@ fn apply(out: &mut Mat<f64>, dofs: &[usize], he: &[f64], moving: &[bool], s: &Ma
                 continue;
             }
             for (a, &da) in dofs.iter().enumerate() {
-                out[(da, col)] += he[a + k * b] * sv;
+                if let Some(r) = rows[da] {
+                    out[(r, col)] += he[a + k * b] * sv;
+                }
             }
         }
     }
 }
 
-/// out += K[:, c] S[c, :] for the DOFs flagged in `moving` (rows of `s` elsewhere ignored).
+/// out += K[:, c] S[c, :] for the DOFs flagged in `moving` (rows of `s` elsewhere ignored);
+/// DOF d's row in `out` is `rows[d]` (None: skipped).
 pub fn add_prescribed_coupling(
     model: &Model,
     st: &State,
     moving: &[bool],
     s: &Mat<f64>,
+    rows: &[Option<usize>],
     out: &mut Mat<f64>,
 ) {
     let z = &st.z;
@@ -53,7 +65,7 @@ pub fn add_prescribed_coupling(
         let dofs = [a, a + 1, a + 2, b, b + 1, b + 2];
         if touches(&dofs) {
             let h = stretch::hessian(&e.p, &v3(z, e.v[0]), &v3(z, e.v[1]));
-            apply(out, &dofs, h.as_slice(), moving, s);
+            apply(out, rows, &dofs, h.as_slice(), moving, s);
         }
     }
     for (i, e) in model.stencils.iter().enumerate() {
@@ -64,14 +76,14 @@ pub fn add_prescribed_coupling(
                 &model.stencil_frames(st, i),
                 &e.rest,
             );
-            apply(out, &dofs, h.as_slice(), moving, s);
+            apply(out, rows, &dofs, h.as_slice(), moving, s);
         }
     }
     for (i, a) in model.attachments.iter().enumerate() {
         let dofs = model.attach_dofs(a);
         if touches(&dofs) {
             let h = junction::hessian(&model.attach_y(z, a), &a.att, &st.att[i]);
-            apply(out, &dofs, h.as_slice(), moving, s);
+            apply(out, rows, &dofs, h.as_slice(), moving, s);
         }
     }
     match &model.fabric {
@@ -86,7 +98,7 @@ pub fn add_prescribed_coupling(
                 if touches(&dofs) {
                     let (x0, x1, x2) = (v3(z, c.v[0]), v3(z, c.v[1]), v3(z, c.v[2]));
                     let h = stvk::hessian(&x0, &x1, &x2, &c.rest, mat, *thickness);
-                    apply(out, &dofs, h.as_slice(), moving, s);
+                    apply(out, rows, &dofs, h.as_slice(), moving, s);
                 }
             }
         }
@@ -97,7 +109,7 @@ pub fn add_prescribed_coupling(
                     let (x0, x1, x2) = (v3(z, c.v[0]), v3(z, c.v[1]), v3(z, c.v[2]));
                     let h = tension::hessian(&x0, &x1, &x2, *sigma)
                         + stvk::hessian(&x0, &x1, &x2, &c.rest, reg, 1.0);
-                    apply(out, &dofs, h.as_slice(), moving, s);
+                    apply(out, rows, &dofs, h.as_slice(), moving, s);
                 }
             }
         }
@@ -107,7 +119,7 @@ pub fn add_prescribed_coupling(
         if touches(&dofs) {
             let x: Vec<Vector3<f64>> = hg.v.iter().map(|&v| v3(z, v)).collect();
             let h = hinge::hessian(&x[0], &x[1], &x[2], &x[3], &hg.rest, model.hinge_k);
-            apply(out, &dofs, h.as_slice(), moving, s);
+            apply(out, rows, &dofs, h.as_slice(), moving, s);
         }
     }
 }

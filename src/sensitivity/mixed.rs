@@ -7,6 +7,7 @@
 //! layout itself. Widths enter the rod stiffnesses of each edge through the mean of its two
 //! vertex widths, which use the same Catmull-Rom basis as the positions.
 
+use super::rest_force::{RestForce, RestForcePattern};
 use super::rest_map::RestJacobian;
 use crate::design::Design;
 use crate::model::fabric_hinge as hinge;
@@ -16,7 +17,7 @@ use crate::model::materials::Section;
 use crate::model::rod_bend_twist as bt;
 use crate::model::rod_stretch as stretch;
 use crate::model::system::{Fabric, Model, State};
-use faer::Mat;
+use faer::{Mat, MatMut};
 use nalgebra::{Vector2, Vector3};
 
 /// Parameter column of control point i's coordinate c (0 = x, 1 = y).
@@ -28,37 +29,11 @@ fn v3(z: &[f64], v: usize) -> Vector3<f64> {
     Vector3::new(z[3 * v], z[3 * v + 1], z[3 * v + 2])
 }
 
-/// Scatter a local mixed block `m` (k × 2·|verts|, columns (x, y) per rest vertex) into the
-/// position columns of `out`: out[dofs[a], 2i+c] += scale · m[a, 2u+c] · ∂x̄_u/∂q_i.
-fn scatter_rest(
-    out: &mut Mat<f64>,
-    rj: &RestJacobian,
-    dofs: &[usize],
-    verts: &[usize],
-    m: &[f64],
-    scale: f64,
-) {
-    let k = dofs.len();
-    let nc = 2 * verts.len();
-    for (u, &v) in verts.iter().enumerate() {
-        rj.for_each_weight(v, |i, w| {
-            for c in 0..2 {
-                let col = col_q(i, c);
-                let ws = w * scale;
-                for (a, &d) in dofs.iter().enumerate() {
-                    // nalgebra storage is column-major: entry (a, j) at a + k·j.
-                    out[(d, col)] += ws * m[a + k * (2 * u + c)];
-                }
-            }
-        });
-        debug_assert!(2 * u + 1 < nc);
-    }
-}
-
-/// Scatter a gradient column `ge` (∂g/∂(edge width)) into the width columns through the edge's
-/// two vertex rows (edge width = mean of its vertex widths).
+/// Scatter a gradient column `ge` (∂g/∂(edge width)) into the width columns of `out` through
+/// the edge's two vertex rows (edge width = mean of its vertex widths); rows by `rows`.
 fn scatter_width(
-    out: &mut Mat<f64>,
+    out: &mut MatMut<'_, f64>,
+    rows: &[Option<usize>],
     rj: &RestJacobian,
     dofs: &[usize],
     edge: [usize; 2],
@@ -69,15 +44,20 @@ fn scatter_width(
         rj.for_each_weight(v, |i, w| {
             let col = first_col + i;
             for (a, &d) in dofs.iter().enumerate() {
-                out[(d, col)] += 0.5 * w * ge[a];
+                if let Some(r) = rows[d] {
+                    out[(r, col)] += 0.5 * w * ge[a];
+                }
             }
         });
     }
 }
 
 /// ∂g/∂p (n_dofs × 4Q, dense) at the base point `st` of `model` built from design `d` with
-/// rest layout `layout` and rod-vertex widths `wn`, `wb`.
-pub fn force_parameter_derivative(
+/// rest layout `layout` and rod-vertex widths `wn`, `wb`, added into `out`: DOF d goes to row
+/// `rows[d]` (None: skipped, e.g. a fixed DOF). `pattern` caches the block pattern of ∂g/∂x̄
+/// for the topology (built when None).
+#[allow(clippy::too_many_arguments)]
+pub fn add_force_parameter_derivative(
     model: &Model,
     st: &State,
     d: &Design,
@@ -85,9 +65,13 @@ pub fn force_parameter_derivative(
     wn: &[f64],
     wb: &[f64],
     rj: &RestJacobian,
-) -> Mat<f64> {
+    pattern: &mut Option<RestForcePattern>,
+    rows: &[Option<usize>],
+    mut out: MatMut<'_, f64>,
+) {
     let nq = d.control_points.len();
-    let mut out = Mat::<f64>::zeros(model.n_dofs(), 4 * nq);
+    assert_eq!(out.ncols(), 4 * nq);
+    let mut sink = RestForce::new(pattern.as_ref());
     let z = &st.z;
     let l2 = |v: usize| Vector2::new(layout[v][0], layout[v][1]);
     let (ey, nu) = (d.rod_material.young, d.rod_material.poisson);
@@ -106,11 +90,27 @@ pub fn force_parameter_derivative(
         let (a, b) = (3 * s.v[0], 3 * s.v[1]);
         let dofs = [a, a + 1, a + 2, b, b + 1, b + 2];
         let m = stretch::d_gradient_d_rest(&s.p, &x0, &x1, &l2(s.v[0]), &l2(s.v[1]));
-        scatter_rest(&mut out, rj, &dofs, &s.v, m.as_slice(), 1.0);
+        sink.add(&dofs, &s.v, m.as_slice(), 1.0);
         let gk = stretch::d_gradient_d_ks(&s.p, &x0, &x1);
         let (dn, db) = dsec[k];
-        scatter_width(&mut out, rj, &dofs, s.v, (gk * dn.ea).as_slice(), col_wn);
-        scatter_width(&mut out, rj, &dofs, s.v, (gk * db.ea).as_slice(), col_wb);
+        scatter_width(
+            &mut out,
+            rows,
+            rj,
+            &dofs,
+            s.v,
+            (gk * dn.ea).as_slice(),
+            col_wn,
+        );
+        scatter_width(
+            &mut out,
+            rows,
+            rj,
+            &dofs,
+            s.v,
+            (gk * db.ea).as_slice(),
+            col_wb,
+        );
     }
 
     for (i, s) in model.stencils.iter().enumerate() {
@@ -126,7 +126,7 @@ pub fn force_parameter_derivative(
             &l2(s.v[1]),
             &l2(s.v[2]),
         );
-        scatter_rest(&mut out, rj, &dofs, &s.v, m.as_slice(), 1.0);
+        sink.add(&dofs, &s.v, m.as_slice(), 1.0);
         let c = bt::d_gradient_d_stiffness(&q, &f, &s.rest);
         for (j, &e) in s.e.iter().enumerate() {
             let (dn, db) = dsec[e];
@@ -135,7 +135,15 @@ pub fn force_parameter_derivative(
                 let ge = c.column(2 * j) * ds.bend[0]
                     + c.column(2 * j + 1) * ds.bend[1]
                     + c.column(4) * (0.5 * ds.gj);
-                scatter_width(&mut out, rj, &dofs, model.edge_v[e], ge.as_slice(), col);
+                scatter_width(
+                    &mut out,
+                    rows,
+                    rj,
+                    &dofs,
+                    model.edge_v[e],
+                    ge.as_slice(),
+                    col,
+                );
             }
         }
     }
@@ -149,7 +157,7 @@ pub fn force_parameter_derivative(
         let mut m4 = nalgebra::SMatrix::<f64, 10, 4>::zeros();
         m4.fixed_columns_mut::<2>(0).copy_from(&(-m));
         m4.fixed_columns_mut::<2>(2).copy_from(&m);
-        scatter_rest(&mut out, rj, &dofs, &[a.xa, a.xb], m4.as_slice(), 1.0);
+        sink.add(&dofs, &[a.xa, a.xb], m4.as_slice(), 1.0);
         let c = junction::d_gradient_d_stiffness(&y, &a.att, &st.att[i]);
         let (dn, db) = dsec[a.edge];
         for (ds, col) in [(dn, col_wn), (db, col_wb)] {
@@ -159,6 +167,7 @@ pub fn force_parameter_derivative(
                 + c.column(4) * ds.gj;
             scatter_width(
                 &mut out,
+                rows,
                 rj,
                 &dofs,
                 model.edge_v[a.edge],
@@ -192,14 +201,7 @@ pub fn force_parameter_derivative(
                     mat,
                     *thickness,
                 );
-                scatter_rest(
-                    &mut out,
-                    rj,
-                    &tri(&c.v),
-                    &c.v,
-                    m.as_slice(),
-                    1.0 / stretch_s,
-                );
+                sink.add(&tri(&c.v), &c.v, m.as_slice(), 1.0 / stretch_s);
             }
         }
         Fabric::Tension { films, reg, .. } => {
@@ -215,7 +217,7 @@ pub fn force_parameter_derivative(
                     reg,
                     1.0,
                 );
-                scatter_rest(&mut out, rj, &tri(&c.v), &c.v, m.as_slice(), 1.0);
+                sink.add(&tri(&c.v), &c.v, m.as_slice(), 1.0);
             }
         }
     }
@@ -237,7 +239,49 @@ pub fn force_parameter_derivative(
             h.v.iter()
                 .flat_map(|&v| [3 * v, 3 * v + 1, 3 * v + 2])
                 .collect();
-        scatter_rest(&mut out, rj, &dofs, &h.v, m.as_slice(), 1.0 / stretch_s);
+        sink.add(&dofs, &h.v, m.as_slice(), 1.0 / stretch_s);
     }
+    let sizes = (model.n_vertices, model.n_edges, model.n_junctions);
+    let mut store = None;
+    sink.finish(
+        sizes,
+        &mut store,
+        rj.dense_row_major(),
+        nq,
+        rows,
+        out.as_mut(),
+    );
+    if store.is_some() {
+        *pattern = store;
+    }
+}
+
+/// ∂g/∂p for every DOF as a new n_dofs × 4Q matrix (tests and tools).
+#[allow(clippy::too_many_arguments)]
+pub fn force_parameter_derivative(
+    model: &Model,
+    st: &State,
+    d: &Design,
+    layout: &[[f64; 2]],
+    wn: &[f64],
+    wb: &[f64],
+    rj: &RestJacobian,
+    pattern: &mut Option<RestForcePattern>,
+) -> Mat<f64> {
+    let nd = model.n_dofs();
+    let rows: Vec<Option<usize>> = (0..nd).map(Some).collect();
+    let mut out = Mat::<f64>::zeros(nd, 4 * d.control_points.len());
+    add_force_parameter_derivative(
+        model,
+        st,
+        d,
+        layout,
+        wn,
+        wb,
+        rj,
+        pattern,
+        &rows,
+        out.as_mut(),
+    );
     out
 }

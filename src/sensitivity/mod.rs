@@ -12,6 +12,7 @@
 pub mod coupling;
 pub mod mixed;
 pub mod modes;
+pub mod rest_force;
 pub mod rest_map;
 
 use crate::error::{Error, ErrorKind, Result};
@@ -38,17 +39,47 @@ pub struct Sensitivity {
     /// n_dofs × 4Q (positions, then twists, then junction rotation vectors).
     pub dz: Mat<f64>,
     pub timings: SensitivityTimings,
+    /// The right-hand-side block of the solve (kept for reuse, n_free × 4Q).
+    rhs: Mat<f64>,
+}
+
+/// A zeroed r × c matrix, reusing `spare` when it has that shape (its pages are resident).
+fn zeroed(spare: Option<Mat<f64>>, r: usize, c: usize) -> Mat<f64> {
+    match spare {
+        Some(mut m) if m.nrows() == r && m.ncols() == c => {
+            m.fill(0.0);
+            m
+        }
+        _ => Mat::zeros(r, c),
+    }
 }
 
 impl Sensitivity {
+    /// The storage, for reuse by the next computation.
+    pub fn into_buffers(self) -> (Mat<f64>, Mat<f64>) {
+        (self.dz, self.rhs)
+    }
+
     /// Positions block (3V × 4Q) copied out column-major.
     pub fn positions_column_major(&self, n_vertices: usize) -> Vec<f64> {
-        let (r, c) = (3 * n_vertices, self.dz.ncols());
-        let mut out = Vec::with_capacity(r * c);
-        for j in 0..c {
-            out.extend((0..r).map(|i| self.dz[(i, j)]));
-        }
+        let mut out = vec![0.0; 3 * n_vertices * self.dz.ncols()];
+        self.write_positions_column_major(n_vertices, &mut out);
         out
+    }
+
+    /// The positions block into `out` (length 3V·4Q), column-major.
+    pub fn write_positions_column_major(&self, n_vertices: usize, out: &mut [f64]) {
+        let r = 3 * n_vertices;
+        for (j, chunk) in out.chunks_exact_mut(r).enumerate() {
+            chunk.copy_from_slice(
+                &self
+                    .dz
+                    .col(j)
+                    .try_as_col_major()
+                    .expect("contiguous")
+                    .as_slice()[..r],
+            );
+        }
     }
 }
 
@@ -68,20 +99,20 @@ pub fn compute(scene: &mut Scene) -> Result<Sensitivity> {
     let nq = scene.design.control_points.len();
     let np = 4 * nq;
     let (wn, wb) = scene.rod_vertex_widths();
+    scene.ensure_solver_default()?;
+    let spare = scene.take_sensitivity_buffers();
+    let mut pattern = scene.rest_force_pattern.take();
     let rj = scene.rest_jacobian().expect("rest Jacobian was just built");
     let model = &scene.model;
+    let solver = scene.solver.as_ref().expect("solver was just built");
     let nd = model.n_dofs();
-    let mut g = mixed::force_parameter_derivative(
-        model,
-        &scene.state,
-        &scene.design,
-        &scene.layout,
-        &wn,
-        &wb,
-        rj,
-    );
+    let nf = solver.free_dofs.len();
     // Prescribed rows of S: anchored and gauge position DOFs follow the in-plane layout.
-    let mut s = Mat::<f64>::zeros(nd, np);
+    let (spare_s, spare_b) = match spare {
+        Some((a, b)) => (Some(a), Some(b)),
+        None => (None, None),
+    };
+    let mut s = zeroed(spare_s, nd, np);
     let mut moving = vec![false; nd];
     for &d in &scene.fixed {
         let (v, k) = (d / 3, d % 3);
@@ -91,11 +122,25 @@ pub fn compute(scene: &mut Scene) -> Result<Sensitivity> {
         rj.for_each_weight(v, |i, w| s[(d, mixed::col_q(i, k))] = w);
         moving[d] = true;
     }
-    coupling::add_prescribed_coupling(model, &scene.state, &moving, &s, &mut g);
+    // Right-hand side over the free DOFs: B = ∂g_f/∂p + K_fc S_c (negated before the solve).
+    let mut b = zeroed(spare_b, nf, np);
+    mixed::add_force_parameter_derivative(
+        model,
+        &scene.state,
+        &scene.design,
+        &scene.layout,
+        &wn,
+        &wb,
+        rj,
+        &mut pattern,
+        &solver.free,
+        b.as_mut(),
+    );
+    coupling::add_prescribed_coupling(model, &scene.state, &moving, &s, &solver.free, &mut b);
+    scene.rest_force_pattern = pattern;
     tm.assembly = t1.elapsed().as_secs_f64();
 
     let t2 = Instant::now();
-    scene.ensure_solver_default()?;
     let solver = scene.solver.as_mut().expect("solver was just built");
     if !solver.factor_at(&scene.model, &scene.state) {
         return Err(Error::numerical(
@@ -104,17 +149,13 @@ pub fn compute(scene: &mut Scene) -> Result<Sensitivity> {
     }
     tm.factorization = t2.elapsed().as_secs_f64();
     let t3 = Instant::now();
-    let nf = solver.free_dofs.len();
-    let mut b = Mat::<f64>::zeros(nf, np);
-    for j in 0..np {
-        for (i, &d) in solver.free_dofs.iter().enumerate() {
-            b[(i, j)] = -g[(d, j)];
-        }
-    }
+    b.col_iter_mut()
+        .for_each(|c| c.iter_mut().for_each(|x| *x = -*x));
     solver.solve_free(b.as_mut())?;
     for j in 0..np {
+        let (src, mut dst) = (b.col(j), s.col_mut(j));
         for (i, &d) in solver.free_dofs.iter().enumerate() {
-            s[(d, j)] = b[(i, j)];
+            dst[d] = src[i];
         }
     }
     tm.solve = t3.elapsed().as_secs_f64();
@@ -122,5 +163,9 @@ pub fn compute(scene: &mut Scene) -> Result<Sensitivity> {
     if s.col_iter().any(|c| c.iter().any(|v| !v.is_finite())) {
         return Err(Error::numerical("non-finite sensitivity"));
     }
-    Ok(Sensitivity { dz: s, timings: tm })
+    Ok(Sensitivity {
+        dz: s,
+        timings: tm,
+        rhs: b,
+    })
 }

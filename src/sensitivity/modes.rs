@@ -46,13 +46,13 @@ pub struct Modes {
 /// Inputs: `s` the positions block of S (3V × 4Q), `q` the control points, `constraint_vertices`
 /// the vertices whose equilibrium positions must stay, `k` the number of modes wanted.
 pub fn compute(
-    s: &Mat<f64>,
+    s: faer::MatRef<'_, f64>,
     q: &[[f64; 2]],
     constraint_vertices: &[usize],
     k: usize,
 ) -> Result<Modes> {
     let t0 = std::time::Instant::now();
-    let (m, np) = (s.nrows(), s.ncols());
+    let np = s.ncols();
     let nq = q.len();
     if np != 4 * nq {
         return Err(Error::invalid_argument(
@@ -74,16 +74,11 @@ pub fn compute(
     let dscale: Vec<f64> = (0..np)
         .map(|j| if j < 2 * nq { dpos } else { dw })
         .collect();
-    let mut st = s.clone();
-    for j in 0..np {
-        let c = dscale[j];
-        st.col_mut(j).iter_mut().for_each(|x| *x *= c);
-    }
-    // J̃ᵀ (np × rows), rows normalized.
+    // J̃ᵀ (np × rows), rows normalized: constraint rows (S D)[3v + k, :], rigid rows R D.
     let mut rows: Vec<Vec<f64>> = Vec::new();
     for &v in constraint_vertices {
         for kk in 0..3 {
-            rows.push((0..np).map(|j| st[(3 * v + kk, j)]).collect());
+            rows.push((0..np).map(|j| s[(3 * v + kk, j)] * dscale[j]).collect());
         }
     }
     let (cx, cy) = (
@@ -98,7 +93,6 @@ pub fn compute(
                 1 => (0.0, 1.0),
                 _ => (-(p[1] - cy), p[0] - cx),
             };
-            // Δp = D Δp̃: the rigid row in scaled coordinates is R D.
             row[2 * i] = dx * dscale[2 * i];
             row[2 * i + 1] = dy * dscale[2 * i + 1];
         }
@@ -131,14 +125,13 @@ pub fn compute(
         ));
     }
     let k = k.min(free_dim);
-    // A = S̃ P̃ = S̃ − (S̃ B) Bᵀ.
-    let a = if rank > 0 {
-        let sb = &st * &basis;
-        &st - &sb * basis.transpose()
-    } else {
-        st
-    };
-    let gram = a.transpose() * &a;
+    // P̃ = I − B Bᵀ (np × np, small) and the Gram matrix (S̃ P̃)ᵀ(S̃ P̃) = P̃ D SᵀS D P̃: one GEMM
+    // over the tall S, the rest on np × np matrices.
+    let p_tilde = Mat::<f64>::from_fn(np, np, |i, j| if i == j { 1.0 } else { 0.0 })
+        - &basis * basis.transpose();
+    let sts = s.transpose() * s;
+    let g0 = Mat::<f64>::from_fn(np, np, |i, j| dscale[i] * sts[(i, j)] * dscale[j]);
+    let gram = &p_tilde * &g0 * &p_tilde;
     let evd = gram
         .self_adjoint_eigen(Side::Lower)
         .map_err(|e| Error::numerical(format!("Gram eigendecomposition failed: {e:?}")))?;
@@ -149,6 +142,9 @@ pub fn compute(
             let v = Mat::from_fn(np, k, |i, j| evd.U()[(i, np - 1 - j)]);
             (Route::Gram, (0..k).map(sig).collect(), v)
         } else {
+            // A = S D P̃ explicitly, then its thin SVD (accurate for small σ).
+            let dp = Mat::<f64>::from_fn(np, np, |i, j| dscale[i] * p_tilde[(i, j)]);
+            let a = s * &dp;
             let svd = a
                 .thin_svd()
                 .map_err(|e| Error::numerical(format!("SVD of S P failed: {e:?}")))?;
@@ -156,37 +152,30 @@ pub fn compute(
             let v = svd.V().subcols(0, k).to_owned();
             (Route::Svd, (0..k).map(|i| sv[i]).collect(), v)
         };
+    // Remove round-off components along the constraint row space (exact J̃ṽ = 0), map to
+    // parameter units Δp = D ṽ, and the shapes ΔX = S Δp in one GEMM.
+    let vp = &p_tilde * &v;
+    let dpm = Mat::<f64>::from_fn(np, k, |i, j| dscale[i] * vp[(i, j)]);
+    let x = s * &dpm;
     let mut shapes = Vec::with_capacity(k);
     let mut parameters = Vec::with_capacity(k);
     for i in 0..k {
-        // Remove round-off components along the constraint row space (exact J̃ṽ = 0).
-        let mut vi = v.col(i).to_owned();
-        if rank > 0 {
-            let c = basis.transpose() * &vi;
-            vi -= &basis * c;
-        }
-        let mut x: Vec<f64> = (0..m)
-            .map(|r| (0..np).map(|j| a[(r, j)] * vi[j]).sum())
-            .collect();
-        let mut p: Vec<f64> = (0..np).map(|j| dscale[j] * vi[j]).collect();
+        let mut xi: Vec<f64> = x.col(i).iter().copied().collect();
+        let mut pi: Vec<f64> = dpm.col(i).iter().copied().collect();
         // Deterministic sign: the largest |ΔX| entry (lowest index on ties) is positive.
-        let big = x
-            .iter()
-            .enumerate()
-            .fold((0usize, 0.0f64), |b, (i, &xv)| {
-                if xv.abs() > b.1.abs() * (1.0 + 1e-12) {
-                    (i, xv)
-                } else {
-                    b
-                }
-            })
-            .1;
+        let big = xi.iter().fold(0.0f64, |b, &xv| {
+            if xv.abs() > b.abs() * (1.0 + 1e-12) {
+                xv
+            } else {
+                b
+            }
+        });
         if big < 0.0 {
-            x.iter_mut().for_each(|t| *t = -*t);
-            p.iter_mut().for_each(|t| *t = -*t);
+            xi.iter_mut().for_each(|t| *t = -*t);
+            pi.iter_mut().for_each(|t| *t = -*t);
         }
-        shapes.push(x);
-        parameters.push(p);
+        shapes.push(xi);
+        parameters.push(pi);
     }
     Ok(Modes {
         singular_values: sigma,

@@ -14,6 +14,8 @@ pub struct RestJacobian {
     rows: Vec<Row>,
     /// n_int × Q weights of the interior vertices.
     interior: Mat<f64>,
+    /// All weights, V × Q row-major (for dense products).
+    dense: Vec<f64>,
 }
 
 impl RestJacobian {
@@ -35,11 +37,29 @@ impl RestJacobian {
             }
             None => Mat::zeros(0, n_controls),
         };
+        let nv = rows.len() + interior.nrows();
+        let mut dense = vec![0.0; nv * n_controls];
+        for (v, r) in rows.iter().enumerate() {
+            for &(i, w) in &r.0 {
+                dense[v * n_controls + i] += w;
+            }
+        }
+        for k in 0..interior.nrows() {
+            for i in 0..n_controls {
+                dense[(rows.len() + k) * n_controls + i] = interior[(k, i)];
+            }
+        }
         Ok(RestJacobian {
             n_controls,
             rows,
             interior,
+            dense,
         })
+    }
+
+    /// ∂x̄_v/∂q_i at `[v·Q + i]`.
+    pub fn dense_row_major(&self) -> &[f64] {
+        &self.dense
     }
 
     pub fn n_vertices(&self) -> usize {

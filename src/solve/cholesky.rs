@@ -72,22 +72,27 @@ impl SparseCholesky {
     }
 
     /// Solve A X = B in place for the columns of `b` (after a successful `factorize`).
-    pub fn solve_in_place(&mut self, mut b: MatMut<'_, f64>) -> Result<()> {
+    pub fn solve_in_place(&mut self, b: MatMut<'_, f64>) -> Result<()> {
+        let par = self.par;
+        self.solve_in_place_par(b, par)
+    }
+
+    /// As `solve_in_place` with an explicit parallelism (many right-hand sides profit from
+    /// threads even where the factorization does not).
+    pub fn solve_in_place_par(&mut self, mut b: MatMut<'_, f64>, par: Par) -> Result<()> {
         if !self.factored {
             return Err(Error::numerical("solve without a successful factorization"));
         }
-        if b.ncols() > self.solve_cols {
-            self.solve_mem = MemBuffer::new(
-                self.symbolic
-                    .solve_in_place_scratch::<f64>(b.ncols(), self.par),
-            );
-            self.solve_cols = b.ncols();
+        if b.ncols() > self.solve_cols || par != self.par {
+            self.solve_mem =
+                MemBuffer::new(self.symbolic.solve_in_place_scratch::<f64>(b.ncols(), par));
+            self.solve_cols = if par == self.par { b.ncols() } else { 0 };
         }
         let llt = LltRef::<'_, usize, f64>::new(&self.symbolic, &self.values);
         llt.solve_in_place_with_conj(
             Conj::No,
             b.as_mut(),
-            self.par,
+            par,
             MemStack::new(&mut self.solve_mem),
         );
         Ok(())

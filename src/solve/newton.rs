@@ -158,6 +158,12 @@ impl Solver {
         self.chol.factorize(&self.asm.mat)
     }
 
+    /// Numeric factorization of the Hessian assembled last (no assembly; benchmarks time the two
+    /// separately). True when positive definite.
+    pub fn refactor(&mut self) -> bool {
+        self.chol.factorize(&self.asm.mat)
+    }
+
     /// Solve K_ff X = B in place (columns of `b`, free-DOF order) with the last factorization.
     pub fn solve_free(&mut self, b: faer::MatMut<'_, f64>) -> Result<()> {
         self.chol.solve_in_place(b)

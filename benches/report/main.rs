@@ -1,0 +1,548 @@
+//! The benchmark report (issue 4, DESIGN.md §9): `cargo bench --bench report` writes
+//! bench/REPORT.md and SVG plots. `KPS_BENCH_QUICK=1` runs a reduced set (for checking the
+//! program itself). Timings are wall-clock on this machine, single-threaded numerics
+//! (faer Par::Seq).
+
+mod accuracy;
+mod designs;
+mod plot;
+
+use accuracy::Solution;
+use kps::solve::newton::{no_progress, NewtonSettings, SolveReport};
+use kps::{Design, Scene};
+use serde_json::Value;
+use std::fmt::Write as _;
+use std::time::Instant;
+
+fn sh(cmd: &str) -> String {
+    std::process::Command::new("sh")
+        .args(["-c", cmd])
+        .output()
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_default()
+}
+
+fn peak_rss_mb() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines().find(|l| l.starts_with("VmHWM")).and_then(|l| {
+                l.split_whitespace()
+                    .nth(1)
+                    .and_then(|v| v.parse::<f64>().ok())
+            })
+        })
+        .unwrap_or(0.0)
+        / 1024.0
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    v[v.len() / 2]
+}
+
+fn solve(s: &mut Scene, max_it: u32) -> SolveReport {
+    let set = NewtonSettings {
+        max_iterations: max_it,
+        ..Default::default()
+    };
+    s.solve(&set, &mut no_progress).0
+}
+
+/// Median times (s) of Hessian assembly, numeric factorization and a 1-RHS solve at the
+/// scene's state. The factorization is of H + shift·diag (positive definite even at a saddle;
+/// the supernodal LLT's cost does not depend on the values).
+fn kernels(s: &mut Scene) -> (f64, f64, f64) {
+    s.ensure_solver_default().unwrap();
+    let nd = s.model.n_dofs();
+    let (mut g, mut gabs) = (vec![0.0; nd], vec![0.0; nd]);
+    let solver = s.solver.as_mut().unwrap();
+    let mut ta = Vec::new();
+    for _ in 0..5 {
+        let t = Instant::now();
+        s.model
+            .assemble(&s.state, &mut g, &mut gabs, Some(&mut solver.asm));
+        ta.push(t.elapsed().as_secs_f64());
+    }
+    let n = solver.asm.n;
+    let mean = (0..n)
+        .map(|i| solver.asm.mat.val()[solver.asm.diag[i]].abs())
+        .sum::<f64>()
+        / n as f64;
+    for i in 0..n {
+        let k = solver.asm.diag[i];
+        solver.asm.mat.val_mut()[k] += mean;
+    }
+    let mut tf = Vec::new();
+    for _ in 0..5 {
+        let t = Instant::now();
+        assert!(solver.refactor(), "shifted Hessian must factor");
+        tf.push(t.elapsed().as_secs_f64());
+    }
+    let mut ts = Vec::new();
+    let mut b = faer::Mat::<f64>::zeros(n, 1);
+    for _ in 0..5 {
+        b.col_mut(0).iter_mut().for_each(|x| *x = 1.0);
+        let t = Instant::now();
+        solver.solve_free(b.as_mut()).unwrap();
+        ts.push(t.elapsed().as_secs_f64());
+    }
+    (median(ta), median(tf), median(ts))
+}
+
+fn solution(s: &Scene) -> Solution {
+    Solution {
+        layout: s.layout.clone(),
+        positions: s.positions.clone(),
+        triangles: s.triangles().to_vec(),
+    }
+}
+
+fn with_resolution(v: &Value, rod: f64, mem: f64) -> Design {
+    let mut w = v.clone();
+    w["resolution"] = serde_json::json!({"rod_edge": rod, "membrane_edge": mem});
+    designs::parse(&w)
+}
+
+fn load_value(name: &str) -> Value {
+    let text = std::fs::read_to_string(format!("designs/{name}.json")).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+fn ms(x: f64) -> String {
+    format!("{:.1}", 1e3 * x)
+}
+
+// ------------------------------------------------------------------------------------------
+
+struct Table1Row {
+    name: String,
+    q: usize,
+    rod_nodes: usize,
+    vertices: usize,
+    dofs: usize,
+    build: f64,
+    cold: SolveReport,
+    kern: (f64, f64, f64),
+    warm_pf: (u32, f64, bool),
+    warm_s: (u32, f64, bool),
+    s_t: kps::sensitivity::SensitivityTimings,
+    modes_t: f64,
+    paper: &'static designs::PaperRow,
+}
+
+fn warm_edit(s: &mut Scene, d: &Design, p: &[f64]) -> (u32, f64, bool) {
+    let t = Instant::now();
+    s.set_design(&d.with_parameters(p).unwrap()).unwrap();
+    let r = solve(s, 500);
+    (r.iterations, t.elapsed().as_secs_f64(), r.stable)
+}
+
+fn table1(md: &mut String, quick: bool) -> Vec<Table1Row> {
+    let mut rows = Vec::new();
+    for (k, paper) in designs::TABLE1.iter().enumerate() {
+        if quick && k > 0 {
+            break;
+        }
+        eprintln!("table 1: {}", paper.name);
+        let v = designs::tuned(paper, [5, 4, 6, 2][k]);
+        std::fs::write(
+            format!("bench/designs/{}.json", paper.name),
+            serde_json::to_string_pretty(&v).unwrap(),
+        )
+        .unwrap();
+        let d = designs::parse(&v);
+        let t = Instant::now();
+        let mut s = Scene::new(&d).unwrap();
+        let build = t.elapsed().as_secs_f64();
+        let cold = solve(&mut s, 1000);
+        let info = s.info();
+        let kern = kernels(&mut s);
+        // Restore the converged factorization state (kernels shifted the Hessian in place).
+        let _ = solve(&mut s, 10);
+        let p0 = d.parameters();
+        let mut p1 = p0.clone();
+        p1[0] += 1.0;
+        s.use_sensitivity_predictor = false;
+        let warm_pf = warm_edit(&mut s, &d, &p1);
+        let _ = warm_edit(&mut s, &d, &p0);
+        let s_t = s.sensitivity().map(|x| x.timings).unwrap_or_default();
+        let t = Instant::now();
+        let _ = s.modes(8);
+        let modes_t = t.elapsed().as_secs_f64();
+        s.use_sensitivity_predictor = true;
+        let warm_s = warm_edit(&mut s, &d, &p1);
+        rows.push(Table1Row {
+            name: paper.name.to_string(),
+            q: d.control_points.len(),
+            rod_nodes: info.rod_vertices,
+            vertices: info.vertices,
+            dofs: info.dofs,
+            build,
+            cold,
+            kern,
+            warm_pf,
+            warm_s,
+            s_t,
+            modes_t,
+            paper,
+        });
+    }
+    let _ = writeln!(md, "## Table 1 sizes\n");
+    let _ = writeln!(md, "Procedural designs (bench/designs/*.json): a wavy outer loop, an inner loop and radial spokes (every spoke end a T junction), Q control points as in the paper; `rod_edge` and `membrane_edge` tuned by bisection to the paper's rod-node and membrane-node counts (the paper's membrane nodes read as fabric vertices not on rods, so the target is rod + membrane nodes in total: with all vertices counted, a conforming 25° mesh of these networks needs ≥ 3× the rod nodes). Cold = from the flat layout; warm = control point 0 moved by 1 mm (set_design + solve), with the push-forward predictor and with the first-order predictor x + SΔp. Kernels at the equilibrium: Hessian assembly, one numeric factorization, one 1-RHS solve (medians of 5).\n");
+    let _ = writeln!(md, "| design | Q | rod nodes (paper) | vertices (paper rod + membr.) | DOFs | build ms | cold: it / ms / stable | ms per it | assembly ms | factor ms | solve ms | it ÷ factor | warm push-fwd: it / ms | warm x+SΔp: it / ms | paper statics ms | cold ÷ paper | warm ÷ paper |");
+    let _ = writeln!(
+        md,
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+    );
+    for r in &rows {
+        let per_it = r.cold.seconds / r.cold.iterations.max(1) as f64;
+        let best_warm = r.warm_s.1.min(r.warm_pf.1);
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} ({}) | {} ({}) | {} | {} | {} / {} / {} | {} | {} | {} | {} | {:.2} | {} / {} | {} / {} | {} | {:.2} | {:.3} |",
+            r.name, r.q, r.rod_nodes, r.paper.rod_nodes, r.vertices, r.paper.rod_nodes + r.paper.membrane_nodes, r.dofs,
+            ms(r.build), r.cold.iterations, ms(r.cold.seconds), r.cold.stable, ms(per_it),
+            ms(r.kern.0), ms(r.kern.1), ms(r.kern.2), per_it / r.kern.1,
+            r.warm_pf.0, ms(r.warm_pf.1), r.warm_s.0, ms(r.warm_s.1), r.paper.statics_ms,
+            1e3 * r.cold.seconds / r.paper.statics_ms, 1e3 * best_warm / r.paper.statics_ms
+        );
+    }
+    let _ = writeln!(md, "\n### Sensitivity and modes at Table 1 sizes\n");
+    let _ = writeln!(md, "S = dx/dp with 4Q columns: rest Jacobian (harmonic multi-RHS, once per topology), ∂g/∂p assembly, factorization, the multi-RHS solve; modes = projection + SVD of S P for k = 8 (S cached). Goals: S + modes ≤ 1 s at Car size; ≤ 1.5× the multi-RHS solve alone.\n");
+    let _ = writeln!(md, "| design | columns | rest Jacobian ms | ∂g/∂p ms | factor ms | multi-RHS solve ms | S total ms | modes ms | (S + modes) ÷ solve |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
+    for r in &rows {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {:.2} |",
+            r.name,
+            4 * r.q,
+            ms(r.s_t.rest_jacobian),
+            ms(r.s_t.assembly),
+            ms(r.s_t.factorization),
+            ms(r.s_t.solve),
+            ms(r.s_t.total),
+            ms(r.modes_t),
+            (r.s_t.total + r.modes_t) / r.s_t.solve.max(1e-12)
+        );
+    }
+    rows
+}
+
+// ------------------------------------------------------------------------------------------
+
+struct AccRow {
+    rod: f64,
+    mem: f64,
+    vertices: usize,
+    build: f64,
+    rep: SolveReport,
+    err: (f64, f64),
+}
+
+fn accuracy(md: &mut String, quick: bool) -> Vec<(String, Vec<AccRow>)> {
+    let cases: Vec<(&str, Value, f64, f64)> = vec![
+        ("square-frame", load_value("square-frame"), 2.0, 4.0),
+        ("disk-cross", load_value("disk-cross"), 2.0, 4.0),
+        ("disk-ring", designs::disk_ring(), 2.0, 4.0),
+    ];
+    let levels: Vec<f64> = if quick {
+        vec![4.0, 2.0, 1.0]
+    } else {
+        vec![8.0, 4.0, 2.0, 1.0, 0.5, 0.25]
+    };
+    let mut all = Vec::new();
+    for (name, v, r0, m0) in cases.iter().take(if quick { 1 } else { 3 }) {
+        eprintln!("accuracy: {name}");
+        let mut sols = Vec::new();
+        let mut rows = Vec::new();
+        for &f in &levels {
+            let (rod, mem) = (r0 * f, m0 * f);
+            let d = with_resolution(v, rod, mem);
+            let t = Instant::now();
+            let mut s = Scene::new(&d).unwrap();
+            let build = t.elapsed().as_secs_f64();
+            let rep = solve(&mut s, 2000);
+            eprintln!(
+                "  {rod}/{mem}: {} vertices, {} it, {:.2} s, stable {}",
+                s.layout.len(),
+                rep.iterations,
+                rep.seconds,
+                rep.stable
+            );
+            rows.push(AccRow {
+                rod,
+                mem,
+                vertices: s.layout.len(),
+                build,
+                rep,
+                err: (0.0, 0.0),
+            });
+            sols.push((solution(&s), s.diameter()));
+        }
+        let reference = sols.last().unwrap();
+        for (k, row) in rows.iter_mut().enumerate() {
+            row.err = accuracy::shape_error(&sols[k].0, &reference.0, reference.1);
+        }
+        all.push((name.to_string(), rows));
+    }
+    let _ = writeln!(md, "## Speed against error\n");
+    let _ = writeln!(md, "Each design solved cold (from the flat layout) at successively halved `rod_edge` and `membrane_edge`; the finest is the reference. Error = distance between the deformed surfaces sampled at the reference's layout vertices (barycentric in the coarse layout mesh), after the best rigid alignment (each resolution's 3-2-1 gauge differs), relative to the design diameter. Time = Newton time (mesh build listed separately). Convergence of the reference: the error ratio between successive levels (≈ 4 for second order) and the error of the second-finest level bound the reference's own error.\n");
+    for (name, rows) in &all {
+        let _ = writeln!(md, "### {name}\n");
+        let _ = writeln!(md, "| rod_edge | membrane_edge | vertices | build ms | iterations | solve ms | stable | RMS error | max error | RMS ratio to next |");
+        let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
+        for (k, r) in rows.iter().enumerate() {
+            let ratio = if k + 2 < rows.len() && rows[k + 1].err.0 > 0.0 {
+                format!("{:.2}", r.err.0 / rows[k + 1].err.0)
+            } else {
+                "—".into()
+            };
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} | {} | {} | {} | {:.2e} | {:.2e} | {} |",
+                r.rod,
+                r.mem,
+                r.vertices,
+                ms(r.build),
+                r.rep.iterations,
+                ms(r.rep.seconds),
+                r.rep.stable,
+                r.err.0,
+                r.err.1,
+                ratio
+            );
+        }
+        let _ = writeln!(md);
+    }
+    let series: Vec<plot::Series> = all
+        .iter()
+        .map(|(n, rows)| plot::Series {
+            label: n.clone(),
+            points: rows
+                .iter()
+                .filter(|r| r.err.0 > 0.0)
+                .map(|r| (r.rep.seconds, r.err.0))
+                .collect(),
+        })
+        .collect();
+    plot::loglog(
+        std::path::Path::new("bench/speed_vs_error.svg"),
+        "Cold solve time against RMS shape error",
+        "solve time (s)",
+        "RMS error / diameter",
+        &series,
+    );
+    let _ = writeln!(md, "![speed against error](speed_vs_error.svg)\n");
+    all
+}
+
+// ------------------------------------------------------------------------------------------
+
+struct ScaleRow {
+    vertices: usize,
+    dofs: usize,
+    build: f64,
+    kern: (f64, f64, f64),
+    first10: f64,
+    full: Option<SolveReport>,
+    peak_mb: f64,
+}
+
+fn scaling(md: &mut String, quick: bool) -> Vec<ScaleRow> {
+    let v = load_value("square-frame");
+    let fs: Vec<f64> = if quick {
+        vec![1.4, 1.0]
+    } else {
+        vec![1.4, 1.0, 0.7, 0.5, 0.35, 0.25, 0.18, 0.125]
+    };
+    let mut rows = Vec::new();
+    for f in fs {
+        let d = with_resolution(&v, 2.0 * f, 4.0 * f);
+        let t = Instant::now();
+        let mut s = Scene::new(&d).unwrap();
+        let build = t.elapsed().as_secs_f64();
+        let n = s.layout.len();
+        eprintln!("scaling: {n} vertices");
+        let kern = kernels(&mut s);
+        let mut s = Scene::new(&d).unwrap();
+        let r10 = solve(&mut s, 10);
+        let first10 = r10.seconds / r10.iterations.max(1) as f64;
+        let full = if n <= 30_000 {
+            let mut s = Scene::new(&d).unwrap();
+            Some(solve(&mut s, 2000))
+        } else {
+            None
+        };
+        rows.push(ScaleRow {
+            vertices: n,
+            dofs: s.model.n_dofs(),
+            build,
+            kern,
+            first10,
+            full,
+            peak_mb: peak_rss_mb(),
+        });
+    }
+    let _ = writeln!(md, "## Scaling\n");
+    let _ = writeln!(md, "Square frame, `rod_edge`/`membrane_edge` = 2/4 mm scaled by a common factor. Kernels at the flat layout (assembly; numeric factorization of the shifted Hessian; 1-RHS solve); mean time per iteration of the first 10 Newton iterations (they include regularization retries at the saddle); full cold solves up to 30k vertices. Peak RSS is the process high-water mark after each size (sizes ascending).\n");
+    let _ = writeln!(md, "| vertices | DOFs | build ms | assembly ms | factor ms | solve ms | ms per iteration (first 10) | full solve: it / s / stable | ms per iteration (full) | peak RSS MB |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
+    for r in &rows {
+        let (full, per) = match &r.full {
+            Some(f) => (
+                format!("{} / {:.2} / {}", f.iterations, f.seconds, f.stable),
+                ms(f.seconds / f.iterations.max(1) as f64),
+            ),
+            None => ("—".into(), "—".into()),
+        };
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.0} |",
+            r.vertices,
+            r.dofs,
+            ms(r.build),
+            ms(r.kern.0),
+            ms(r.kern.1),
+            ms(r.kern.2),
+            ms(r.first10),
+            full,
+            per,
+            r.peak_mb
+        );
+    }
+    let pts = |f: &dyn Fn(&ScaleRow) -> f64| {
+        rows.iter()
+            .map(|r| (r.vertices as f64, f(r)))
+            .collect::<Vec<_>>()
+    };
+    let it_pts = pts(&|r| r.first10);
+    let fac_pts = pts(&|r| r.kern.1);
+    let asm_pts = pts(&|r| r.kern.0);
+    let solve_pts: Vec<(f64, f64)> = rows
+        .iter()
+        .filter_map(|r| r.full.as_ref().map(|f| (r.vertices as f64, f.seconds)))
+        .collect();
+    let _ = writeln!(
+        md,
+        "\nFitted exponents (time ∝ vertices^k): per iteration k = {:.2}, factorization k = {:.2}, assembly k = {:.2}{}.\n",
+        plot::fitted_exponent(&it_pts),
+        plot::fitted_exponent(&fac_pts),
+        plot::fitted_exponent(&asm_pts),
+        if solve_pts.len() >= 2 { format!(", full solve k = {:.2}", plot::fitted_exponent(&solve_pts)) } else { String::new() }
+    );
+    plot::loglog(
+        std::path::Path::new("bench/scaling.svg"),
+        "Scaling with mesh size (square frame)",
+        "vertices",
+        "seconds",
+        &[
+            plot::Series {
+                label: "per iteration".into(),
+                points: it_pts,
+            },
+            plot::Series {
+                label: "factorization".into(),
+                points: fac_pts,
+            },
+            plot::Series {
+                label: "assembly".into(),
+                points: asm_pts,
+            },
+            plot::Series {
+                label: "full solve".into(),
+                points: solve_pts,
+            },
+        ],
+    );
+    let _ = writeln!(md, "![scaling](scaling.svg)\n");
+    rows
+}
+
+fn main() {
+    let quick = std::env::var("KPS_BENCH_QUICK")
+        .map(|v| v != "0")
+        .unwrap_or(false);
+    std::fs::create_dir_all("bench/designs").unwrap();
+    let mut md = String::new();
+    let cpu = sh("grep -m1 'model name' /proc/cpuinfo | cut -d: -f2");
+    let _ = writeln!(md, "# kps benchmark report\n");
+    let _ = writeln!(
+        md,
+        "Generated by `cargo bench --bench report` on {} (commit {}). Machine: {}, {} cores, {} GiB RAM; the paper used a 3.1 GHz i7-3770S. Release build, numerics single-threaded (faer `Par::Seq`), default Newton settings (tolerance 1e-9).{}\n",
+        sh("date -u +%Y-%m-%dT%H:%MZ"),
+        sh("git rev-parse --short HEAD"),
+        cpu.trim(),
+        sh("nproc"),
+        sh("awk '/MemTotal/ {printf \"%.0f\", $2/1048576}' /proc/meminfo"),
+        if quick { " **Quick run (KPS_BENCH_QUICK): reduced set.**" } else { "" }
+    );
+    let t1 = table1(&mut md, quick);
+    let acc = accuracy(&mut md, quick);
+    let sc = scaling(&mut md, quick);
+    let summary = goals(&t1, &acc, &sc);
+    let md = md.replacen(
+        "\n## Table 1 sizes",
+        &format!("\n{summary}\n## Table 1 sizes"),
+        1,
+    );
+    std::fs::write("bench/REPORT.md", md).unwrap();
+    eprintln!("wrote bench/REPORT.md");
+}
+
+fn goals(t1: &[Table1Row], acc: &[(String, Vec<AccRow>)], _sc: &[ScaleRow]) -> String {
+    let mut s = String::from("## Goals\n\n| goal | measured | met |\n|---|---|---|\n");
+    if let Some(car) = t1.iter().find(|r| r.name == "car") {
+        let warm = car.warm_s.1.min(car.warm_pf.1);
+        let _ = writeln!(s, "| warm statics at Car size ≤ 75 ms | {} ms (push-forward {} ms / {} it, x+SΔp {} ms / {} it) | {} |", ms(warm), ms(car.warm_pf.1), car.warm_pf.0, ms(car.warm_s.1), car.warm_s.0, if warm <= 0.075 { "yes" } else { "no" });
+        let _ = writeln!(
+            s,
+            "| cold statics at Car size ≤ 746 ms | {} ms ({} iterations) | {} |",
+            ms(car.cold.seconds),
+            car.cold.iterations,
+            if car.cold.seconds <= 0.746 {
+                "yes"
+            } else {
+                "no"
+            }
+        );
+        let per_it = car.cold.seconds / car.cold.iterations.max(1) as f64;
+        let _ = writeln!(s, "| time per Newton iteration ≤ 2× one numeric factorization | {:.2}× ({} ms vs {} ms) | {} |", per_it / car.kern.1, ms(per_it), ms(car.kern.1), if per_it <= 2.0 * car.kern.1 { "yes" } else { "no" });
+        let st = car.s_t.total + car.modes_t;
+        let _ = writeln!(
+            s,
+            "| S and modes ≤ 1 s at Car size | {} ms | {} |",
+            ms(st),
+            if st <= 1.0 { "yes" } else { "no" }
+        );
+        let _ = writeln!(
+            s,
+            "| S and modes ≤ 1.5× the multi-RHS solve | {:.2}× | {} |",
+            st / car.s_t.solve.max(1e-12),
+            if st <= 1.5 * car.s_t.solve {
+                "yes"
+            } else {
+                "no"
+            }
+        );
+    }
+    if let Some((_, rows)) = acc.iter().find(|(n, _)| n == "square-frame") {
+        let best = rows
+            .iter()
+            .filter(|r| r.err.0 > 0.0 && r.err.0 <= 0.01)
+            .map(|r| r.rep.seconds)
+            .fold(f64::INFINITY, f64::min);
+        let _ = writeln!(
+            s,
+            "| 1% relative shape error in ≤ 50 ms on the square frame | {} | {} |",
+            if best.is_finite() {
+                format!("{} ms", ms(best))
+            } else {
+                "no level below 1%".into()
+            },
+            if best <= 0.05 { "yes" } else { "no" }
+        );
+    }
+    s
+}
