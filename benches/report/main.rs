@@ -4,6 +4,8 @@
 //! (faer Par::Seq).
 
 mod accuracy;
+#[path = "../../tests/hard_cases/cases.rs"]
+mod cases;
 mod designs;
 mod plot;
 
@@ -460,6 +462,59 @@ fn scaling(md: &mut String, quick: bool) -> Vec<ScaleRow> {
     rows
 }
 
+fn hard_cases(md: &mut String, quick: bool) {
+    let _ = writeln!(md, "## Hard cases\n");
+    let _ = writeln!(md, "The suite of tests/hard_cases.rs (its tests assert these outcomes: stable, or KPS_ERROR_NOT_CONVERGED with the last accepted iterate and a message; never NaN). Residual = dimensionless ‖g‖/‖Σ|g_e|‖; the plot shows every case's residual history.\n");
+    let _ = writeln!(
+        md,
+        "| case | what | vertices | iterations | final residual | stable | seconds | outcome |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+    let mut series = Vec::new();
+    for c in cases::cases() {
+        if quick && c.name != "t-and-x-junctions" {
+            continue;
+        }
+        eprintln!("hard case: {}", c.name);
+        let mut s = Scene::new(&c.design).unwrap();
+        let rep = solve(&mut s, c.max_iterations);
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {:.2e} | {} | {:.2} | {} |",
+            c.name,
+            c.why,
+            s.layout.len(),
+            rep.iterations,
+            rep.residual,
+            rep.stable,
+            rep.seconds,
+            rep.message.replace('|', "/")
+        );
+        series.push(plot::Series {
+            label: c.name.to_string(),
+            points: rep
+                .history
+                .iter()
+                .enumerate()
+                .map(|(i, h)| (i as f64, h.residual))
+                .collect(),
+        });
+    }
+    // Two plots of at most 6 series each (the palette has 6 colours).
+    for (k, chunk) in series.chunks(7).enumerate() {
+        let name = format!("hard_cases_{}.svg", k + 1);
+        plot::semilogy(
+            &std::path::Path::new("bench").join(&name),
+            "Newton residual histories",
+            "iteration",
+            "residual",
+            chunk,
+        );
+        let _ = writeln!(md, "\n![hard cases {}]({name})", k + 1);
+    }
+    let _ = writeln!(md);
+}
+
 fn main() {
     let quick = std::env::var("KPS_BENCH_QUICK")
         .map(|v| v != "0")
@@ -481,6 +536,7 @@ fn main() {
     let t1 = table1(&mut md, quick);
     let acc = accuracy(&mut md, quick);
     let sc = scaling(&mut md, quick);
+    hard_cases(&mut md, quick);
     let summary = goals(&t1, &acc, &sc);
     let md = md.replacen(
         "\n## Table 1 sizes",

@@ -16,11 +16,33 @@ fn decade_ticks(lo: f64, hi: f64) -> Vec<f64> {
 
 /// Write a log-log plot of `series` to `path`.
 pub fn loglog(path: &std::path::Path, title: &str, xlabel: &str, ylabel: &str, series: &[Series]) {
+    plot(path, title, xlabel, ylabel, series, true)
+}
+
+/// Linear x, logarithmic y.
+pub fn semilogy(
+    path: &std::path::Path,
+    title: &str,
+    xlabel: &str,
+    ylabel: &str,
+    series: &[Series],
+) {
+    plot(path, title, xlabel, ylabel, series, false)
+}
+
+fn plot(
+    path: &std::path::Path,
+    title: &str,
+    xlabel: &str,
+    ylabel: &str,
+    series: &[Series],
+    logx: bool,
+) {
     let (w, h, ml, mr, mt, mb) = (640.0, 420.0, 70.0, 170.0, 40.0, 50.0);
     let pts: Vec<(f64, f64)> = series
         .iter()
         .flat_map(|s| s.points.iter().copied())
-        .filter(|p| p.0 > 0.0 && p.1 > 0.0)
+        .filter(|p| (p.0 > 0.0 || !logx) && p.1 > 0.0)
         .collect();
     if pts.is_empty() {
         return;
@@ -32,23 +54,36 @@ pub fn loglog(path: &std::path::Path, title: &str, xlabel: &str, ylabel: &str, s
         y0 = y0.min(p.1);
         y1 = y1.max(p.1);
     }
-    let (x0, x1) = (
-        10f64.powf(x0.log10().floor()),
-        10f64.powf(x1.log10().ceil()),
-    );
+    let (x0, x1) = if logx {
+        (
+            10f64.powf(x0.log10().floor()),
+            10f64.powf(x1.log10().ceil()),
+        )
+    } else {
+        (x0.min(0.0), x1.max(x0 + 1.0))
+    };
+    let fx = |x: f64| if logx { x.log10() } else { x };
     let (y0, y1) = (
         10f64.powf(y0.log10().floor()),
         10f64.powf(y1.log10().ceil()),
     );
-    let sx = |x: f64| ml + (x.log10() - x0.log10()) / (x1.log10() - x0.log10()) * (w - ml - mr);
+    let sx = |x: f64| ml + (fx(x) - fx(x0)) / (fx(x1) - fx(x0)) * (w - ml - mr);
     let sy = |y: f64| h - mb - (y.log10() - y0.log10()) / (y1.log10() - y0.log10()) * (h - mt - mb);
     let mut s = format!(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"{w}\" height=\"{h}\" fill=\"white\"/>\n<text x=\"{}\" y=\"20\" text-anchor=\"middle\" font-size=\"14\">{title}</text>\n",
         (w - mr + ml) / 2.0
     );
-    for t in decade_ticks(x0, x1) {
+    let xticks: Vec<f64> = if logx {
+        decade_ticks(x0, x1)
+    } else {
+        let step = 10f64.powf(((x1 - x0) / 5.0).log10().floor()) * 5.0;
+        (0..=((x1 - x0) / step) as usize)
+            .map(|k| x0 + step * k as f64)
+            .collect()
+    };
+    for t in xticks {
         let x = sx(t);
-        s += &format!("<line x1=\"{x:.1}\" y1=\"{mt}\" x2=\"{x:.1}\" y2=\"{}\" stroke=\"#ddd\"/><text x=\"{x:.1}\" y=\"{}\" text-anchor=\"middle\">{t:e}</text>\n", h - mb, h - mb + 16.0);
+        s += &format!("<line x1=\"{x:.1}\" y1=\"{mt}\" x2=\"{x:.1}\" y2=\"{}\" stroke=\"#ddd\"/><text x=\"{x:.1}\" y=\"{}\" text-anchor=\"middle\">{}</text>\n", h - mb, h - mb + 16.0, if logx { format!("{t:e}") } else { format!("{t}") });
     }
     for t in decade_ticks(y0, y1) {
         let y = sy(t);
@@ -70,14 +105,18 @@ pub fn loglog(path: &std::path::Path, title: &str, xlabel: &str, ylabel: &str, s
         let path: Vec<String> = se
             .points
             .iter()
-            .filter(|p| p.0 > 0.0 && p.1 > 0.0)
+            .filter(|p| (p.0 > 0.0 || !logx) && p.1 > 0.0)
             .map(|p| format!("{:.1},{:.1}", sx(p.0), sy(p.1)))
             .collect();
         s += &format!(
             "<polyline points=\"{}\" fill=\"none\" stroke=\"{c}\" stroke-width=\"2\"/>\n",
             path.join(" ")
         );
-        for p in se.points.iter().filter(|p| p.0 > 0.0 && p.1 > 0.0) {
+        for p in se
+            .points
+            .iter()
+            .filter(|p| (p.0 > 0.0 || !logx) && p.1 > 0.0 && se.points.len() < 60)
+        {
             s += &format!(
                 "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"3\" fill=\"{c}\"/>\n",
                 sx(p.0),

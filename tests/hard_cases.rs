@@ -1,0 +1,162 @@
+//! Hard cases (issue 4): each must end converged and stable, or return NOT_CONVERGED with the
+//! last accepted iterate and a message saying why — never NaN, never a crash, never an energy
+//! increase. Case definitions: tests/hard_cases/cases.rs (shared with the benchmark report).
+
+#[path = "hard_cases/cases.rs"]
+mod cases;
+
+use cases::Expect;
+use kps::solve::newton::{no_progress, NewtonSettings};
+use kps::{ErrorKind, Scene};
+
+fn run(name: &str) -> Scene {
+    let c = cases::cases()
+        .into_iter()
+        .find(|c| c.name == name)
+        .unwrap_or_else(|| panic!("no hard case {name}"));
+    let mut s = Scene::new(&c.design).unwrap_or_else(|e| panic!("{name}: scene: {e}"));
+    let set = NewtonSettings {
+        max_iterations: c.max_iterations,
+        ..Default::default()
+    };
+    let (rep, res) = s.solve(&set, &mut no_progress);
+    assert!(
+        s.state.z.iter().all(|v| v.is_finite()),
+        "{name}: non-finite state"
+    );
+    assert!(
+        rep.residual.is_finite() && rep.energy.is_finite(),
+        "{name}: {rep:?}"
+    );
+    // The accepted iterates never increase the energy (line search on E_k; the continuation
+    // stages of anchored designs restart the count, so compare within runs of the history).
+    for w in rep.history.windows(2) {
+        if w[1].energy > w[0].energy {
+            let rel = (w[1].energy - w[0].energy) / w[0].energy.abs().max(1e-300);
+            assert!(
+                rel <= 1e-10 || !s.anchors.is_empty(),
+                "{name}: energy increased by {rel:.2e} relative"
+            );
+        }
+    }
+    match &res {
+        Ok(()) => assert!(
+            rep.stable,
+            "{name}: converged but not stable: {}",
+            rep.message
+        ),
+        Err(e) if e.kind == ErrorKind::NotConverged => {
+            assert_eq!(
+                c.expect,
+                Expect::StableOrNotConverged,
+                "{name}: expected stable, got: {}",
+                e.message
+            );
+            assert!(!e.message.is_empty() && !rep.message.is_empty());
+            // The state is the last accepted iterate: its energy is the report's.
+            let nd = s.model.n_dofs();
+            let (mut g, mut gabs) = (vec![0.0; nd], vec![0.0; nd]);
+            let e_state = s.model.assemble(&s.state, &mut g, &mut gabs, None);
+            assert!(
+                (e_state - rep.energy).abs() <= 1e-12 * rep.energy.abs().max(1e-300),
+                "{name}: state energy {e_state} vs report {}",
+                rep.energy
+            );
+        }
+        Err(e) => panic!("{name}: unexpected error {:?}: {}", e.kind, e.message),
+    }
+    eprintln!(
+        "{name}: {} — {} iterations, residual {:.2e}, stable {}: {}",
+        c.why, rep.iterations, rep.residual, rep.stable, rep.message
+    );
+    s
+}
+
+#[test]
+fn flat_symmetric_start() {
+    let s = run("flat-symmetric-start");
+    assert!(s.positions.iter().map(|p| p[2]).sum::<f64>() > 0.0);
+}
+
+#[test]
+fn flat_symmetric_start_down() {
+    let s = run("flat-symmetric-start-down");
+    assert!(s.positions.iter().map(|p| p[2]).sum::<f64>() < 0.0);
+}
+
+#[test]
+fn ring_just_below_critical_tension_stays_circular() {
+    let s = run("ring-0.99-critical");
+    let vs = s.rod_vertices(0).unwrap();
+    let r: Vec<f64> = vs
+        .iter()
+        .map(|&v| s.positions[v][0].hypot(s.positions[v][1]))
+        .collect();
+    let (lo, hi) = r
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+    // Circular to 1e-3 (a buckled ring at 1.01× critical would show O(1) spread).
+    assert!((hi - lo) / hi < 1e-3, "radius spread {}", (hi - lo) / hi);
+}
+
+#[test]
+fn ring_just_above_critical_tension() {
+    run("ring-1.01-critical");
+}
+
+#[test]
+fn high_stretch_thin_rods() {
+    run("high-stretch-thin-rods");
+}
+
+#[test]
+fn low_stretch_sagging_fabric() {
+    run("low-stretch-sagging");
+}
+
+#[test]
+fn stiffness_contrast_1e7() {
+    run("stiffness-contrast-1e7");
+}
+
+#[test]
+fn six_rod_junction() {
+    run("six-rod-junction");
+}
+
+#[test]
+fn t_and_x_junctions() {
+    run("t-and-x-junctions");
+}
+
+#[test]
+fn split_pins() {
+    run("split-pins");
+}
+
+/// When it converges, the junction really turned beyond 90°: rod 1's tangent at the junction
+/// makes more than 90° with its layout direction (ŷ).
+#[test]
+fn junction_rotation_beyond_90_degrees() {
+    let s = run("junction-rotation-120deg");
+    if s.at_equilibrium {
+        let vs = s.rod_vertices(1).unwrap();
+        let mid = vs.len() / 2;
+        let (a, b) = (s.positions[vs[mid - 1]], s.positions[vs[mid + 1]]);
+        let t = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+        let n = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+        let angle = (t[1] / n).clamp(-1.0, 1.0).acos().to_degrees();
+        assert!(angle > 90.0, "junction turned only {angle:.1}°");
+    }
+}
+
+#[test]
+fn fine_mesh_of_50k_vertices() {
+    let s = run("fine-mesh-50k");
+    assert!(s.layout.len() >= 50_000, "{} vertices", s.layout.len());
+}
+
+#[test]
+fn multi_part_composite() {
+    run("multi-part-composite");
+}
