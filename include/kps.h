@@ -26,6 +26,11 @@
 // Patch version.
 #define KPS_VERSION_PATCH 0
 
+// Column weight of the rigid unknowns relative to the (normalized) parameter columns: in the
+// minimum-norm solution a rigid motion costs 1/RIGID_WEIGHT² times a deformation of the same
+// amplitude.
+#define RIGID_WEIGHT 1e-3
+
 // Smallest σ_k/σ₁ for which the Gram route is trusted (see the module doc).
 #define GRAM_MIN_RATIO 1e-4
 
@@ -64,11 +69,66 @@ typedef enum KpsStatus {
 // `kps_design_from_json` / `kps_design_from_file`, release with `kps_design_free`.
 typedef struct KpsDesign KpsDesign;
 
+// Opaque edit-session handle: a snapshot of its scene's equilibrium (x₀, p₀, S).
+typedef struct KpsEdit KpsEdit;
+
 // Opaque handle to a set of design-space modes (a copy: independent of its scene).
 typedef struct KpsModes KpsModes;
 
 // Opaque scene handle: one design sampled and meshed, with its current state.
 typedef struct KpsScene KpsScene;
+
+// What `kps_edit_target` computed.
+typedef struct KpsTargetReport {
+  // ‖W(Δx̃ − (x* − x₀))‖ over the goal vertices, mm.
+  double predicted_error;
+  // ‖f‖ over the free DOFs at (p₀ + Δp, x*), N: grows as the edit leaves the range where the
+  // linearization is valid.
+  double force_norm;
+  // The same force as the solver's dimensionless residual (compare with its tolerance).
+  double force_residual;
+  // Time of the target optimization, s.
+  double seconds;
+  // Time of the force evaluation, s.
+  double force_seconds;
+} KpsTargetReport;
+
+// Progress callback of `kps_edit_result`: called before every SQP iteration with the
+// iteration number and the current objective (mm²); non-zero cancels.
+typedef int32_t (*KpsResultProgressFn)(uint32_t iteration, double objective, void *user_data);
+
+// Options of `kps_edit_result`; fill with `kps_result_options_default`.
+typedef struct KpsResultOptions {
+  // Relative reduction of the bound-projected objective gradient that counts as converged
+  // (default 1e-6).
+  double tolerance;
+  // SQP iteration limit (default 30; each iteration solves the equilibrium 1+ times).
+  uint32_t max_iterations;
+  // Weight of the constraint penalty ½k‖c(x)‖² relative to the target term (default 100).
+  double constraint_weight;
+  // Optional progress/cancel callback (NULL for none).
+  KpsResultProgressFn progress;
+  // Passed unchanged to `progress`.
+  void *user_data;
+} KpsResultOptions;
+
+// What `kps_edit_result` did (written whenever it ran, also on failure or cancel).
+typedef struct KpsResultReport {
+  // Accepted SQP iterations.
+  uint32_t iterations;
+  // ½‖x₀ − x*‖² + ½k‖c‖² at the start, mm².
+  double initial_objective;
+  // The objective at the scene's final (best accepted) state.
+  double objective;
+  // Equilibrium solves performed (line-search trials).
+  uint32_t solves;
+  // Wall time of the call, seconds.
+  double seconds;
+  // The scene's final state is a stable equilibrium.
+  bool stable;
+  // The call's status (same as its return value).
+  enum KpsStatus status;
+} KpsResultReport;
 
 // Sizes of a scene (`kps_scene_info`).
 typedef struct KpsSceneInfo {
@@ -168,6 +228,47 @@ enum KpsStatus kps_design_get_parameters(const struct KpsDesign *design, double 
 // validated (finite values, widths within width_bounds, no crossings, rods inside the
 // fabric); on any error the design is unchanged. Widths become per-control-point arrays.
 enum KpsStatus kps_design_set_parameters(struct KpsDesign *design, const double *p, size_t n);
+
+// Start an edit session on a scene at a converged, stable equilibrium: snapshots x₀, p₀ and S
+// (computed if not cached). The edit refers to its scene; freeing the scene first makes the
+// edit's calls return KPS_ERROR_INVALID_HANDLE. Errors: KPS_ERROR_NOT_CONVERGED (solve first).
+enum KpsStatus kps_edit_new(struct KpsScene *scene, struct KpsEdit **out_edit);
+
+// Release an edit. NULL is a no-op.
+enum KpsStatus kps_edit_free(struct KpsEdit *edit);
+
+// The goal: `n` vertices, their target positions `xyz` (3n, mm, absolute) and soft-selection
+// weights in [0, 1] (W of eq. 7). Replaces the previous goal; on error it stays.
+enum KpsStatus kps_edit_set_goal(struct KpsEdit *edit, const uint32_t *vertices, const double *xyz, const double *weights, size_t n);
+
+// Goal: translate the selection by `d` (3 values, mm).
+enum KpsStatus kps_edit_goal_translate(struct KpsEdit *edit, const uint32_t *vertices, const double *weights, size_t n, const double *d);
+
+// Goal: rotate the selection by `angle` (radians, right-handed) about the axis `axis`
+// (3 values, any length > 0) through `pivot` (3 values, mm).
+enum KpsStatus kps_edit_goal_rotate(struct KpsEdit *edit, const uint32_t *vertices, const double *weights, size_t n, const double *axis, const double *pivot, double angle);
+
+// Goal: scale the selection by `factor` about `pivot` (3 values, mm).
+enum KpsStatus kps_edit_goal_scale(struct KpsEdit *edit, const uint32_t *vertices, const double *weights, size_t n, const double *pivot, double factor);
+
+// The first-order target (eq. 7) for the current goal: x* into `xyz_out` (`len` ≥ 3·vertices)
+// and the report. Does not change the scene. The target and its parameters are kept for
+// `kps_edit_target_parameters` and `kps_edit_result`. Errors: KPS_ERROR_INVALID_ARGUMENT (no
+// goal), KPS_ERROR_INVALID_HANDLE (the scene was freed).
+enum KpsStatus kps_edit_target(struct KpsEdit *edit, double *xyz_out, size_t len, struct KpsTargetReport *target_report);
+
+// The parameters p₀ + Δp of the last target (`n` ≥ parameter count; widths within bounds).
+enum KpsStatus kps_edit_target_parameters(const struct KpsEdit *edit, double *p, size_t n);
+
+// Default result options (tolerance 1e-6, 30 iterations, constraint weight 100, no callback).
+enum KpsStatus kps_result_options_default(struct KpsResultOptions *options);
+
+// The nonlinear result optimization (eq. 8, SQP) towards the last target x*: on KPS_OK the
+// scene's design and state are the optimized result. On KPS_ERROR_NOT_CONVERGED (iteration
+// limit, or no step decreases the objective), KPS_ERROR_CANCELLED or another failure the scene
+// is at the best accepted iterate — the state before the call if no iterate was accepted.
+// `options` may be NULL (defaults); `result_report` (may be NULL) is written whenever it ran.
+enum KpsStatus kps_edit_result(struct KpsEdit *edit, const struct KpsResultOptions *options, struct KpsResultReport *result_report);
 
 // Build a scene from a design (the scene keeps its own copy): sample the rods, mesh the
 // fabric conformingly, set up the flat initial state. Errors: KPS_ERROR_NULL_ARGUMENT,

@@ -12,6 +12,7 @@ pub mod design;
 pub mod error;
 pub mod export;
 pub mod ffi;
+pub mod inverse;
 pub mod mesh;
 pub mod model;
 pub mod scene;

@@ -555,6 +555,55 @@ impl Scene {
         Ok(false)
     }
 
+    /// The internal force at DOFs `z` for design `d` (same topology, rest state and widths of
+    /// `d`, rod frames transported from the current state): (‖f‖ over the free DOFs in N, the
+    /// solver's dimensionless residual ‖f‖/‖Σ|f_e|‖). The scene is not changed.
+    pub fn force_at(&mut self, d: &Design, z: &[f64]) -> Result<(f64, f64)> {
+        if !self.same_topology(d) || z.len() != self.model.n_dofs() {
+            return Err(crate::error::Error::invalid_argument(
+                "force evaluation needs a design of the scene's topology",
+            ));
+        }
+        let layout = self.rest_layout(d)?;
+        let (wn, wb) = rod_widths(d, &self.sampling);
+        let tris = self.triangles().to_vec();
+        let model = Model::new(d, &self.network, &layout, &tris, &wn, &wb)?;
+        let mut st = self.model.accept(&self.state, z);
+        st.att = model
+            .attachments
+            .iter()
+            .enumerate()
+            .map(|(i, a)| st.att[i].with_body_frame(&a.att, &model.attach_y(&st.z, a)))
+            .collect();
+        self.ensure_solver_default()?;
+        let nd = model.n_dofs();
+        let (mut g, mut gabs) = (vec![0.0; nd], vec![0.0; nd]);
+        model.assemble(&st, &mut g, &mut gabs, None);
+        let solver = self.solver.as_ref().expect("solver was just built");
+        let (mut a, mut b) = (0.0, 0.0);
+        for &dof in &solver.free_dofs {
+            a += g[dof] * g[dof];
+            b += gabs[dof] * gabs[dof];
+        }
+        let (a, b) = (a.sqrt(), b.sqrt());
+        Ok((a, if a == 0.0 { 0.0 } else { a / b.max(1e-300) }))
+    }
+
+    /// Put the scene at design `d` (same topology) with state `st`, an accepted equilibrium of
+    /// `d` computed by this scene earlier (inverse design's best iterate).
+    pub fn restore(&mut self, d: &Design, st: State, stable: bool) -> Result<()> {
+        if !self.set_design(d)? {
+            return Err(crate::error::Error::numerical(
+                "restore: the design needed a remesh (it was accepted without one before)",
+            ));
+        }
+        self.state = st;
+        self.positions = self.model.positions(&self.state);
+        self.at_equilibrium = stable;
+        self.drop_sensitivity();
+        Ok(())
+    }
+
     /// The problem is symmetric about the layout plane: no out-of-plane anchor offsets and no
     /// `initial.z` (the layout is planar by construction), so mirrored equilibria exist.
     fn mirror_symmetric(&self) -> bool {

@@ -10,6 +10,7 @@
 #![allow(clippy::not_unsafe_ptr_arg_deref)]
 
 mod design;
+mod edit;
 mod guard;
 mod handles;
 mod scene;
@@ -19,6 +20,7 @@ mod status;
 mod version;
 
 pub use design::*;
+pub use edit::*;
 pub use scene::*;
 pub use sensitivity::*;
 pub use solve::*;

@@ -45,6 +45,100 @@ pub struct Modes {
 
 /// Inputs: `s` the positions block of S (3V × 4Q), `q` the control points, `constraint_vertices`
 /// the vertices whose equilibrium positions must stay, `k` the number of modes wanted.
+/// Column scaling D (DESIGN.md §6): position and width columns of `s` scaled so that each
+/// group has average column norm 1 (a group of zero columns keeps scale 1).
+pub fn column_scaling(s: faer::MatRef<'_, f64>, nq: usize) -> Vec<f64> {
+    let np = s.ncols();
+    let col_norm = |j: usize| s.col(j).norm_l2();
+    let mean = |r: std::ops::Range<usize>| {
+        let n = r.len().max(1) as f64;
+        r.map(col_norm).sum::<f64>() / n
+    };
+    let (a_pos, a_w) = (mean(0..2 * nq), mean(2 * nq..np));
+    let dpos = if a_pos > 0.0 { 1.0 / a_pos } else { 1.0 };
+    let dw = if a_w > 0.0 { 1.0 / a_w } else { 1.0 };
+    (0..np)
+        .map(|j| if j < 2 * nq { dpos } else { dw })
+        .collect()
+}
+
+/// Orthonormal basis (np × rank) of the row space of J C, where Δp = C y: J stacks the S rows
+/// of the constraint vertices (3 each) and the three in-plane rigid motions R of the control
+/// points `q`; `c` is the column scaling. Rows are normalized and the rank is taken from the
+/// thin SVD of (J C)ᵀ at 1e-10 of the largest singular value, so a redundant constraint set
+/// just has a lower rank (never (JJᵀ)⁻¹).
+pub fn constraint_basis(
+    s: faer::MatRef<'_, f64>,
+    c: &[f64],
+    q: &[[f64; 2]],
+    constraint_vertices: &[usize],
+) -> Result<Mat<f64>> {
+    let np = s.ncols();
+    let mut rows: Vec<Vec<f64>> = Vec::new();
+    for &v in constraint_vertices {
+        for kk in 0..3 {
+            rows.push((0..np).map(|j| s[(3 * v + kk, j)] * c[j]).collect());
+        }
+    }
+    rows.extend(rigid_q_rows(q, c));
+    row_space_basis(rows, np)
+}
+
+/// The three in-plane rigid motions of the control points `q` as rows over the parameters
+/// (translation x, translation y, rotation about the centroid), in the coordinates Δp = C y.
+pub fn rigid_q_rows(q: &[[f64; 2]], c: &[f64]) -> Vec<Vec<f64>> {
+    let np = c.len();
+    let nq = q.len();
+    let (cx, cy) = (
+        q.iter().map(|p| p[0]).sum::<f64>() / nq as f64,
+        q.iter().map(|p| p[1]).sum::<f64>() / nq as f64,
+    );
+    (0..3)
+        .map(|r| {
+            let mut row = vec![0.0; np];
+            for (i, p) in q.iter().enumerate() {
+                let (dx, dy) = match r {
+                    0 => (1.0, 0.0),
+                    1 => (0.0, 1.0),
+                    _ => (-(p[1] - cy), p[0] - cx),
+                };
+                row[2 * i] = dx * c[2 * i];
+                row[2 * i + 1] = dy * c[2 * i + 1];
+            }
+            row
+        })
+        .collect()
+}
+
+/// Orthonormal basis (n × rank) of the span of `rows` (each of length n): rows normalized, rank
+/// from the thin SVD at 1e-10 of the largest singular value (redundant rows just lower it).
+pub fn row_space_basis(rows: Vec<Vec<f64>>, n: usize) -> Result<Mat<f64>> {
+    let rows: Vec<Vec<f64>> = rows
+        .into_iter()
+        .filter_map(|r| {
+            let nr = r.iter().map(|x| x * x).sum::<f64>().sqrt();
+            (nr > 0.0).then(|| r.iter().map(|x| x / nr).collect())
+        })
+        .collect();
+    if rows.is_empty() {
+        return Ok(Mat::<f64>::zeros(n, 0));
+    }
+    let jt = Mat::<f64>::from_fn(n, rows.len(), |i, j| rows[j][i]);
+    let svd = jt
+        .thin_svd()
+        .map_err(|e| Error::numerical(format!("constraint SVD failed: {e:?}")))?;
+    let sv = svd.S().column_vector();
+    let smax = if sv.nrows() > 0 { sv[0] } else { 0.0 };
+    let rank = (0..sv.nrows()).filter(|&i| sv[i] > 1e-10 * smax).count();
+    Ok(svd.U().subcols(0, rank).to_owned())
+}
+
+/// P̃ = I − B Bᵀ for an orthonormal basis B.
+pub fn projector(basis: &Mat<f64>) -> Mat<f64> {
+    let np = basis.nrows();
+    Mat::<f64>::from_fn(np, np, |i, j| if i == j { 1.0 } else { 0.0 }) - basis * basis.transpose()
+}
+
 pub fn compute(
     s: faer::MatRef<'_, f64>,
     q: &[[f64; 2]],
@@ -62,61 +156,8 @@ pub fn compute(
     if k == 0 {
         return Err(Error::invalid_argument("k: must be at least 1"));
     }
-    // Column scaling D.
-    let col_norm = |j: usize| s.col(j).norm_l2();
-    let mean = |r: std::ops::Range<usize>| {
-        let n = r.len().max(1) as f64;
-        r.map(col_norm).sum::<f64>() / n
-    };
-    let (a_pos, a_w) = (mean(0..2 * nq), mean(2 * nq..np));
-    let dpos = if a_pos > 0.0 { 1.0 / a_pos } else { 1.0 };
-    let dw = if a_w > 0.0 { 1.0 / a_w } else { 1.0 };
-    let dscale: Vec<f64> = (0..np)
-        .map(|j| if j < 2 * nq { dpos } else { dw })
-        .collect();
-    // J̃ᵀ (np × rows), rows normalized: constraint rows (S D)[3v + k, :], rigid rows R D.
-    let mut rows: Vec<Vec<f64>> = Vec::new();
-    for &v in constraint_vertices {
-        for kk in 0..3 {
-            rows.push((0..np).map(|j| s[(3 * v + kk, j)] * dscale[j]).collect());
-        }
-    }
-    let (cx, cy) = (
-        q.iter().map(|p| p[0]).sum::<f64>() / nq as f64,
-        q.iter().map(|p| p[1]).sum::<f64>() / nq as f64,
-    );
-    for r in 0..3 {
-        let mut row = vec![0.0; np];
-        for (i, p) in q.iter().enumerate() {
-            let (dx, dy) = match r {
-                0 => (1.0, 0.0),
-                1 => (0.0, 1.0),
-                _ => (-(p[1] - cy), p[0] - cx),
-            };
-            row[2 * i] = dx * dscale[2 * i];
-            row[2 * i + 1] = dy * dscale[2 * i + 1];
-        }
-        rows.push(row);
-    }
-    let rows: Vec<Vec<f64>> = rows
-        .into_iter()
-        .filter_map(|r| {
-            let n = r.iter().map(|x| x * x).sum::<f64>().sqrt();
-            (n > 0.0).then(|| r.iter().map(|x| x / n).collect())
-        })
-        .collect();
-    let basis = if rows.is_empty() {
-        Mat::<f64>::zeros(np, 0)
-    } else {
-        let jt = Mat::<f64>::from_fn(np, rows.len(), |i, j| rows[j][i]);
-        let svd = jt
-            .thin_svd()
-            .map_err(|e| Error::numerical(format!("constraint SVD failed: {e:?}")))?;
-        let sv = svd.S().column_vector();
-        let smax = if sv.nrows() > 0 { sv[0] } else { 0.0 };
-        let rank = (0..sv.nrows()).filter(|&i| sv[i] > 1e-10 * smax).count();
-        svd.U().subcols(0, rank).to_owned()
-    };
+    let dscale = column_scaling(s, nq);
+    let basis = constraint_basis(s, &dscale, q, constraint_vertices)?;
     let rank = basis.ncols();
     let free_dim = np - rank;
     if free_dim == 0 {
@@ -127,8 +168,7 @@ pub fn compute(
     let k = k.min(free_dim);
     // P̃ = I − B Bᵀ (np × np, small) and the Gram matrix (S̃ P̃)ᵀ(S̃ P̃) = P̃ D SᵀS D P̃: one GEMM
     // over the tall S, the rest on np × np matrices.
-    let p_tilde = Mat::<f64>::from_fn(np, np, |i, j| if i == j { 1.0 } else { 0.0 })
-        - &basis * basis.transpose();
+    let p_tilde = projector(&basis);
     let sts = s.transpose() * s;
     let g0 = Mat::<f64>::from_fn(np, np, |i, j| dscale[i] * sts[(i, j)] * dscale[j]);
     let gram = &p_tilde * &g0 * &p_tilde;

@@ -1,0 +1,467 @@
+//! Edit sessions and the interactive first-order target (paper §5.3, eq. 7; DESIGN.md §7).
+//!
+//! An edit snapshots the equilibrium (x₀, p₀, S) of its scene. Widths are mapped to unbounded
+//! parameters p = l + (u − l)(1 + sin p̂)/2 (positions: p̂ = p), so Ŝ = S ∂p/∂p̂. Eq. 7,
+//! min ½‖W(Δx̃ − Ŝ P̂ Δp̂)‖² + ½‖Ĵ Δp̂‖², decouples: the Ĵ term vanishes exactly on null(Ĵ) =
+//! range(P̂) and forces the row-space part of Δp̂ to zero, so the minimizer is Δp̂ ∈ range(P̂)
+//! minimizing the weighted distance. That least-squares problem is rank-deficient (few goal
+//! vertices, many parameters), so the minimum-norm solution in the scaled coordinates y
+//! (Δp̂ = D y, D the column scaling of DESIGN.md §6) is taken: a truncated pseudo-inverse through
+//! the eigendecomposition of the Gram matrix AᵀA (A = W Ŝ_goal D P̃), eigenvalues below 1e-12 of
+//! the largest dropped (singular values below 1e-6 of the largest; the Gram route's absolute
+//! error ≈ eps·λ_max is far below that cut). The eigendecomposition depends only on the goal's
+//! vertices and weights and is cached, so moving the goal positions costs two small products.
+//!
+//! Rigid motions: the equilibrium is defined up to a rigid motion and the 3-2-1 gauge pins a few
+//! coordinates (in the gauge frame a gauge vertex could not be dragged, and any edit would
+//! carry the gauge's arbitrary choice). Without anchors the target therefore works in the
+//! centroid frame: the six rigid modes of x₀ (orthonormal basis T) are projected out of S,
+//! S' = (I − T Tᵀ) S, so shape changes are pure deformations with no net translation or rotation,
+//! and x* = x₀ + S' Δp + T r. The rigid amplitudes r are free unknowns too (so a goal given in
+//! another frame, e.g. a whole equilibrium shape, fits), but their columns carry the weight
+//! `RIGID_WEIGHT`, so the minimum-norm solution moves the goal vertices by deformation whenever
+//! it can and rigidly only where it must. Design constraints see T (a rigid motion moves
+//! constraint vertices), the rigid motions of q do not. The force indicator is evaluated without
+//! T r (forces are invariant to rigid motions; the linearized rotation is not exactly rigid).
+//! The result optimization compares shapes after rigid alignment. With anchors the frame is
+//! physical: S is used as is and there are no rigid unknowns.
+
+use crate::design::Design;
+use crate::error::{Error, Result};
+use crate::scene::Scene;
+use crate::sensitivity::modes::{column_scaling, projector, rigid_q_rows, row_space_basis};
+use faer::{Mat, Side};
+use std::time::Instant;
+
+/// Column weight of the rigid unknowns relative to the (normalized) parameter columns: in the
+/// minimum-norm solution a rigid motion costs 1/RIGID_WEIGHT² times a deformation of the same
+/// amplitude.
+pub const RIGID_WEIGHT: f64 = 1e-3;
+
+/// The bound mapping of the width parameters.
+#[derive(Clone, Debug)]
+pub struct ParamMap {
+    pub n_positions: usize,
+    pub lo: f64,
+    pub hi: f64,
+}
+
+impl ParamMap {
+    /// p̂ for p (widths: asin of the normalized position inside [l, u]).
+    pub fn to_hat(&self, p: &[f64]) -> Vec<f64> {
+        p.iter()
+            .enumerate()
+            .map(|(j, &x)| {
+                if j < self.n_positions {
+                    x
+                } else {
+                    (2.0 * (x - self.lo) / (self.hi - self.lo) - 1.0)
+                        .clamp(-1.0, 1.0)
+                        .asin()
+                }
+            })
+            .collect()
+    }
+    /// p for p̂.
+    pub fn from_hat(&self, ph: &[f64]) -> Vec<f64> {
+        ph.iter()
+            .enumerate()
+            .map(|(j, &x)| {
+                if j < self.n_positions {
+                    x
+                } else {
+                    // Clamped: sin can round a hair past ±1's image.
+                    (self.lo + (self.hi - self.lo) * (1.0 + x.sin()) * 0.5).clamp(self.lo, self.hi)
+                }
+            })
+            .collect()
+    }
+    /// ∂p/∂p̂ at p̂.
+    pub fn jacobian(&self, ph: &[f64]) -> Vec<f64> {
+        ph.iter()
+            .enumerate()
+            .map(|(j, &x)| {
+                if j < self.n_positions {
+                    1.0
+                } else {
+                    0.5 * (self.hi - self.lo) * x.cos()
+                }
+            })
+            .collect()
+    }
+}
+
+/// A goal: selected vertices, their target positions and soft-selection weights.
+#[derive(Clone, Debug, Default)]
+pub struct Goal {
+    pub vertices: Vec<usize>,
+    pub targets: Vec<[f64; 3]>,
+    pub weights: Vec<f64>,
+}
+
+/// Cached per goal selection: eigendecomposition of AᵀA.
+struct GoalFactor {
+    vertices: Vec<usize>,
+    weights: Vec<f64>,
+    /// Eigenvectors (np × r) and eigenvalues kept by the truncation.
+    v: Mat<f64>,
+    lambda: Vec<f64>,
+}
+
+/// What `target` computed.
+#[derive(Clone, Debug, Default)]
+pub struct TargetResult {
+    /// First-order feasible shape x* = x₀ + Ŝ' P̂ Δp̂* + ρT r (3 per vertex; see the module doc).
+    pub x_star: Vec<f64>,
+    /// Parameters p₀ + Δp (through the bound mapping, so widths stay within bounds).
+    pub parameters: Vec<f64>,
+    /// ‖W(Δx̃ − (x* − x₀))‖ over the goal vertices (mm).
+    pub predicted_error: f64,
+    /// ‖f‖ over the free DOFs at (p₀ + Δp, x*) (N): the linearization-validity indicator.
+    pub force_norm: f64,
+    /// The same as the solver's dimensionless residual ‖f‖/‖Σ|f_e|‖ (comparable to its
+    /// tolerance; ≈ 1e-9 at an equilibrium).
+    pub force_residual: f64,
+    /// Time of the target optimization (without the force evaluation), s.
+    pub seconds: f64,
+    /// Time of the force evaluation, s.
+    pub force_seconds: f64,
+}
+
+pub struct Edit {
+    pub design0: Design,
+    pub p0: Vec<f64>,
+    pub x0: Vec<f64>,
+    pub z0: Vec<f64>,
+    /// S snapshot (n_dofs × 4Q).
+    dz: Mat<f64>,
+    pub map: ParamMap,
+    ph0: Vec<f64>,
+    /// Δp_linear = c ∘ y: c = ∂p/∂p̂ ∘ D.
+    c: Vec<f64>,
+    /// D (scaling of the p̂ columns), Δp̂ = D y.
+    d: Vec<f64>,
+    /// Projection onto the free directions of u = (y, r) (np + 6).
+    p_tilde: Mat<f64>,
+    /// Orthonormal rigid modes of x₀ (3V × 6; 3V × 0 with anchors) and Tᵀ S (6 × np).
+    rigid: Mat<f64>,
+    rigid_s: Mat<f64>,
+    /// Rigid motions are free (no anchors: anchors fix the frame physically).
+    pub rigid_free: bool,
+    pub goal: Goal,
+    factor: Option<GoalFactor>,
+    pub n_vertices: usize,
+}
+
+impl Edit {
+    /// Snapshot the scene (which must be at a converged, stable equilibrium).
+    pub fn new(scene: &mut Scene) -> Result<Edit> {
+        let nv = scene.layout.len();
+        let design0 = scene.design.clone();
+        let nq = design0.control_points.len();
+        let dz = scene.sensitivity()?.dz.clone();
+        let p0 = design0.parameters();
+        let [lo, hi] = design0.width_bounds;
+        let map = ParamMap {
+            n_positions: 2 * nq,
+            lo,
+            hi,
+        };
+        let ph0 = map.to_hat(&p0);
+        let jac = map.jacobian(&ph0);
+        let s_hat = Mat::<f64>::from_fn(3 * nv, 4 * nq, |i, j| dz[(i, j)] * jac[j]);
+        let d = column_scaling(s_hat.as_ref(), nq);
+        let c: Vec<f64> = jac.iter().zip(&d).map(|(a, b)| a * b).collect();
+        let mut cv: Vec<usize> = design0
+            .constraints
+            .iter()
+            .flat_map(|sel| {
+                crate::model::gauge::select(&design0, &scene.sampling, &scene.layout, sel)
+            })
+            .collect();
+        cv.sort_unstable();
+        cv.dedup();
+        let x0: Vec<f64> = scene.positions.iter().flatten().copied().collect();
+        let rigid_free = scene.anchors.is_empty();
+        let rigid = if rigid_free {
+            rigid_modes(&x0)
+        } else {
+            Mat::zeros(3 * nv, 0)
+        };
+        let rigid_s = rigid.transpose() * dz.as_ref().subrows(0, 3 * nv);
+        let mut edit = Edit {
+            p0,
+            x0,
+            z0: scene.state.z.clone(),
+            dz,
+            map,
+            ph0,
+            c,
+            d,
+            p_tilde: Mat::zeros(0, 0),
+            rigid,
+            rigid_s,
+            rigid_free,
+            goal: Goal::default(),
+            factor: None,
+            n_vertices: nv,
+            design0,
+        };
+        // Constraint rows over u = (y, r): S' rows of the constraint vertices with their rigid
+        // motions; the rigid motions of q (zero on r).
+        let np = 4 * nq;
+        let mut rows: Vec<Vec<f64>> = Vec::new();
+        for &v in &cv {
+            for k in 0..3 {
+                let mut row: Vec<f64> = (0..np)
+                    .map(|j| edit.s_prime(3 * v + k, j) * edit.c[j])
+                    .collect();
+                row.extend((0..6).map(|m| edit.t_col(3 * v + k, m)));
+                rows.push(row);
+            }
+        }
+        for mut row in rigid_q_rows(&edit.design0.control_points, &edit.c) {
+            row.extend([0.0; 6]);
+            rows.push(row);
+        }
+        let basis = row_space_basis(rows, np + 6)?;
+        edit.p_tilde = projector(&basis);
+        Ok(edit)
+    }
+
+    /// Weighted rigid column m at position row `row` (0 without rigid freedom).
+    fn t_col(&self, row: usize, m: usize) -> f64 {
+        if m < self.rigid.ncols() {
+            RIGID_WEIGHT * self.rigid[(row, m)]
+        } else {
+            0.0
+        }
+    }
+
+    /// Entry (row, j) of S' = (I − T Tᵀ) S (positions).
+    fn s_prime(&self, row: usize, j: usize) -> f64 {
+        let mut v = self.dz[(row, j)];
+        for m in 0..self.rigid.ncols() {
+            v -= self.rigid[(row, m)] * self.rigid_s[(m, j)];
+        }
+        v
+    }
+
+    /// Set the goal (validated; on error the previous goal stays).
+    pub fn set_goal(&mut self, vertices: &[u32], xyz: &[f64], weights: &[f64]) -> Result<()> {
+        let n = vertices.len();
+        if xyz.len() != 3 * n || weights.len() != n {
+            return Err(Error::invalid_argument(format!(
+                "goal: {n} vertices need {} coordinates and {n} weights",
+                3 * n
+            )));
+        }
+        let mut seen = vec![false; self.n_vertices];
+        for (i, &v) in vertices.iter().enumerate() {
+            let v = v as usize;
+            if v >= self.n_vertices {
+                return Err(Error::invalid_argument(format!(
+                    "vertices[{i}]: vertex {v} does not exist ({} vertices)",
+                    self.n_vertices
+                )));
+            }
+            if seen[v] {
+                return Err(Error::invalid_argument(format!(
+                    "vertices[{i}]: vertex {v} appears twice"
+                )));
+            }
+            seen[v] = true;
+            if !(weights[i] >= 0.0 && weights[i] <= 1.0) {
+                return Err(Error::invalid_argument(format!(
+                    "weights[{i}]: {} is not in [0, 1]",
+                    weights[i]
+                )));
+            }
+            if let Some(k) = (0..3).find(|&k| !xyz[3 * i + k].is_finite()) {
+                return Err(Error::invalid_argument(format!(
+                    "xyz[{}]: not a finite number",
+                    3 * i + k
+                )));
+            }
+        }
+        self.goal = Goal {
+            vertices: vertices.iter().map(|&v| v as usize).collect(),
+            targets: (0..n)
+                .map(|i| [xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]])
+                .collect(),
+            weights: weights.to_vec(),
+        };
+        Ok(())
+    }
+
+    fn ensure_factor(&mut self) -> Result<()> {
+        if let Some(f) = &self.factor {
+            if f.vertices == self.goal.vertices && f.weights == self.goal.weights {
+                return Ok(());
+            }
+        }
+        let np = self.c.len();
+        let n = np + 6;
+        let g = &self.goal;
+        // A = W [S'_goal C, ρT_goal] P̃ (C = diag(c)).
+        let rows = 3 * g.vertices.len();
+        let sg = Mat::<f64>::from_fn(rows, n, |r, j| {
+            let row = 3 * g.vertices[r / 3] + r % 3;
+            let a = if j < np {
+                self.s_prime(row, j) * self.c[j]
+            } else {
+                self.t_col(row, j - np)
+            };
+            g.weights[r / 3] * a
+        });
+        let a = &sg * &self.p_tilde;
+        let gram = a.transpose() * &a;
+        let evd = gram
+            .self_adjoint_eigen(Side::Lower)
+            .map_err(|e| Error::numerical(format!("target eigendecomposition failed: {e:?}")))?;
+        let lam = evd.S().column_vector();
+        let lmax = (0..n).map(|i| lam[i]).fold(0.0, f64::max);
+        let keep: Vec<usize> = (0..n).filter(|&i| lam[i] > 1e-12 * lmax).collect();
+        let v = Mat::<f64>::from_fn(n, keep.len(), |i, k| evd.U()[(i, keep[k])]);
+        self.factor = Some(GoalFactor {
+            vertices: g.vertices.clone(),
+            weights: g.weights.clone(),
+            v,
+            lambda: keep.iter().map(|&i| lam[i]).collect(),
+        });
+        Ok(())
+    }
+
+    /// Eq. 7 for the current goal; `scene` (the edit's scene, same topology) evaluates the
+    /// nonlinear force at the result.
+    pub fn target(&mut self, scene: &mut Scene) -> Result<TargetResult> {
+        if self.goal.vertices.is_empty() {
+            return Err(Error::invalid_argument(
+                "edit: no goal set (kps_edit_set_goal first)",
+            ));
+        }
+        let t0 = Instant::now();
+        self.ensure_factor()?;
+        let f = self.factor.as_ref().expect("factor was just built");
+        let np = self.c.len();
+        let n = np + 6;
+        let g = &self.goal;
+        // Aᵀ b = P̃ [S'_goal C, ρT_goal]ᵀ W² Δx̃.
+        let mut atb = vec![0.0; n];
+        for (k, &v) in g.vertices.iter().enumerate() {
+            let w2 = g.weights[k] * g.weights[k];
+            for c in 0..3 {
+                let dx = w2 * (g.targets[k][c] - self.x0[3 * v + c]);
+                if dx != 0.0 {
+                    for j in 0..np {
+                        atb[j] += self.s_prime(3 * v + c, j) * self.c[j] * dx;
+                    }
+                    for m in 0..6 {
+                        atb[np + m] += self.t_col(3 * v + c, m) * dx;
+                    }
+                }
+            }
+        }
+        let atb = Mat::<f64>::from_fn(n, 1, |i, _| atb[i]);
+        let atb = &self.p_tilde * &atb;
+        let coef = f.v.transpose() * &atb;
+        let coef = Mat::<f64>::from_fn(coef.nrows(), 1, |i, _| coef[(i, 0)] / f.lambda[i]);
+        let y = &self.p_tilde * (&f.v * &coef);
+        let dp_lin: Vec<f64> = (0..np).map(|j| self.c[j] * y[(j, 0)]).collect();
+        let ph: Vec<f64> = (0..np)
+            .map(|j| self.ph0[j] + self.d[j] * y[(j, 0)])
+            .collect();
+        let parameters = self.map.from_hat(&ph);
+        let dpm = Mat::<f64>::from_fn(np, 1, |j, _| dp_lin[j]);
+        let dzv = &self.dz * &dpm;
+        let nv3 = 3 * self.n_vertices;
+        // x* = x₀ + S' Δp + ρT r = x₀ + S Δp − T (Tᵀ S Δp) + ρT r.
+        let tsd = &self.rigid_s * &dpm;
+        let x_star: Vec<f64> = (0..nv3)
+            .map(|i| {
+                let rigid: f64 = (0..self.rigid.ncols())
+                    .map(|m| -self.rigid[(i, m)] * tsd[(m, 0)] + self.t_col(i, m) * y[(np + m, 0)])
+                    .sum();
+                self.x0[i] + dzv[(i, 0)] + rigid
+            })
+            .collect();
+        let mut err2 = 0.0;
+        for (k, &v) in g.vertices.iter().enumerate() {
+            for c in 0..3 {
+                let e = g.weights[k] * (g.targets[k][c] - x_star[3 * v + c]);
+                err2 += e * e;
+            }
+        }
+        let seconds = t0.elapsed().as_secs_f64();
+        let t1 = Instant::now();
+        let z_star: Vec<f64> = self
+            .z0
+            .iter()
+            .enumerate()
+            .map(|(i, z)| z + dzv[(i, 0)])
+            .collect();
+        let design = self.design0.with_parameters(&parameters)?;
+        let (force_norm, force_residual) = scene.force_at(&design, &z_star)?;
+        Ok(TargetResult {
+            x_star,
+            parameters,
+            predicted_error: err2.sqrt(),
+            force_norm,
+            force_residual,
+            seconds,
+            force_seconds: t1.elapsed().as_secs_f64(),
+        })
+    }
+}
+
+/// Orthonormal basis (3V × 6) of the linearized rigid motions of the positions x (translations,
+/// rotations about the centroid), by modified Gram-Schmidt.
+pub(crate) fn rigid_modes(x: &[f64]) -> Mat<f64> {
+    let nv = x.len() / 3;
+    let mut c = [0.0; 3];
+    for v in 0..nv {
+        for k in 0..3 {
+            c[k] += x[3 * v + k] / nv as f64;
+        }
+    }
+    let mut t = Mat::<f64>::from_fn(3 * nv, 6, |r, m| {
+        let (v, k) = (r / 3, r % 3);
+        let p = [x[3 * v] - c[0], x[3 * v + 1] - c[1], x[3 * v + 2] - c[2]];
+        match m {
+            0..=2 => {
+                if k == m {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+            // (e_{m−3} × p)_k
+            3 => [0.0, -p[2], p[1]][k],
+            4 => [p[2], 0.0, -p[0]][k],
+            _ => [-p[1], p[0], 0.0][k],
+        }
+    });
+    for m in 0..6 {
+        let n0: f64 = (0..3 * nv)
+            .map(|r| t[(r, m)] * t[(r, m)])
+            .sum::<f64>()
+            .sqrt();
+        for prev in 0..m {
+            let d: f64 = (0..3 * nv).map(|r| t[(r, m)] * t[(r, prev)]).sum();
+            for r in 0..3 * nv {
+                let a = t[(r, prev)];
+                t[(r, m)] -= d * a;
+            }
+        }
+        let n: f64 = (0..3 * nv)
+            .map(|r| t[(r, m)] * t[(r, m)])
+            .sum::<f64>()
+            .sqrt();
+        // A degenerate mode (e.g. the spin of a straight rod moves no vertex) is dropped.
+        let inv = if n > 1e-8 * n0 { 1.0 / n } else { 0.0 };
+        for r in 0..3 * nv {
+            t[(r, m)] *= inv;
+        }
+    }
+    t
+}

@@ -1,0 +1,5 @@
+//! Inverse design (paper §5.3; DESIGN.md §7): edit sessions with the interactive first-order
+//! target (eq. 7) and the nonlinear result optimization (eq. 8, SQP).
+
+pub mod edit;
+pub mod result;
