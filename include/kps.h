@@ -100,12 +100,16 @@ typedef int32_t (*KpsResultProgressFn)(uint32_t iteration, double objective, voi
 // Options of `kps_edit_result`; fill with `kps_result_options_default`.
 typedef struct KpsResultOptions {
   // Relative reduction of the bound-projected objective gradient that counts as converged
-  // (default 1e-6).
+  // (default 1e-9).
   double tolerance;
   // SQP iteration limit (default 30; each iteration solves the equilibrium 1+ times).
   uint32_t max_iterations;
   // Weight of the constraint penalty ½k‖c(x)‖² relative to the target term (default 100).
   double constraint_weight;
+  // 0 (default): optimize towards the first-order target x* (eq. 8). 1: towards the goal
+  // positions themselves at goal vertices (weighted by their soft-selection weights) and x*
+  // elsewhere — a feasible goal is then recovered exactly. Values in between blend.
+  double goal_blend;
   // Optional progress/cancel callback (NULL for none).
   KpsResultProgressFn progress;
   // Passed unchanged to `progress`.
@@ -260,7 +264,7 @@ enum KpsStatus kps_edit_target(struct KpsEdit *edit, double *xyz_out, size_t len
 // The parameters p₀ + Δp of the last target (`n` ≥ parameter count; widths within bounds).
 enum KpsStatus kps_edit_target_parameters(const struct KpsEdit *edit, double *p, size_t n);
 
-// Default result options (tolerance 1e-6, 30 iterations, constraint weight 100, no callback).
+// Default result options (tolerance 1e-9, 30 iterations, constraint weight 100, no callback).
 enum KpsStatus kps_result_options_default(struct KpsResultOptions *options);
 
 // The nonlinear result optimization (eq. 8, SQP) towards the last target x*: on KPS_OK the

@@ -56,7 +56,21 @@ fn norm(v: impl Iterator<Item = f64>) -> f64 {
 
 #[test]
 fn feasible_goal_is_recovered() {
-    let d0 = common::load("square-frame");
+    feasible(false);
+}
+
+#[test]
+fn feasible_goal_is_recovered_with_an_anchor() {
+    feasible(true);
+}
+
+fn feasible(anchored: bool) {
+    let mut d0 = common::load("square-frame");
+    if anchored {
+        let mut v: serde_json::Value = serde_json::from_str(&kps::design::to_json(&d0)).unwrap();
+        v["anchors"] = serde_json::json!([{"points": [0]}]);
+        d0 = kps::design::from_json(&v.to_string()).unwrap();
+    }
     let mut p1 = d0.parameters();
     let nq = d0.control_points.len();
     p1[4] += 2.0; // control point 2: (+2, −1.5) mm
@@ -117,8 +131,13 @@ fn feasible_goal_is_recovered() {
             p1[j]
         );
     }
+    // The objective decreases strictly and every accepted iterate respects the width bounds.
     for w in rep.objectives.windows(2) {
         assert!(w[1] < w[0]);
+    }
+    let [lo, hi] = d0.width_bounds;
+    for p in &rep.parameters {
+        assert!(p[2 * nq..].iter().all(|&w| w >= lo && w <= hi));
     }
 }
 

@@ -58,12 +58,16 @@ pub type KpsResultProgressFn =
 #[derive(Clone, Copy)]
 pub struct KpsResultOptions {
     /// Relative reduction of the bound-projected objective gradient that counts as converged
-    /// (default 1e-6).
+    /// (default 1e-9).
     pub tolerance: f64,
     /// SQP iteration limit (default 30; each iteration solves the equilibrium 1+ times).
     pub max_iterations: u32,
     /// Weight of the constraint penalty ½k‖c(x)‖² relative to the target term (default 100).
     pub constraint_weight: f64,
+    /// 0 (default): optimize towards the first-order target x* (eq. 8). 1: towards the goal
+    /// positions themselves at goal vertices (weighted by their soft-selection weights) and x*
+    /// elsewhere — a feasible goal is then recovered exactly. Values in between blend.
+    pub goal_blend: f64,
     /// Optional progress/cancel callback (NULL for none).
     pub progress: KpsResultProgressFn,
     /// Passed unchanged to `progress`.
@@ -298,7 +302,7 @@ pub extern "C" fn kps_edit_target_parameters(
     })
 }
 
-/// Default result options (tolerance 1e-6, 30 iterations, constraint weight 100, no callback).
+/// Default result options (tolerance 1e-9, 30 iterations, constraint weight 100, no callback).
 #[no_mangle]
 pub extern "C" fn kps_result_options_default(options: *mut KpsResultOptions) -> KpsStatus {
     guard("kps_result_options_default", || {
@@ -308,6 +312,7 @@ pub extern "C" fn kps_result_options_default(options: *mut KpsResultOptions) -> 
             tolerance: d.tolerance,
             max_iterations: d.max_iterations,
             constraint_weight: d.constraint_weight,
+            goal_blend: d.goal_blend,
             progress: None,
             user_data: std::ptr::null_mut(),
         };
@@ -348,10 +353,14 @@ pub extern "C" fn kps_edit_result(
                 "options.constraint_weight: must be finite and ≥ 0",
             ));
         }
+        if !(opts.goal_blend >= 0.0 && opts.goal_blend <= 1.0) {
+            return Err(FfiError::invalid("options.goal_blend: must be in [0, 1]"));
+        }
         let set = ResultSettings {
             tolerance: opts.tolerance,
             max_iterations: opts.max_iterations,
             constraint_weight: opts.constraint_weight,
+            goal_blend: opts.goal_blend,
             ..Default::default()
         };
         with_edit(edit, |e| {

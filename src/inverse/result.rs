@@ -7,10 +7,11 @@
 //!
 //! Each iteration: the Gauss-Newton Hessian SᵀS + k S_cᵀS_c (exact first-order part) plus a
 //! structured secant (Dennis-Gay-Welsch, Nocedal & Wright §10.3) correction A for the
-//! second-order part, dropped when H would not be positive definite; the bound- and
-//! trust-constrained QP solved by clarabel; a backtracking line search whose every trial is an
-//! equilibrium solve (warm, first-order predictor). A trial is accepted only if it decreases F
-//! (Armijo); the objective never increases.
+//! second-order part, dropped when H would not be positive definite; Levenberg-Marquardt
+//! damping λ·diag(H_GN) adapted between iterations; the bound- and trust-constrained QP solved by
+//! clarabel; every trial step is an equilibrium solve (warm, first-order predictor) and is
+//! accepted only if it decreases F (Armijo), else λ grows ×10 and the QP is re-solved (up to 8
+//! trials); the objective never increases.
 //!
 //! Stop rules: (1) converged — the bound-projected gradient fell below `tolerance` times its
 //! initial value, or F ≤ 1e-20·(1 + F₀); (2) no trial of the line search decreases F — converged
@@ -32,7 +33,7 @@ use std::time::Instant;
 /// Settings of the result optimization (defaults in `Default`).
 #[derive(Clone, Debug)]
 pub struct ResultSettings {
-    /// Relative reduction of the bound-projected gradient that counts as converged (1e-6).
+    /// Relative reduction of the bound-projected gradient that counts as converged (1e-9).
     pub tolerance: f64,
     /// SQP iteration limit (30).
     pub max_iterations: u32,
@@ -48,20 +49,25 @@ pub struct ResultSettings {
     /// vertex's own goal position, blended by its weight (t = x* + b·w·(x̃ − x*)): a feasible
     /// goal is then recovered exactly, where x* alone carries the linearization's O(Δp²) error.
     pub goal_blend: f64,
-    /// Newton settings of the equilibrium solves.
+    /// Newton settings of the equilibrium solves (tolerance 1e-11: the objective compares
+    /// equilibria to ~1e-6 of an edit, and a solve stopped at 1e-9 left 1.4e-4 mm of soft-mode
+    /// error on the pinned square frame).
     pub newton: NewtonSettings,
 }
 
 impl Default for ResultSettings {
     fn default() -> Self {
         ResultSettings {
-            tolerance: 1e-6,
+            tolerance: 1e-9,
             max_iterations: 30,
             constraint_weight: 100.0,
             trust_fraction: 0.05,
             trust_width_fraction: 0.25,
             goal_blend: 0.0,
-            newton: NewtonSettings::default(),
+            newton: NewtonSettings {
+                tolerance: 1e-11,
+                ..Default::default()
+            },
         }
     }
 }
@@ -384,6 +390,7 @@ fn run(
     rep.parameters.push(best.p.clone());
     let g0 = projected_norm(&best.grad, &best.p, &lo, &hi).max(1e-300);
     let mut a_corr = Mat::<f64>::zeros(np, np);
+    let mut lambda = 1e-4;
     let mut result = Err(Error::new(
         ErrorKind::NotConverged,
         format!("iteration limit {} reached", set.max_iterations),
@@ -406,26 +413,24 @@ fn run(
             result = Ok(());
             break;
         }
-        // H = Gauss-Newton + secant correction (dropped if not PD) + a tiny ridge for strict
-        // convexity in parameter directions with no effect.
+        // H = Gauss-Newton + secant correction (dropped if not PD) + Levenberg-Marquardt damping
+        // λ·diag(H_GN) (adapted: ÷3 after a full success, ×10 after a rejected trial) + a tiny
+        // ridge for strict convexity in parameter directions with no effect.
         let hgn = gauss_newton(&best.s, &cvert, k);
         let tr = (0..np).map(|i| hgn[(i, i)]).sum::<f64>() / np as f64;
-        let ridge = Mat::<f64>::from_fn(
-            np,
-            np,
-            |i, j| if i == j { 1e-10 * tr.max(1e-300) } else { 0.0 },
-        );
-        let mut h = &hgn + &a_corr + &ridge;
-        if !is_pd(&h) {
+        let mut h0 = &hgn + &a_corr;
+        if !is_pd(&h0) {
             a_corr = Mat::zeros(np, np);
-            h = &hgn + &ridge;
+            h0 = hgn.clone();
         }
+        // Box: bounds, and a trust region (control points: a fraction of the diameter; widths:
+        // a fraction of the bound range and of the current width, whichever is smaller).
         let dlo: Vec<f64> = (0..np)
             .map(|j| {
                 if j < 2 * nq {
                     -tr_pos
                 } else {
-                    (lo[j] - best.p[j]).max(-tr_w)
+                    (lo[j] - best.p[j]).max(-tr_w.min(0.5 * best.p[j]))
                 }
             })
             .collect();
@@ -434,37 +439,44 @@ fn run(
                 if j < 2 * nq {
                     tr_pos
                 } else {
-                    (hi[j] - best.p[j]).min(tr_w)
+                    (hi[j] - best.p[j]).min(tr_w.min(0.5 * best.p[j]))
                 }
             })
             .collect();
-        let delta = solve_qp(&h, &best.grad, &dlo, &dhi)?;
-        let slope: f64 = delta.iter().zip(&best.grad).map(|(a, b)| a * b).sum();
-        // Backtracking on F; every trial is a warm equilibrium solve from the best iterate.
         let mut accepted = None;
-        let mut alpha = 1.0;
         for _ in 0..8 {
+            let h = Mat::<f64>::from_fn(np, np, |i, j| {
+                h0[(i, j)]
+                    + if i == j {
+                        lambda * hgn[(i, i)] + 1e-10 * tr.max(1e-300)
+                    } else {
+                        0.0
+                    }
+            });
+            let delta = solve_qp(&h, &best.grad, &dlo, &dhi)?;
+            let slope: f64 = delta.iter().zip(&best.grad).map(|(a, b)| a * b).sum();
             let p: Vec<f64> = (0..np)
-                .map(|j| (best.p[j] + alpha * delta[j]).clamp(lo[j], hi[j]))
+                .map(|j| (best.p[j] + delta[j]).clamp(lo[j], hi[j]))
                 .collect();
-            alpha *= 0.5;
             let Ok(d) = design0.with_parameters(&p) else {
-                continue; // e.g. rods would cross: a shorter step
+                lambda *= 10.0; // e.g. rods would cross: a shorter step
+                continue;
             };
-            let warm = scene.set_design(&d)?;
-            if !warm {
+            if !scene.set_design(&d)? {
                 // The edit needed a remesh: restore and try shorter.
                 scene.restore(&best.design, best.state.clone(), true)?;
+                lambda *= 10.0;
                 continue;
             }
             rep.solves += 1;
             let (sr, res) = scene.solve(&set.newton, &mut crate::solve::newton::no_progress);
             if res.is_err() || !sr.stable {
                 scene.restore(&best.design, best.state.clone(), true)?;
+                lambda *= 10.0;
                 continue;
             }
             let e = evaluate(scene, x_star, x0, &cvert, k, align)?;
-            if e.f < best.f && e.f <= best.f + 1e-4 * 2.0 * alpha * slope.min(0.0) {
+            if e.f < best.f && e.f <= best.f + 1e-4 * slope.min(0.0) {
                 accepted = Some(Iterate {
                     p,
                     design: d,
@@ -475,9 +487,11 @@ fn run(
                     residual: e.residual,
                     rot: e.rot,
                 });
+                lambda = (lambda / 3.0).max(1e-9);
                 break;
             }
             scene.restore(&best.design, best.state.clone(), true)?;
+            lambda *= 10.0;
         }
         let Some(next) = accepted else {
             let gp = projected_norm(&best.grad, &best.p, &lo, &hi);

@@ -198,6 +198,15 @@ pub fn gauge_dofs(m: &Model, x: &[[f64; 3]], anchored: &[usize]) -> Vec<usize> {
                 .iter()
                 .map(|b| b.iter().zip(&r).map(|(p, q)| p * q).sum())
                 .collect();
+            // A DOF the remaining rigid modes do not move (to round-off) fixes nothing: without
+            // this test a round-off-sized projection normalizes into a spurious direction (a
+            // rod vertex next to a point anchor was picked for the rotation about the anchor,
+            // leaving it free).
+            let rn = r.iter().map(|a| a * a).sum::<f64>().sqrt();
+            let pn = proj.iter().map(|a| a * a).sum::<f64>().sqrt();
+            if pn <= 1e-9 * rn {
+                continue;
+            }
             let mut padded = [0.0; 6];
             padded[..need].copy_from_slice(&proj);
             if add_independent(&mut picked_rows, padded) {
