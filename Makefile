@@ -8,6 +8,7 @@
 #   make docs     regenerate docs/API.md from include/kps.h (docs/gen_api.py)
 #   make examples build the C examples (deploy, plugin_host, modes) into $(OUT)
 #   make modes    write the dominant design-space modes of disk-cross (OBJ + PNG) to $(OUT)/modes
+#   make inverse  drag a corner of the square frame up by 10 mm (inverse design) into $(OUT)/inverse
 CARGO   ?= cargo
 CC      ?= gcc
 DESIGN  ?= designs/square-frame.json
@@ -15,7 +16,7 @@ OUT     ?= build
 LIBDIR  := $(CURDIR)/target/release
 VERSION := $(shell sed -n 's/^version = "\(.*\)"/\1/p' Cargo.toml | head -n1)
 
-.PHONY: all lib pc deploy test header clean install uninstall docs docs-check examples modes python-test
+.PHONY: all lib pc deploy test header clean install uninstall docs docs-check examples modes inverse python-test
 
 all: lib pc
 
@@ -102,7 +103,7 @@ $(OUT)/plugin_host: examples_c/plugin_host.c include/kps.h
 	$(CC) -std=c11 -O2 -Wall -Wextra -Werror -Iinclude $< -ldl -o $@
 
 # modes: the dominant design-space modes of a design as OBJ files and a PNG strip.
-$(OUT)/modes: examples_c/modes.c include/kps.h lib
+$(OUT)/modes: examples_c/modes.c examples_c/render.h include/kps.h lib
 	@mkdir -p $(OUT)
 	$(CC) -std=c11 -O2 -Wall -Wextra -Werror -Iinclude $< -L$(LIBDIR) -lkps -lm -Wl,-rpath,$(LIBDIR) -o $@
 
@@ -110,7 +111,16 @@ modes: $(OUT)/modes
 	@mkdir -p $(OUT)/modes
 	./$(OUT)/modes designs/disk-cross.json $(OUT)/modes 4
 
-examples: $(OUT)/deploy $(OUT)/plugin_host $(OUT)/modes
+# inverse_edit: drag a corner of the square frame up by 10 mm (target + result, OBJ + PNG).
+$(OUT)/inverse_edit: examples_c/inverse_edit.c examples_c/render.h include/kps.h lib
+	@mkdir -p $(OUT)
+	$(CC) -std=c11 -O2 -Wall -Wextra -Werror -Iinclude $< -L$(LIBDIR) -lkps -lm -Wl,-rpath,$(LIBDIR) -o $@
+
+inverse: $(OUT)/inverse_edit
+	@mkdir -p $(OUT)/inverse
+	./$(OUT)/inverse_edit designs/square-frame.json $(OUT)/inverse 10
+
+examples: $(OUT)/deploy $(OUT)/plugin_host $(OUT)/modes $(OUT)/inverse_edit
 
 # The Python module's test suite alone (make test runs it through tests/packaging.rs).
 python-test: lib

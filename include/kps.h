@@ -26,14 +26,6 @@
 // Patch version.
 #define KPS_VERSION_PATCH 0
 
-// Column weight of the rigid unknowns relative to the (normalized) parameter columns: in the
-// minimum-norm solution a rigid motion costs 1/RIGID_WEIGHT² times a deformation of the same
-// amplitude.
-#define RIGID_WEIGHT 1e-3
-
-// Smallest σ_k/σ₁ for which the Gram route is trusted (see the module doc).
-#define GRAM_MIN_RATIO 1e-4
-
 // Result of every fallible kps call. `KPS_OK` is 0; everything else is an error whose
 // details are available from `kps_last_error_message` on the same thread.
 typedef enum KpsStatus {

@@ -463,15 +463,8 @@ impl Scene {
     /// below `MIN_ANGLE_DEG`, or the topology differs, the scene is rebuilt (flat start).
     /// Returns whether the warm path was taken. On error the scene is unchanged.
     pub fn set_design(&mut self, d: &Design) -> Result<bool> {
-        if self.same_topology(d) {
-            let layout = self.rest_layout(d)?;
-            let ok_quality = self.triangles().iter().all(|t| {
-                mesh::signed_area(&layout, t) > 0.0
-                    && mesh::angles(&layout, t)
-                        .iter()
-                        .all(|a| a.to_degrees() >= MIN_ANGLE_DEG)
-            });
-            if ok_quality {
+        if let Some(layout) = self.warm_layout(d)? {
+            {
                 let triangles = self.triangles().to_vec();
                 let (wn, wb) = rod_widths(d, &self.sampling);
                 let model = Model::new(d, &self.network, &layout, &triangles, &wn, &wb)?;
@@ -592,16 +585,34 @@ impl Scene {
     /// Put the scene at design `d` (same topology) with state `st`, an accepted equilibrium of
     /// `d` computed by this scene earlier (inverse design's best iterate).
     pub fn restore(&mut self, d: &Design, st: State, stable: bool) -> Result<()> {
-        if !self.set_design(d)? {
+        // Checked first: a remeshing set_design could not take the state back.
+        if self.warm_layout(d)?.is_none() || st.z.len() != self.model.n_dofs() {
             return Err(crate::error::Error::numerical(
-                "restore: the design needed a remesh (it was accepted without one before)",
+                "restore: the state does not belong to this scene's mesh",
             ));
         }
+        self.set_design(d)?;
         self.state = st;
         self.positions = self.model.positions(&self.state);
         self.at_equilibrium = stable;
         self.drop_sensitivity();
         Ok(())
+    }
+
+    /// The rest layout of `d` if a forward edit to it keeps this scene's mesh (same topology,
+    /// every triangle positive with angles ≥ `MIN_ANGLE_DEG`), else None. Changes nothing.
+    pub fn warm_layout(&mut self, d: &Design) -> Result<Option<Vec<[f64; 2]>>> {
+        if !self.same_topology(d) {
+            return Ok(None);
+        }
+        let layout = self.rest_layout(d)?;
+        let ok = self.triangles().iter().all(|t| {
+            mesh::signed_area(&layout, t) > 0.0
+                && mesh::angles(&layout, t)
+                    .iter()
+                    .all(|a| a.to_degrees() >= MIN_ANGLE_DEG)
+        });
+        Ok(ok.then_some(layout))
     }
 
     /// The problem is symmetric about the layout plane: no out-of-plane anchor offsets and no

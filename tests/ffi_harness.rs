@@ -265,6 +265,47 @@ fn python_ctypes_harness() {
     );
 }
 
+/// examples_c/inverse_edit.c (the drag example): builds, runs a 10 mm corner drag on the
+/// square frame, reports a target and a result that lowered the objective, writes 3 OBJ and a
+/// 3-panel PNG.
+#[test]
+fn inverse_edit_example_runs() {
+    require_tool("gcc", "compile examples_c/inverse_edit.c");
+    let s = setup();
+    let root = root();
+    let exe = s.out_dir.join("inverse_edit_example");
+    let mut cc = Command::new("gcc");
+    cc.current_dir(&root)
+        .args(["-std=c11", "-O2", "-Wall", "-Wextra", "-Werror", "-I"])
+        .arg(root.join("include"))
+        .arg(root.join("examples_c").join("inverse_edit.c"))
+        .arg(format!("-L{}", s.profile_dir.display()))
+        .args(["-lkps", "-lm"])
+        .arg(format!("-Wl,-rpath,{}", s.rpath_dir.display()))
+        .arg("-o")
+        .arg(&exe);
+    run(cc, "compiling examples_c/inverse_edit.c");
+    let out = s.out_dir.join("inverse_edit_out");
+    let _ = std::fs::remove_dir_all(&out);
+    std::fs::create_dir_all(&out).unwrap();
+    let mut t = Command::new(&exe);
+    t.arg(root.join("designs").join("square-frame.json"))
+        .arg(&out)
+        .arg("10");
+    let o = run(t, "inverse_edit example");
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("target (eq. 7)") && stdout.contains("result (eq. 8): KPS_OK"),
+        "{stdout}"
+    );
+    for f in ["before.obj", "target.obj", "after.obj"] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let png = std::fs::read(out.join("inverse_edit.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    assert_eq!(u32::from_be_bytes(png[16..20].try_into().unwrap()), 3 * 360);
+}
+
 /// examples_c/modes.c (the mode-strip program): builds, runs on disk-cross, writes a PNG
 /// of the right size and OBJ files with one `v` line per scene vertex, ± shapes differing.
 #[test]

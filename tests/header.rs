@@ -35,4 +35,12 @@ fn committed_header_matches_cbindgen_output() {
     ] {
         assert!(generated.contains(name), "{name} missing from the header");
     }
+    // Only the API's own macros: a new internal `pub const` must be excluded in cbindgen.toml.
+    for line in generated.lines().filter(|l| l.starts_with("#define ")) {
+        let name = line.split_whitespace().nth(1).unwrap_or("");
+        assert!(
+            name.starts_with("KPS_"),
+            "internal constant {name} leaked into include/kps.h: add it to cbindgen.toml's exclude"
+        );
+    }
 }

@@ -9,7 +9,7 @@
 //! (Δp̂ = D y, D the column scaling of DESIGN.md §6) is taken: a truncated pseudo-inverse through
 //! the eigendecomposition of the Gram matrix AᵀA (A = W Ŝ_goal D P̃), eigenvalues below 1e-12 of
 //! the largest dropped (singular values below 1e-6 of the largest; the Gram route's absolute
-//! error ≈ eps·λ_max is far below that cut). The eigendecomposition depends only on the goal's
+//! error ≈ eps·λ_max is far below that cut), and damped by `TARGET_DAMPING` (Tikhonov). The eigendecomposition depends only on the goal's
 //! vertices and weights and is cached, so moving the goal positions costs two small products.
 //!
 //! Rigid motions: the equilibrium is defined up to a rigid motion and the 3-2-1 gauge pins a few
@@ -17,14 +17,12 @@
 //! carry the gauge's arbitrary choice). Without anchors the target therefore works in the
 //! centroid frame: the six rigid modes of x₀ (orthonormal basis T) are projected out of S,
 //! S' = (I − T Tᵀ) S, so shape changes are pure deformations with no net translation or rotation,
-//! and x* = x₀ + S' Δp + T r. The rigid amplitudes r are free unknowns too (so a goal given in
-//! another frame, e.g. a whole equilibrium shape, fits), but their columns carry the weight
-//! `RIGID_WEIGHT`, so the minimum-norm solution moves the goal vertices by deformation whenever
-//! it can and rigidly only where it must. Design constraints see T (a rigid motion moves
-//! constraint vertices), the rigid motions of q do not. The force indicator is evaluated without
-//! T r (forces are invariant to rigid motions; the linearized rotation is not exactly rigid).
-//! The result optimization compares shapes after rigid alignment. With anchors the frame is
-//! physical: S is used as is and there are no rigid unknowns.
+//! and x* = x₀ + S' Δp: dragging a region lifts it relative to the rest (the centroid frame
+//! stays), whichever vertices the gauge pins. (Free rigid unknowns were tried and rejected: a
+//! dragged region is then matched exactly by translating the whole shape.) A goal that itself
+//! contains a rigid motion (e.g. another equilibrium in its gauge frame) is matched to first
+//! order up to that motion; the result optimization compares shapes after rigid alignment and
+//! recovers it. With anchors the frame is physical and S is used as is.
 
 use crate::design::Design;
 use crate::error::{Error, Result};
@@ -33,10 +31,11 @@ use crate::sensitivity::modes::{column_scaling, projector, rigid_q_rows, row_spa
 use faer::{Mat, Side};
 use std::time::Instant;
 
-/// Column weight of the rigid unknowns relative to the (normalized) parameter columns: in the
-/// minimum-norm solution a rigid motion costs 1/RIGID_WEIGHT² times a deformation of the same
-/// amplitude.
-pub const RIGID_WEIGHT: f64 = 1e-3;
+/// Tikhonov damping of the target's least squares relative to the largest Gram eigenvalue:
+/// directions whose shape effect is below ~1e-3 of the strongest are suppressed. Without it a
+/// 10 mm drag of a disk-cross rim region asked for control-point moves of hundreds of mm (a
+/// design beyond the mesh size limit) to gain a fraction of a millimetre of fit.
+pub const TARGET_DAMPING: f64 = 1e-6;
 
 /// The bound mapping of the width parameters.
 #[derive(Clone, Debug)]
@@ -111,7 +110,7 @@ struct GoalFactor {
 /// What `target` computed.
 #[derive(Clone, Debug, Default)]
 pub struct TargetResult {
-    /// First-order feasible shape x* = x₀ + Ŝ' P̂ Δp̂* + ρT r (3 per vertex; see the module doc).
+    /// First-order feasible shape x* = x₀ + Ŝ' P̂ Δp̂* (3 per vertex; see the module doc).
     pub x_star: Vec<f64>,
     /// Parameters p₀ + Δp (through the bound mapping, so widths stay within bounds).
     pub parameters: Vec<f64>,
@@ -141,7 +140,7 @@ pub struct Edit {
     c: Vec<f64>,
     /// D (scaling of the p̂ columns), Δp̂ = D y.
     d: Vec<f64>,
-    /// Projection onto the free directions of u = (y, r) (np + 6).
+    /// Projection onto the free parameter directions (np × np).
     p_tilde: Mat<f64>,
     /// Orthonormal rigid modes of x₀ (3V × 6; 3V × 0 with anchors) and Tᵀ S (6 × np).
     rigid: Mat<f64>,
@@ -207,35 +206,22 @@ impl Edit {
             n_vertices: nv,
             design0,
         };
-        // Constraint rows over u = (y, r): S' rows of the constraint vertices with their rigid
-        // motions; the rigid motions of q (zero on r).
+        // Constraint rows (S' rows of the constraint vertices) and the rigid motions of q.
         let np = 4 * nq;
         let mut rows: Vec<Vec<f64>> = Vec::new();
         for &v in &cv {
             for k in 0..3 {
-                let mut row: Vec<f64> = (0..np)
-                    .map(|j| edit.s_prime(3 * v + k, j) * edit.c[j])
-                    .collect();
-                row.extend((0..6).map(|m| edit.t_col(3 * v + k, m)));
-                rows.push(row);
+                rows.push(
+                    (0..np)
+                        .map(|j| edit.s_prime(3 * v + k, j) * edit.c[j])
+                        .collect(),
+                );
             }
         }
-        for mut row in rigid_q_rows(&edit.design0.control_points, &edit.c) {
-            row.extend([0.0; 6]);
-            rows.push(row);
-        }
-        let basis = row_space_basis(rows, np + 6)?;
+        rows.extend(rigid_q_rows(&edit.design0.control_points, &edit.c));
+        let basis = row_space_basis(rows, np)?;
         edit.p_tilde = projector(&basis);
         Ok(edit)
-    }
-
-    /// Weighted rigid column m at position row `row` (0 without rigid freedom).
-    fn t_col(&self, row: usize, m: usize) -> f64 {
-        if m < self.rigid.ncols() {
-            RIGID_WEIGHT * self.rigid[(row, m)]
-        } else {
-            0.0
-        }
     }
 
     /// Entry (row, j) of S' = (I − T Tᵀ) S (positions).
@@ -301,18 +287,13 @@ impl Edit {
             }
         }
         let np = self.c.len();
-        let n = np + 6;
+        let n = np;
         let g = &self.goal;
-        // A = W [S'_goal C, ρT_goal] P̃ (C = diag(c)).
+        // A = W S'_goal C P̃ (C = diag(c)).
         let rows = 3 * g.vertices.len();
         let sg = Mat::<f64>::from_fn(rows, n, |r, j| {
             let row = 3 * g.vertices[r / 3] + r % 3;
-            let a = if j < np {
-                self.s_prime(row, j) * self.c[j]
-            } else {
-                self.t_col(row, j - np)
-            };
-            g.weights[r / 3] * a
+            g.weights[r / 3] * self.s_prime(row, j) * self.c[j]
         });
         let a = &sg * &self.p_tilde;
         let gram = a.transpose() * &a;
@@ -322,12 +303,13 @@ impl Edit {
         let lam = evd.S().column_vector();
         let lmax = (0..n).map(|i| lam[i]).fold(0.0, f64::max);
         let keep: Vec<usize> = (0..n).filter(|&i| lam[i] > 1e-12 * lmax).collect();
+        let damping = TARGET_DAMPING * lmax;
         let v = Mat::<f64>::from_fn(n, keep.len(), |i, k| evd.U()[(i, keep[k])]);
         self.factor = Some(GoalFactor {
             vertices: g.vertices.clone(),
             weights: g.weights.clone(),
             v,
-            lambda: keep.iter().map(|&i| lam[i]).collect(),
+            lambda: keep.iter().map(|&i| lam[i] + damping).collect(),
         });
         Ok(())
     }
@@ -344,9 +326,9 @@ impl Edit {
         self.ensure_factor()?;
         let f = self.factor.as_ref().expect("factor was just built");
         let np = self.c.len();
-        let n = np + 6;
+        let n = np;
         let g = &self.goal;
-        // Aᵀ b = P̃ [S'_goal C, ρT_goal]ᵀ W² Δx̃.
+        // Aᵀ b = P̃ C S'_goalᵀ W² Δx̃.
         let mut atb = vec![0.0; n];
         for (k, &v) in g.vertices.iter().enumerate() {
             let w2 = g.weights[k] * g.weights[k];
@@ -355,9 +337,6 @@ impl Edit {
                 if dx != 0.0 {
                     for j in 0..np {
                         atb[j] += self.s_prime(3 * v + c, j) * self.c[j] * dx;
-                    }
-                    for m in 0..6 {
-                        atb[np + m] += self.t_col(3 * v + c, m) * dx;
                     }
                 }
             }
@@ -375,14 +354,14 @@ impl Edit {
         let dpm = Mat::<f64>::from_fn(np, 1, |j, _| dp_lin[j]);
         let dzv = &self.dz * &dpm;
         let nv3 = 3 * self.n_vertices;
-        // x* = x₀ + S' Δp + ρT r = x₀ + S Δp − T (Tᵀ S Δp) + ρT r.
+        // x* = x₀ + S' Δp = x₀ + S Δp − T (Tᵀ S Δp).
         let tsd = &self.rigid_s * &dpm;
         let x_star: Vec<f64> = (0..nv3)
             .map(|i| {
                 let rigid: f64 = (0..self.rigid.ncols())
-                    .map(|m| -self.rigid[(i, m)] * tsd[(m, 0)] + self.t_col(i, m) * y[(np + m, 0)])
+                    .map(|m| self.rigid[(i, m)] * tsd[(m, 0)])
                     .sum();
-                self.x0[i] + dzv[(i, 0)] + rigid
+                self.x0[i] + dzv[(i, 0)] - rigid
             })
             .collect();
         let mut err2 = 0.0;

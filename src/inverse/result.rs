@@ -453,7 +453,14 @@ fn run(
                         0.0
                     }
             });
-            let delta = solve_qp(&h, &best.grad, &dlo, &dhi)?;
+            let delta = match solve_qp(&h, &best.grad, &dlo, &dhi) {
+                Ok(d) => d,
+                Err(_) => {
+                    // An ill-conditioned QP: more damping makes it better conditioned.
+                    lambda *= 10.0;
+                    continue;
+                }
+            };
             let slope: f64 = delta.iter().zip(&best.grad).map(|(a, b)| a * b).sum();
             let p: Vec<f64> = (0..np)
                 .map(|j| (best.p[j] + delta[j]).clamp(lo[j], hi[j]))
@@ -462,11 +469,14 @@ fn run(
                 lambda *= 10.0; // e.g. rods would cross: a shorter step
                 continue;
             };
-            if !scene.set_design(&d)? {
-                // The edit needed a remesh: restore and try shorter.
-                scene.restore(&best.design, best.state.clone(), true)?;
+            // A step that would need a remesh is rejected before touching the scene (a remeshed
+            // scene could not return to the best iterate's state).
+            if scene.warm_layout(&d)?.is_none() {
                 lambda *= 10.0;
                 continue;
+            }
+            if !scene.set_design(&d)? {
+                return Err(Error::numerical("inverse: unexpected remesh"));
             }
             rep.solves += 1;
             let (sr, res) = scene.solve(&set.newton, &mut crate::solve::newton::no_progress);
