@@ -33,8 +33,7 @@ Threads: ctypes releases the GIL during C calls, so different scenes can be solv
 threads. One object must be used by one thread at a time; a concurrent call on the same object
 raises ``KPS_ERROR_BUSY`` (the C API never corrupts a handle).
 
-Not yet available: :class:`Edit` is a placeholder that raises :class:`NotImplementedError`
-naming the C functions (DESIGN.md §7) that libkps does not export yet.
+Inverse design: :class:`Edit` (first-order target, eq. 7; nonlinear result, eq. 8).
 """
 
 import collections
@@ -49,6 +48,7 @@ from ctypes import (CFUNCTYPE, POINTER, byref, c_bool, c_char, c_char_p, c_doubl
 
 __all__ = [
     "Design", "Scene", "Modes", "Edit", "KpsError", "Status", "SceneInfo", "SolveReport",
+    "TargetReport", "ResultReport",
     "load", "library_path", "version", "version_string", "status_name", "HAVE_NUMPY",
 ]
 
@@ -166,6 +166,49 @@ class _SolveReport(ctypes.Structure):
     ]
 
 
+class _TargetReport(ctypes.Structure):
+    _fields_ = [
+        ("predicted_error", c_double),
+        ("force_norm", c_double),
+        ("force_residual", c_double),
+        ("seconds", c_double),
+        ("force_seconds", c_double),
+    ]
+
+
+_ResultProgressFn = CFUNCTYPE(c_int32, c_uint32, c_double, c_void_p)
+
+
+class _ResultOptions(ctypes.Structure):
+    _fields_ = [
+        ("tolerance", c_double),
+        ("max_iterations", c_uint32),
+        ("constraint_weight", c_double),
+        ("goal_blend", c_double),
+        ("progress", _ResultProgressFn),
+        ("user_data", c_void_p),
+    ]
+
+
+class _ResultReport(ctypes.Structure):
+    _fields_ = [
+        ("iterations", c_uint32),
+        ("initial_objective", c_double),
+        ("objective", c_double),
+        ("solves", c_uint32),
+        ("seconds", c_double),
+        ("stable", c_bool),
+        ("status", c_int32),
+    ]
+
+
+#: What :meth:`Edit.target` reports (``KpsTargetReport``).
+TargetReport = collections.namedtuple(
+    "TargetReport", "predicted_error force_norm force_residual seconds force_seconds")
+#: What :meth:`Edit.result` reports (``KpsResultReport``).
+ResultReport = collections.namedtuple(
+    "ResultReport", "iterations initial_objective objective solves seconds stable status")
+
 #: Sizes of a scene (``KpsSceneInfo``).
 SceneInfo = collections.namedtuple(
     "SceneInfo", "vertices triangles rods rod_vertices junctions dofs parameters")
@@ -214,12 +257,22 @@ _DECLS = {
     "kps_modes_shape": (_st, [_H, c_size_t, POINTER(c_double), c_size_t]),
     "kps_modes_parameters": (_st, [_H, c_size_t, POINTER(c_double), c_size_t]),
     "kps_modes_free": (_st, [_H]),
+    "kps_edit_new": (_st, [_H, POINTER(_H)]),
+    "kps_edit_free": (_st, [_H]),
+    "kps_edit_set_goal": (_st, [_H, POINTER(c_uint32), POINTER(c_double), POINTER(c_double), c_size_t]),
+    "kps_edit_goal_translate": (_st, [_H, POINTER(c_uint32), POINTER(c_double), c_size_t, POINTER(c_double)]),
+    "kps_edit_goal_rotate": (_st, [_H, POINTER(c_uint32), POINTER(c_double), c_size_t, POINTER(c_double),
+                                   POINTER(c_double), c_double]),
+    "kps_edit_goal_scale": (_st, [_H, POINTER(c_uint32), POINTER(c_double), c_size_t, POINTER(c_double),
+                                  c_double]),
+    "kps_edit_target": (_st, [_H, POINTER(c_double), c_size_t, POINTER(_TargetReport)]),
+    "kps_edit_target_parameters": (_st, [_H, POINTER(c_double), c_size_t]),
+    "kps_result_options_default": (_st, [POINTER(_ResultOptions)]),
+    "kps_edit_result": (_st, [_H, POINTER(_ResultOptions), POINTER(_ResultReport)]),
 }
 
-# C functions of DESIGN.md §7 that the placeholder below stands for.
-EDIT_C_FUNCTIONS = ("kps_edit_new", "kps_edit_set_goal", "kps_edit_target", "kps_edit_result", "kps_edit_free")
-#: Every C function these bindings know of: bound ones and those behind placeholders.
-KNOWN_C_FUNCTIONS = tuple(_DECLS) + EDIT_C_FUNCTIONS
+#: Every C function these bindings know of.
+KNOWN_C_FUNCTIONS = tuple(_DECLS)
 
 _lock = threading.Lock()
 _loaded = None  # (path, CDLL)
@@ -754,16 +807,6 @@ class Scene(_Handle):
         return Modes(self, k)
 
 
-def _not_implemented(what, c_functions):
-    present = [f for f in c_functions if has_c_function(f)]
-    missing = [f for f in c_functions if f not in present]
-    if missing:
-        detail = "libkps (%s) does not export %s yet" % (version_string(), ", ".join(missing))
-    else:
-        detail = "libkps exports %s, but python/kps.py does not bind them yet" % ", ".join(present)
-    raise NotImplementedError("kps: %s is not available: %s" % (what, detail))
-
-
 class Modes(_Handle):
     """Dominant design-space modes (``KpsModes``, DESIGN.md §6): SVD of S P at an equilibrium.
 
@@ -818,14 +861,124 @@ class Modes(_Handle):
         return _result(buf, None)
 
 
-class Edit:
-    """PLACEHOLDER for ``KpsEdit`` (inverse editing, DESIGN.md §7).
+class Edit(_Handle):
+    """An inverse-design edit session (``KpsEdit``, DESIGN.md §7) on a scene at equilibrium.
 
-    Needs the C functions kps_edit_new, kps_edit_set_goal, kps_edit_target, kps_edit_result and
-    kps_edit_free, which libkps does not export yet; constructing one raises
-    :class:`NotImplementedError`. Planned interface: ``Edit(scene)``, ``set_goal(vertices, xyz,
-    weights)``, ``target()`` → (V, 3) and report, ``result(...)`` → report, context manager.
+    ``set_goal(vertices, xyz, weights)`` or the helpers ``translate``/``rotate``/``scale`` set
+    the goal; ``target()`` returns the first-order target x* as (V, 3) and a
+    :data:`TargetReport` (``force_residual`` tells when the linearization is no longer valid);
+    ``target_parameters()`` the parameters of that target; ``result(...)`` runs the nonlinear
+    optimization, after which the scene holds the result (or its best iterate, see the C docs).
     """
 
+    _free_name = "kps_edit_free"
+    _kind = "edit"
+
     def __init__(self, scene):
-        _not_implemented("Edit(scene)", EDIT_C_FUNCTIONS)
+        if not isinstance(scene, Scene):
+            raise TypeError("Edit(): expected a kps.Scene, got %s" % type(scene).__name__)
+        h = c_void_p()
+        _call("kps_edit_new", scene._c(), byref(h))
+        _Handle.__init__(self, h.value)
+        self._scene = scene  # keeps the scene alive as long as the edit
+        info = scene.info()
+        self._vertices, self._parameters = info.vertices, info.parameters
+
+    @staticmethod
+    def _selection(vertices, weights):
+        v = [int(x) for x in (vertices.tolist() if hasattr(vertices, "tolist") else vertices)]
+        if any(x < 0 for x in v):
+            raise KpsError(Status.ERROR_INVALID_ARGUMENT, "KPS_ERROR_INVALID_ARGUMENT",
+                           "vertex indices must be non-negative", "kps_edit_set_goal")
+        vb = (c_uint32 * max(len(v), 1))(*v)
+        wb, wp, wn = _in_doubles(weights)
+        if wn != len(v):
+            raise KpsError(Status.ERROR_INVALID_ARGUMENT, "KPS_ERROR_INVALID_ARGUMENT",
+                           "%d vertices need %d weights, got %d" % (len(v), len(v), wn), "kps_edit_set_goal")
+        return vb, wb, wp, len(v)
+
+    def set_goal(self, vertices, xyz, weights):
+        """Goal: target positions ``xyz`` (n, 3) of ``vertices`` with soft weights in [0, 1]."""
+        vb, wb, wp, n = self._selection(vertices, weights)
+        xb, xp, xn = _in_doubles(xyz)
+        if xn != 3 * n:
+            raise KpsError(Status.ERROR_INVALID_ARGUMENT, "KPS_ERROR_INVALID_ARGUMENT",
+                           "%d vertices need %d coordinates, got %d" % (n, 3 * n, xn), "kps_edit_set_goal")
+        _call("kps_edit_set_goal", self._c(), vb, xp, wp, n)
+        del xb, wb
+
+    def translate(self, vertices, weights, d):
+        """Goal: the selection's snapshot positions translated by ``d`` (3 values, mm)."""
+        vb, wb, wp, n = self._selection(vertices, weights)
+        db = (c_double * 3)(*[float(x) for x in d])
+        _call("kps_edit_goal_translate", self._c(), vb, wp, n, db)
+        del wb
+
+    def rotate(self, vertices, weights, axis, pivot, angle):
+        """Goal: rotated by ``angle`` (radians) about ``axis`` through ``pivot``."""
+        vb, wb, wp, n = self._selection(vertices, weights)
+        ab = (c_double * 3)(*[float(x) for x in axis])
+        pb = (c_double * 3)(*[float(x) for x in pivot])
+        _call("kps_edit_goal_rotate", self._c(), vb, wp, n, ab, pb, float(angle))
+        del wb
+
+    def scale(self, vertices, weights, pivot, factor):
+        """Goal: scaled by ``factor`` about ``pivot``."""
+        vb, wb, wp, n = self._selection(vertices, weights)
+        pb = (c_double * 3)(*[float(x) for x in pivot])
+        _call("kps_edit_goal_scale", self._c(), vb, wp, n, pb, float(factor))
+        del wb
+
+    def target(self):
+        """First-order target (eq. 7): (x* as (V, 3), :data:`TargetReport`)."""
+        buf, ptr = _out_array(c_double, 3 * self._vertices)
+        rep = _TargetReport()
+        _call("kps_edit_target", self._c(), ptr, 3 * self._vertices, byref(rep))
+        return _result(buf, 3), TargetReport(*(getattr(rep, f) for f, _ in _TargetReport._fields_))
+
+    def target_parameters(self):
+        """The parameters of the last target (1-D)."""
+        buf, ptr = _out_array(c_double, self._parameters)
+        _call("kps_edit_target_parameters", self._c(), ptr, self._parameters)
+        return _result(buf, None)
+
+    def result(self, tolerance=None, max_iterations=None, constraint_weight=None, goal_blend=None,
+               progress=None, check=True):
+        """Nonlinear result optimization (eq. 8) towards the last target; returns a
+        :data:`ResultReport`. ``progress(iteration, objective)`` returning true cancels. With
+        ``check`` a status other than OK raises :class:`KpsError` (report in ``.report``)."""
+        lib = _lib()
+        opts = _ResultOptions()
+        st = lib.kps_result_options_default(byref(opts))
+        if st != Status.OK:
+            raise _error(st, "kps_result_options_default")
+        for name, value in (("tolerance", tolerance), ("constraint_weight", constraint_weight),
+                            ("goal_blend", goal_blend)):
+            if value is not None:
+                setattr(opts, name, float(value))
+        if max_iterations is not None:
+            opts.max_iterations = int(max_iterations)
+        raised = []
+        cb = None
+        if progress is not None:
+            def trampoline(iteration, objective, _user):
+                try:
+                    return 1 if progress(iteration, objective) else 0
+                except BaseException as e:
+                    raised.append(e)
+                    return 1
+            cb = _ResultProgressFn(trampoline)
+            opts.progress = cb
+        rep = _ResultReport()
+        st = lib.kps_edit_result(self._c(), byref(opts), byref(rep))
+        if raised:
+            raise raised[0]
+        try:
+            status = Status(rep.status)
+        except ValueError:
+            status = rep.status
+        report = ResultReport(rep.iterations, rep.initial_objective, rep.objective, rep.solves, rep.seconds,
+                              bool(rep.stable), status)
+        if st == Status.OK or not check:
+            return report
+        raise _error(st, "kps_edit_result", report)

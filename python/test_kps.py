@@ -542,15 +542,31 @@ class SolveControlTest(Base):
             self.assertIn(r.status, (Status.OK, Status.ERROR_NOT_CONVERGED))
 
 
-class PlaceholderTest(Base):
-    def test_edit_not_implemented(self):
+class EditTest(Base):
+    """Inverse design through the bindings (numerics: ffi_tests/test_inverse.c): a feasible
+    goal — the scene's own equilibrium — gives a zero-change target; a drag reports a force."""
+
+    def test_target_and_result(self):
         with kps.Scene.from_file(DISK) as s:
-            with self.assertRaises(NotImplementedError) as cm:
-                kps.Edit(s)
-            msg = str(cm.exception)
-            missing = [n for n in kps.EDIT_C_FUNCTIONS if not kps.has_c_function(n)]
-            for n in missing or kps.EDIT_C_FUNCTIONS:
-                self.assertIn(n, msg)
+            s.solve()
+            x0 = s.positions()
+            n = len(x0)
+            with kps.Edit(s) as e:
+                e.set_goal(list(range(n)), x0, [1.0] * n)
+                xs, rep = e.target()
+                self.assertLessEqual(rep.predicted_error, 1e-9)
+                self.assertEqual(len(xs), n)
+                v = s.control_point_vertex(0)
+                e.translate([v], [1.0], (0.0, 0.0, 2.0))
+                xs, rep = e.target()
+                self.assertGreater(rep.force_norm, 0.0)
+                self.assertEqual(len(e.target_parameters()), s.info().parameters)
+                with self.assertRaises(kps.KpsError) as cm:
+                    e.set_goal([n], [0.0, 0.0, 0.0], [1.0])
+                self.assertEqual(cm.exception.status, Status.ERROR_INVALID_ARGUMENT)
+                r = e.result(max_iterations=1, check=False, progress=lambda it, f: it >= 1)
+                self.assertIn(r.status, (Status.OK, Status.ERROR_NOT_CONVERGED, Status.ERROR_CANCELLED))
+                self.assertLessEqual(r.objective, r.initial_objective)
 
 
 class SensitivityTest(Base):
