@@ -8,7 +8,6 @@ use std::f64::consts::PI;
 
 /// One row of the paper's Table 1: name, control points, rod nodes, membrane nodes, statics (ms),
 /// target (ms), result (s).
-#[allow(dead_code)] // target_ms and result_s: the inverse-design rows (issue 7)
 pub struct PaperRow {
     pub name: &'static str,
     pub control_points: usize,

@@ -130,7 +130,62 @@ struct Table1Row {
     warm_s: (u32, f64, bool),
     s_t: kps::sensitivity::SensitivityTimings,
     modes_t: f64,
+    inv: Option<InverseRow>,
     paper: &'static designs::PaperRow,
+}
+
+struct InverseRow {
+    edit_new: f64,
+    target: kps::inverse::edit::TargetResult,
+    result: kps::inverse::result::ResultReport,
+    status: String,
+}
+
+/// A 2 mm lift of the layout region around control point 0 (soft weights, 30% of the
+/// diameter), every other vertex kept with weight 0.2; target, then the result (≤ 10 SQP
+/// iterations).
+fn inverse_row(s: &mut Scene) -> Option<InverseRow> {
+    let t = Instant::now();
+    let mut e = kps::inverse::edit::Edit::new(s).ok()?;
+    let edit_new = t.elapsed().as_secs_f64();
+    let nv = s.layout.len();
+    let c = s.control_point_vertex(0)?;
+    let r = 0.3 * s.diameter();
+    let mut goal = Vec::with_capacity(3 * nv);
+    let mut w = Vec::with_capacity(nv);
+    for v in 0..nv {
+        let (dx, dy) = (
+            s.layout[v][0] - s.layout[c][0],
+            s.layout[v][1] - s.layout[c][1],
+        );
+        let d = dx.hypot(dy);
+        let p = s.positions[v];
+        if d < r {
+            goal.extend([p[0], p[1], p[2] + 2.0]);
+            w.push((1.0 - d / r).max(0.2));
+        } else {
+            goal.extend(p);
+            w.push(0.2);
+        }
+    }
+    let vs: Vec<u32> = (0..nv as u32).collect();
+    e.set_goal(&vs, &goal, &w).ok()?;
+    let target = e.target(s).ok()?;
+    let set = kps::inverse::result::ResultSettings {
+        max_iterations: 10,
+        ..Default::default()
+    };
+    let (result, res) =
+        kps::inverse::result::optimize(&e, s, &target.x_star, &set, &mut |_, _| false);
+    Some(InverseRow {
+        edit_new,
+        target,
+        status: match res {
+            Ok(()) => "converged".into(),
+            Err(e) => format!("{:?}", e.kind),
+        },
+        result,
+    })
 }
 
 fn warm_edit(s: &mut Scene, d: &Design, p: &[f64]) -> (u32, f64, bool) {
@@ -174,6 +229,7 @@ fn table1(md: &mut String, quick: bool) -> Vec<Table1Row> {
         let modes_t = t.elapsed().as_secs_f64();
         s.use_sensitivity_predictor = true;
         let warm_s = warm_edit(&mut s, &d, &p1);
+        let inv = inverse_row(&mut s);
         rows.push(Table1Row {
             name: paper.name.to_string(),
             q: d.control_points.len(),
@@ -187,6 +243,7 @@ fn table1(md: &mut String, quick: bool) -> Vec<Table1Row> {
             warm_s,
             s_t,
             modes_t,
+            inv,
             paper,
         });
     }
@@ -228,6 +285,27 @@ fn table1(md: &mut String, quick: bool) -> Vec<Table1Row> {
             ms(r.modes_t),
             (r.s_t.total + r.modes_t) / r.s_t.solve.max(1e-12)
         );
+    }
+    let _ = writeln!(md, "\n### Inverse design at Table 1 sizes\n");
+    let _ = writeln!(md, "Edit: lift the layout region around control point 0 (radius 30% of the diameter, soft weights) by 2 mm, every other vertex kept with weight 0.2. Edit snapshot (S cached from the row above), first-order target (eq. 7) and its force evaluation, then the result optimization (eq. 8) capped at 10 SQP iterations. Paper: target 5–146 ms, result 3.3–8.1 s; goals: target ≤ 10 ms at 88 control points, result ≤ 1 s.\n");
+    let _ = writeln!(md, "| design | Q | edit snapshot ms | target ms | force eval ms | predicted error mm | force residual | result: it / solves / s | objective start → end | outcome | paper target ms | paper result s |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for r in &rows {
+        if let Some(i) = &r.inv {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} | {} | {:.3} | {:.2e} | {} / {} / {:.2} | {:.3e} → {:.3e} | {} | {} | {} |",
+                r.name, r.q, ms(i.edit_new), ms(i.target.seconds), ms(i.target.force_seconds), i.target.predicted_error,
+                i.target.force_residual, i.result.iterations, i.result.solves, i.result.seconds,
+                i.result.initial_objective, i.result.objective, i.status, r.paper.target_ms, r.paper.result_s
+            );
+        } else {
+            let _ = writeln!(
+                md,
+                "| {} | {} | (edit failed) | | | | | | | | | |",
+                r.name, r.q
+            );
+        }
     }
     rows
 }
