@@ -206,7 +206,8 @@ enum KpsStatus kps_design_from_file(const char *path, struct KpsDesign **out_des
 enum KpsStatus kps_design_to_json(const struct KpsDesign *design, char *buf, size_t cap, size_t *len);
 
 // Release a design. NULL is a no-op (KPS_OK); a freed or foreign handle returns
-// KPS_ERROR_INVALID_HANDLE. Scenes made from the design keep their own copy.
+// KPS_ERROR_INVALID_HANDLE; a design in use by another thread returns KPS_ERROR_BUSY and stays
+// valid. Scenes made from the design keep their own copy.
 enum KpsStatus kps_design_free(struct KpsDesign *design);
 
 // A new, independent copy of a design.
@@ -230,7 +231,7 @@ enum KpsStatus kps_design_set_parameters(struct KpsDesign *design, const double 
 // edit's calls return KPS_ERROR_INVALID_HANDLE. Errors: KPS_ERROR_NOT_CONVERGED (solve first).
 enum KpsStatus kps_edit_new(struct KpsScene *scene, struct KpsEdit **out_edit);
 
-// Release an edit. NULL is a no-op.
+// Release an edit. NULL is a no-op; KPS_ERROR_BUSY (not freed) while it is in use.
 enum KpsStatus kps_edit_free(struct KpsEdit *edit);
 
 // The goal: `n` vertices, their target positions `xyz` (3n, mm, absolute) and soft-selection
@@ -272,7 +273,9 @@ enum KpsStatus kps_edit_result(struct KpsEdit *edit, const struct KpsResultOptio
 // limit), KPS_ERROR_NUMERICAL.
 enum KpsStatus kps_scene_new(const struct KpsDesign *design, struct KpsScene **out_scene);
 
-// Release a scene. NULL is a no-op; a freed or foreign handle returns KPS_ERROR_INVALID_HANDLE.
+// Release a scene. NULL is a no-op; a freed or foreign handle returns KPS_ERROR_INVALID_HANDLE;
+// a scene in use (by another thread, or by the call whose progress callback asks) returns
+// KPS_ERROR_BUSY and stays valid.
 enum KpsStatus kps_scene_free(struct KpsScene *scene);
 
 // Sizes of the scene.
@@ -339,7 +342,7 @@ enum KpsStatus kps_modes_shape(const struct KpsModes *modes, size_t i, double *d
 // parameters by t·Δp changes the equilibrium by t·ΔX to first order.
 enum KpsStatus kps_modes_parameters(const struct KpsModes *modes, size_t i, double *dp, size_t n);
 
-// Release a modes handle. NULL is a no-op.
+// Release a modes handle. NULL is a no-op; KPS_ERROR_BUSY (not freed) while it is in use.
 enum KpsStatus kps_modes_free(struct KpsModes *modes);
 
 // Default options (tolerance 1e-9, 500 iterations, no callback).

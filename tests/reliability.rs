@@ -402,6 +402,21 @@ fn asan_ubsan_test_solve() {
     assert_summary("test_solve (ASan)", &o, " checks, 0 failures");
 }
 
+/// The sensitivity (a sample of S's columns) and inverse-design harnesses under the sanitizers.
+#[test]
+fn asan_ubsan_test_sensitivity_and_inverse() {
+    for (src, name) in [
+        ("ffi_tests/test_sensitivity.c", "test_sensitivity_asan"),
+        ("ffi_tests/test_inverse.c", "test_inverse_asan"),
+    ] {
+        let exe = compile(src, name, Build::Sanitized);
+        let mut cmd = sanitized_cmd(&exe);
+        cmd.arg(root()).env("KPS_QUICK", "1");
+        let o = run_ok(cmd, &format!("{src} under ASan + UBSan + LSan"));
+        assert_summary(name, &o, " checks, 0 failures");
+    }
+}
+
 #[test]
 fn valgrind_test_api() {
     // The canary first: these options do turn an invalid read and a definite leak into a failure.

@@ -287,7 +287,7 @@ fn table1(md: &mut String, quick: bool) -> Vec<Table1Row> {
         );
     }
     let _ = writeln!(md, "\n### Inverse design at Table 1 sizes\n");
-    let _ = writeln!(md, "Edit: lift the layout region around control point 0 (radius 30% of the diameter, soft weights) by 2 mm, every other vertex kept with weight 0.2. Edit snapshot (S cached from the row above), first-order target (eq. 7) and its force evaluation, then the result optimization (eq. 8) capped at 10 SQP iterations. Paper: target 5–146 ms, result 3.3–8.1 s; goals: target ≤ 10 ms at 88 control points, result ≤ 1 s.\n");
+    let _ = writeln!(md, "Edit: lift the layout region around control point 0 (radius 30% of the diameter, soft weights) by 2 mm, every other vertex kept with weight 0.2. Edit snapshot (S cached from the row above), first-order target (eq. 7) and its force evaluation, then the result optimization (eq. 8) capped at 10 SQP iterations (default 8 trial solves per iteration, each capped at 100 Newton iterations) to bound the benchmark's time. Paper: target 5–146 ms, result 3.3–8.1 s; goals: target ≤ 10 ms at 88 control points, result ≤ 1 s.\n");
     let _ = writeln!(md, "| design | Q | edit snapshot ms | target ms | force eval ms | predicted error mm | force residual | result: it / solves / s | objective start → end | outcome | paper target ms | paper result s |");
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|");
     for r in &rows {

@@ -471,7 +471,8 @@ static void test_free_while_in_use(void) {
     st = kps_scene_info(h.scene, &info);
     CHECKF(st == KPS_ERROR_BUSY, "kps_scene_info on a scene being solved by another thread returned %s", kps_status_name(st));
     st = kps_scene_free(h.scene);
-    CHECKF(st == KPS_OK || st == KPS_ERROR_BUSY, "kps_scene_free on a scene being solved returned %s", kps_status_name(st));
+    /* A handle in use is not freed (it used to be removed from the registry while the solve ran on). */
+    CHECKF(st == KPS_ERROR_BUSY, "kps_scene_free on a scene being solved returned %s", kps_status_name(st));
     printf("    kps_scene_free while another thread is inside kps_scene_solve: %s\n", kps_status_name(st));
     atomic_store(&h.release, 1);
     pthread_join(t, NULL);

@@ -99,7 +99,8 @@ pub extern "C" fn kps_design_to_json(
 }
 
 /// Release a design. NULL is a no-op (KPS_OK); a freed or foreign handle returns
-/// KPS_ERROR_INVALID_HANDLE. Scenes made from the design keep their own copy.
+/// KPS_ERROR_INVALID_HANDLE; a design in use by another thread returns KPS_ERROR_BUSY and stays
+/// valid. Scenes made from the design keep their own copy.
 #[no_mangle]
 pub extern "C" fn kps_design_free(design: *mut KpsDesign) -> KpsStatus {
     guard("kps_design_free", || DESIGNS.remove(design as usize))

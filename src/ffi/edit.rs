@@ -111,7 +111,7 @@ pub extern "C" fn kps_edit_new(scene: *mut KpsScene, out_edit: *mut *mut KpsEdit
     })
 }
 
-/// Release an edit. NULL is a no-op.
+/// Release an edit. NULL is a no-op; KPS_ERROR_BUSY (not freed) while it is in use.
 #[no_mangle]
 pub extern "C" fn kps_edit_free(edit: *mut KpsEdit) -> KpsStatus {
     guard("kps_edit_free", || EDITS.remove(edit as usize))

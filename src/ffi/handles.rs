@@ -36,15 +36,28 @@ impl<T> Registry<T> {
         id
     }
 
-    /// Remove a handle. NULL (0) is a no-op; an unknown handle is an error.
+    /// Remove a handle. NULL (0) is a no-op; an unknown handle is an error; a handle in use
+    /// (by another thread, or by the call whose callback is asking) is KPS_ERROR_BUSY and stays
+    /// valid.
     pub fn remove(&self, id: usize) -> Result<(), FfiError> {
         if id == 0 {
             return Ok(());
         }
-        match self.map().remove(&id) {
-            Some(_) => Ok(()),
-            None => Err(self.invalid(id)),
+        let mut map = self.map();
+        let Some(obj) = map.get(&id) else {
+            return Err(self.invalid(id));
+        };
+        if let Err(TryLockError::WouldBlock) = obj.try_lock() {
+            return Err(FfiError::new(
+                KpsStatus::KPS_ERROR_BUSY,
+                format!(
+                    "the {} is in use (by another thread or by the call running this callback); it was not freed",
+                    self.type_name
+                ),
+            ));
         }
+        map.remove(&id);
+        Ok(())
     }
 
     fn invalid(&self, id: usize) -> FfiError {

@@ -59,7 +59,9 @@ pub extern "C" fn kps_scene_new(
     })
 }
 
-/// Release a scene. NULL is a no-op; a freed or foreign handle returns KPS_ERROR_INVALID_HANDLE.
+/// Release a scene. NULL is a no-op; a freed or foreign handle returns KPS_ERROR_INVALID_HANDLE;
+/// a scene in use (by another thread, or by the call whose progress callback asks) returns
+/// KPS_ERROR_BUSY and stays valid.
 #[no_mangle]
 pub extern "C" fn kps_scene_free(scene: *mut KpsScene) -> KpsStatus {
     guard("kps_scene_free", || SCENES.remove(scene as usize))

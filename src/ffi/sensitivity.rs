@@ -149,7 +149,7 @@ pub extern "C" fn kps_modes_parameters(
     })
 }
 
-/// Release a modes handle. NULL is a no-op.
+/// Release a modes handle. NULL is a no-op; KPS_ERROR_BUSY (not freed) while it is in use.
 #[no_mangle]
 pub extern "C" fn kps_modes_free(modes: *mut KpsModes) -> KpsStatus {
     guard("kps_modes_free", || MODES.remove(modes as usize))

@@ -10,8 +10,8 @@
 //! second-order part, dropped when H would not be positive definite; Levenberg-Marquardt
 //! damping λ·diag(H_GN) adapted between iterations; the bound- and trust-constrained QP solved by
 //! clarabel; every trial step is an equilibrium solve (warm, first-order predictor) and is
-//! accepted only if it decreases F (Armijo), else λ grows ×10 and the QP is re-solved (up to 8
-//! trials); the objective never increases.
+//! accepted only if it decreases F (Armijo), else λ grows ×10 and the QP is re-solved (up to
+//! `max_trials`); the objective never increases.
 //!
 //! Stop rules: (1) converged — the bound-projected gradient fell below `tolerance` times its
 //! initial value, or F ≤ 1e-20·(1 + F₀); (2) no trial of the line search decreases F — converged
@@ -45,13 +45,16 @@ pub struct ResultSettings {
     pub trust_fraction: f64,
     /// Largest width change per iteration, as a fraction of the width bound range (0.25).
     pub trust_width_fraction: f64,
+    /// Trial steps (equilibrium solves) per iteration before giving up (8); each rejected
+    /// trial multiplies the damping by 10.
+    pub max_trials: u32,
     /// Target of the objective: 0 (default) = the first-order target x* (eq. 8); 1 = each goal
     /// vertex's own goal position, blended by its weight (t = x* + b·w·(x̃ − x*)): a feasible
     /// goal is then recovered exactly, where x* alone carries the linearization's O(Δp²) error.
     pub goal_blend: f64,
     /// Newton settings of the equilibrium solves (tolerance 1e-11: the objective compares
-    /// equilibria to ~1e-6 of an edit, and a solve stopped at 1e-9 left 1.4e-4 mm of soft-mode
-    /// error on the pinned square frame).
+    /// equilibria to ~1e-6 of an edit; at most 100 iterations: a trial that needs more is a step
+    /// too far and is rejected like one that does not decrease F).
     pub newton: NewtonSettings,
 }
 
@@ -64,8 +67,10 @@ impl Default for ResultSettings {
             trust_fraction: 0.05,
             trust_width_fraction: 0.25,
             goal_blend: 0.0,
+            max_trials: 8,
             newton: NewtonSettings {
                 tolerance: 1e-11,
+                max_iterations: 100,
                 ..Default::default()
             },
         }
@@ -444,7 +449,7 @@ fn run(
             })
             .collect();
         let mut accepted = None;
-        for _ in 0..8 {
+        for _ in 0..set.max_trials {
             let h = Mat::<f64>::from_fn(np, np, |i, j| {
                 h0[(i, j)]
                     + if i == j {

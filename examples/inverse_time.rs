@@ -1,0 +1,58 @@
+//! Developer tool: time the inverse-design steps on a design (the benchmark's edit).
+use kps::inverse::edit::Edit;
+use kps::inverse::result::{optimize, ResultSettings};
+use std::time::Instant;
+fn main() {
+    let path = std::env::args().nth(1).unwrap();
+    let d = kps::design::from_json(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let mut s = kps::Scene::new(&d).unwrap();
+    let (rep, _) = s.solve(&Default::default(), &mut kps::solve::newton::no_progress);
+    println!("solve {} it {:.2} s", rep.iterations, rep.seconds);
+    let t = Instant::now();
+    let mut e = Edit::new(&mut s).unwrap();
+    println!("edit new {:.3} s", t.elapsed().as_secs_f64());
+    let nv = s.layout.len();
+    let c = s.control_point_vertex(0).unwrap();
+    let r = 0.3 * s.diameter();
+    let (mut goal, mut w) = (vec![], vec![]);
+    for v in 0..nv {
+        let d = (s.layout[v][0] - s.layout[c][0]).hypot(s.layout[v][1] - s.layout[c][1]);
+        let p = s.positions[v];
+        if d < r {
+            goal.extend([p[0], p[1], p[2] + 2.0]);
+            w.push((1.0 - d / r).max(0.2));
+        } else {
+            goal.extend(p);
+            w.push(0.2);
+        }
+    }
+    let vs: Vec<u32> = (0..nv as u32).collect();
+    e.set_goal(&vs, &goal, &w).unwrap();
+    let tr = e.target(&mut s).unwrap();
+    println!(
+        "target {:.2} ms force {:.2} ms residual {:.2e} predicted {:.3}",
+        1e3 * tr.seconds,
+        1e3 * tr.force_seconds,
+        tr.force_residual,
+        tr.predicted_error
+    );
+    let tr2 = e.target(&mut s).unwrap();
+    println!("target again {:.2} ms", 1e3 * tr2.seconds);
+    let set = ResultSettings {
+        max_iterations: 5,
+        ..Default::default()
+    };
+    let (rr, res) = optimize(&e, &mut s, &tr.x_star, &set, &mut |it, f| {
+        println!("  it {it} F {f:.4e}");
+        false
+    });
+    println!(
+        "result {:?}: {} it {} solves {:.2} s F {:.3e} -> {:.3e}",
+        res.err().map(|e| e.kind),
+        rr.iterations,
+        rr.solves,
+        rr.seconds,
+        rr.initial_objective,
+        rr.objective
+    );
+}
