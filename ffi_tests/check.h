@@ -80,6 +80,58 @@ static void *xmalloc(size_t n) {
     return p;
 }
 
+/* Repository root (argv[1] of the harness). */
+static const char *g_root = ".";
+
+/* The file <g_root>/<rel>, NUL-terminated (exits on an I/O error: the harness cannot run). */
+static char *read_repo_text(const char *rel) {
+    char path[4096];
+    FILE *f;
+    long n;
+    char *buf;
+    snprintf(path, sizeof path, "%s/%s", g_root, rel);
+    f = fopen(path, "rb");
+    if (!f) {
+        fprintf(stderr, "cannot open %s\n", path);
+        exit(2);
+    }
+    fseek(f, 0, SEEK_END);
+    n = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    buf = (char *)xmalloc((size_t)n + 1);
+    if (fread(buf, 1, (size_t)n, f) != (size_t)n) exit(2);
+    buf[n] = '\0';
+    fclose(f);
+    return buf;
+}
+
+/* designs/<name>.json loaded, with the empty list `"<field>": []` replaced by `value` (JSON
+   text) when `value` is non-NULL. NULL (and a failed check) on error. */
+static KpsDesign *design_with_field(const char *name, const char *field, const char *value) {
+    char rel[256], key[128], *text, *out;
+    KpsDesign *d = NULL;
+    snprintf(rel, sizeof rel, "designs/%s.json", name);
+    snprintf(key, sizeof key, "\"%s\": []", field);
+    text = read_repo_text(rel);
+    out = text;
+    if (value) {
+        char *at = strstr(text, key);
+        size_t head;
+        if (!CHECK(at != NULL)) {
+            free(text);
+            return NULL;
+        }
+        head = (size_t)(at - text);
+        out = (char *)xmalloc(strlen(text) + strlen(value) + strlen(field) + 8);
+        memcpy(out, text, head);
+        sprintf(out + head, "\"%s\": %s%s", field, value, at + strlen(key));
+        free(text);
+    }
+    if (!CHECK_OK(kps_design_from_json(out, strlen(out), &d))) d = NULL;
+    free(out);
+    return d;
+}
+
 static int check_summary(void) {
     printf("%d checks, %d failures\n", g_checks, g_failures);
     return g_failures ? 1 : 0;

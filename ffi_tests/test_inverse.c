@@ -25,50 +25,8 @@
 #include <math.h>
 #include <stdint.h>
 
-static const char *g_root = ".";
-
-static char *read_text(const char *rel) {
-    char path[4096];
-    FILE *f;
-    long n;
-    char *buf;
-    snprintf(path, sizeof path, "%s/%s", g_root, rel);
-    f = fopen(path, "rb");
-    if (!f) {
-        fprintf(stderr, "cannot open %s\n", path);
-        exit(2);
-    }
-    fseek(f, 0, SEEK_END);
-    n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    buf = (char *)xmalloc((size_t)n + 1);
-    if (fread(buf, 1, (size_t)n, f) != (size_t)n) exit(2);
-    buf[n] = '\0';
-    fclose(f);
-    return buf;
-}
-
-/* designs/<name>.json with `"anchors": []` replaced by `anchors` (or as is). */
 static KpsDesign *design_with(const char *name, const char *anchors) {
-    char rel[256], *text, *out;
-    const char *key = "\"anchors\": []";
-    KpsDesign *d = NULL;
-    snprintf(rel, sizeof rel, "designs/%s.json", name);
-    text = read_text(rel);
-    out = text;
-    if (anchors) {
-        char *at = strstr(text, key);
-        size_t head;
-        if (!CHECK(at != NULL)) return NULL;
-        head = (size_t)(at - text);
-        out = (char *)xmalloc(strlen(text) + strlen(anchors) + 32);
-        memcpy(out, text, head);
-        sprintf(out + head, "\"anchors\": %s%s", anchors, at + strlen(key));
-        free(text);
-    }
-    if (!CHECK_OK(kps_design_from_json(out, strlen(out), &d))) d = NULL;
-    free(out);
-    return d;
+    return design_with_field(name, "anchors", anchors);
 }
 
 static int solve(KpsScene *s) {

@@ -24,52 +24,8 @@
 #include <math.h>
 #include <stdint.h>
 
-static const char *g_root = ".";
-
-static char *read_text(const char *rel) {
-    char path[4096];
-    FILE *f;
-    long n;
-    char *buf;
-    snprintf(path, sizeof path, "%s/%s", g_root, rel);
-    f = fopen(path, "rb");
-    if (!f) {
-        fprintf(stderr, "cannot open %s\n", path);
-        exit(2);
-    }
-    fseek(f, 0, SEEK_END);
-    n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    buf = (char *)xmalloc((size_t)n + 1);
-    if (fread(buf, 1, (size_t)n, f) != (size_t)n) exit(2);
-    buf[n] = '\0';
-    fclose(f);
-    return buf;
-}
-
-/* The design file `name` with its `"constraints": []` replaced by `constraints` (or as is). */
 static KpsDesign *design_with(const char *name, const char *constraints) {
-    char rel[256];
-    char *text, *out;
-    const char *key = "\"constraints\": []";
-    KpsDesign *d = NULL;
-    snprintf(rel, sizeof rel, "designs/%s.json", name);
-    text = read_text(rel);
-    out = text;
-    if (constraints) {
-        char *at = strstr(text, key);
-        size_t head, tail;
-        if (!CHECK(at != NULL)) return NULL;
-        head = (size_t)(at - text);
-        tail = strlen(at + strlen(key));
-        out = (char *)xmalloc(head + strlen(constraints) + tail + 32);
-        memcpy(out, text, head);
-        sprintf(out + head, "\"constraints\": %s%s", constraints, at + strlen(key));
-        free(text);
-    }
-    if (!CHECK_OK(kps_design_from_json(out, strlen(out), &d))) d = NULL;
-    free(out);
-    return d;
+    return design_with_field(name, "constraints", constraints);
 }
 
 static int solve_tight(KpsScene *s) {
