@@ -82,6 +82,29 @@ fn syntax_errors_carry_line_and_column() {
 }
 
 #[test]
+fn duplicate_keys_are_rejected_with_their_path() {
+    // serde_json keeps the last of repeated keys; the loader must not (DESIGN.md §3).
+    let text = with(|_| {});
+    let dup_top = text.replacen("\"name\"", "\"name\": \"first\", \"name\"", 1);
+    assert_ne!(dup_top, text);
+    expect_err(&dup_top, ErrorKind::InvalidDesign, &["name: duplicate key"]);
+    let dup_nested = text.replacen("\"stretch\"", "\"stretch\": 1.1, \"stretch\"", 1);
+    assert_ne!(dup_nested, text);
+    expect_err(
+        &dup_nested,
+        ErrorKind::InvalidDesign,
+        &["membrane.stretch: duplicate key"],
+    );
+    let dup_in_array = text.replacen("\"closed\"", "\"closed\": false, \"closed\"", 1);
+    assert_ne!(dup_in_array, text);
+    expect_err(
+        &dup_in_array,
+        ErrorKind::InvalidDesign,
+        &["rods[0].closed: duplicate key"],
+    );
+}
+
+#[test]
 fn structural_errors_name_the_path() {
     expect_err(
         &with(|v| v["rodz"] = serde_json::json!(1)),

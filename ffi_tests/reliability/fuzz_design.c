@@ -1753,6 +1753,7 @@ static void run_case(long i) {
         schema_walk(c.dom, "", unknown, sizeof unknown, &dup);
         CHECKF(unknown[0] == '\0', "case %ld [%s]: accepted a design with the unknown key \"%s\"", i, c.desc, unknown);
         if (dup) sup_counters[C_DUP_ACCEPTED]++;
+        CHECKF(!dup, "case %ld [%s]: accepted a design with a duplicate key", i, c.desc);
     }
 
     /* round trip */

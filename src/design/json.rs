@@ -278,6 +278,12 @@ pub fn from_json(text: &str) -> Result<Design> {
         )
     })?;
     let d = from_value(&v)?;
+    // After from_value: every key is known, so a repeat is a real slip (the last would win).
+    if let Some(path) = super::duplicate_keys::first_duplicate(text) {
+        return Err(Error::invalid_design(format!(
+            "{path}: duplicate key (it appears more than once in its object)"
+        )));
+    }
     d.validate()?;
     Ok(d)
 }

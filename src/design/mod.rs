@@ -2,6 +2,7 @@
 //! format (DESIGN.md §3), validation, the rod topology derived from it and the Catmull-Rom
 //! sampling with the constant map H (rest rod vertices = H q).
 
+mod duplicate_keys;
 mod geometry;
 mod json;
 pub mod spline;
