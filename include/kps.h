@@ -70,6 +70,14 @@ typedef struct KpsModes KpsModes;
 // Opaque scene handle: one design sampled and meshed, with its current state.
 typedef struct KpsScene KpsScene;
 
+// One point of a rod added with `kps_design_add_rod`: an existing control point
+// (`control_point` ≥ 0) or, with `control_point` = −1, a new one at `xy` (mm; its widths are
+// the mean widths of the design).
+typedef struct KpsRodPoint {
+  int64_t control_point;
+  double xy[2];
+} KpsRodPoint;
+
 // What `kps_edit_target` computed.
 typedef struct KpsTargetReport {
   // ‖W(Δx̃ − (x* − x₀))‖ over the goal vertices, mm.
@@ -225,6 +233,42 @@ enum KpsStatus kps_design_get_parameters(const struct KpsDesign *design, double 
 // validated (finite values, widths within width_bounds, no crossings, rods inside the
 // fabric); on any error the design is unchanged. Widths become per-control-point arrays.
 enum KpsStatus kps_design_set_parameters(struct KpsDesign *design, const double *p, size_t n);
+
+// Set the membrane pre-stretch s (> 0). Errors: KPS_ERROR_INVALID_ARGUMENT (not finite or
+// ≤ 0, a rod-only design, a `tension` film), KPS_ERROR_INVALID_DESIGN.
+enum KpsStatus kps_design_set_stretch(struct KpsDesign *design, double stretch);
+
+// Make rod `rod` a ghost rod (`ghost` = true: membrane boundary and control geometry only,
+// no rod mechanics — paper §5.1 rod removal) or a simulated rod again.
+enum KpsStatus kps_design_set_rod_ghost(struct KpsDesign *design, size_t rod, bool ghost);
+
+// Add (`split` = true) or remove a split pin at control point `point`: rods meeting there
+// share the position only, no moment (paper §5.1 rod splitting). Asking for the current
+// state is not an error.
+enum KpsStatus kps_design_set_split(struct KpsDesign *design, uint32_t point, bool split);
+
+// Insert a new control point into rod `rod` at spline parameter `t` (0 < t < segments;
+// segment ⌊t⌋ from the rod's point ⌊t⌋ to the next, local parameter t − ⌊t⌋), at the curve
+// point, with widths from the same spline basis. The curve is re-interpolated through it, so
+// the two adjacent segments change slightly. `*out_point` receives its index (the last).
+enum KpsStatus kps_design_insert_control_point(struct KpsDesign *design, size_t rod, double t, uint32_t *out_point);
+
+// Split rod `rod` at spline parameter `t`: `kps_design_insert_control_point` followed by a
+// split pin there. To split at an existing control point use `kps_design_set_split`.
+enum KpsStatus kps_design_split_rod(struct KpsDesign *design, size_t rod, double t, uint32_t *out_point);
+
+// Remove control point `point` from every rod through it and from the splits; later control
+// points shift down by one (widths, anchors, constraints and `initial.z` follow). Errors
+// name a rod left with too few points or an anchor/constraint selecting the point.
+enum KpsStatus kps_design_remove_control_point(struct KpsDesign *design, uint32_t point);
+
+// Add a rod through the `n` points (≥ 2; ≥ 3 when `closed`). `*out_rod` receives its index
+// (the last); new control points are appended in the order given.
+enum KpsStatus kps_design_add_rod(struct KpsDesign *design, const struct KpsRodPoint *points, size_t n, bool closed, size_t *out_rod);
+
+// Remove rod `rod`, with the control points only it used; later rods shift down by one.
+// Errors name an anchor or constraint that selects the rod.
+enum KpsStatus kps_design_remove_rod(struct KpsDesign *design, size_t rod);
 
 // Start an edit session on a scene at a converged, stable equilibrium: snapshots x₀, p₀ and S
 // (computed if not cached). The edit refers to its scene; freeing the scene first makes the

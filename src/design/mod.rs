@@ -3,6 +3,7 @@
 //! sampling with the constant map H (rest rod vertices = H q).
 
 mod duplicate_keys;
+pub mod edit;
 mod geometry;
 mod json;
 pub mod spline;

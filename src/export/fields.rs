@@ -48,3 +48,57 @@ pub fn rod_axial_strain(m: &Model, x: &[[f64; 3]]) -> Vec<f64> {
         .map(|(a, k)| if *k > 0 { a / *k as f64 } else { 0.0 })
         .collect()
 }
+
+/// Axial strain ℓ/ℓ̄ − 1 of one design rod's edges (rest ℓ̄ = the layout chord, as the
+/// stretch term uses; DESIGN.md §4): the per-rod guidance of paper §5.1.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RodStrain {
+    /// Most compressive (lowest) edge strain.
+    pub min: f64,
+    /// Length-weighted mean strain (= relative change of the rod's length).
+    pub mean: f64,
+    /// Highest edge strain.
+    pub max: f64,
+    /// Vertex (mesh index) at the middle of the most compressed edge's first end.
+    pub min_vertex: usize,
+}
+
+/// Per-rod strain summary (None for ghost rods, which carry no rod mechanics).
+pub fn rod_strains(scene: &crate::scene::Scene) -> Vec<Option<RodStrain>> {
+    let (l, x) = (&scene.layout, &scene.positions);
+    scene
+        .design
+        .rods
+        .iter()
+        .enumerate()
+        .map(|(r, rod)| {
+            if rod.ghost {
+                return None;
+            }
+            let vs = scene.rod_vertices(r)?;
+            let n = vs.len();
+            let m = if rod.closed { n } else { n.saturating_sub(1) };
+            let mut s = RodStrain {
+                min: f64::INFINITY,
+                max: f64::NEG_INFINITY,
+                ..Default::default()
+            };
+            let (mut len, mut rest) = (0.0, 0.0);
+            for k in 0..m {
+                let (a, b) = (vs[k], vs[(k + 1) % n]);
+                let lr = (l[b][0] - l[a][0]).hypot(l[b][1] - l[a][1]);
+                let ld = (v(x, b) - v(x, a)).norm();
+                let e = ld / lr - 1.0;
+                if e < s.min {
+                    s.min = e;
+                    s.min_vertex = a;
+                }
+                s.max = s.max.max(e);
+                len += ld;
+                rest += lr;
+            }
+            s.mean = len / rest - 1.0;
+            Some(s)
+        })
+        .collect()
+}

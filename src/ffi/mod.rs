@@ -10,6 +10,7 @@
 #![allow(clippy::not_unsafe_ptr_arg_deref)]
 
 mod design;
+mod design_edit;
 mod edit;
 mod guard;
 mod handles;
@@ -20,6 +21,7 @@ mod status;
 mod version;
 
 pub use design::*;
+pub use design_edit::*;
 pub use edit::*;
 pub use scene::*;
 pub use sensitivity::*;

@@ -4,6 +4,7 @@
 
 pub mod domain;
 pub mod harmonic;
+pub mod locate;
 
 use crate::design::spline::Row;
 use crate::design::topology::Sampling;

@@ -12,6 +12,8 @@ use crate::sensitivity::rest_map::RestJacobian;
 use crate::sensitivity::Sensitivity;
 use crate::solve::newton::{Branch, NewtonSettings, SolveReport, Solver};
 
+mod seed;
+
 /// Largest support displacement per anchor-continuation stage, as a fraction of the design
 /// diameter.
 pub const ANCHOR_STAGE: f64 = 0.05;
@@ -460,7 +462,8 @@ impl Scene {
     /// Forward edit (DESIGN.md §8 `kps_scene_set_design`). Same topology: the rest state
     /// follows (rods H q, fabric by the harmonic map, widths, materials, pre-stretch) and the
     /// current equilibrium is kept as the warm start; if the moved mesh would invert or drop
-    /// below `MIN_ANGLE_DEG`, or the topology differs, the scene is rebuilt (flat start).
+    /// below `MIN_ANGLE_DEG`, or the topology differs, the scene is rebuilt and seeded with
+    /// the current deployed shape (`seed_from`; a flat scene stays flat).
     /// Returns whether the warm path was taken. On error the scene is unchanged.
     pub fn set_design(&mut self, d: &Design) -> Result<bool> {
         if let Some(layout) = self.warm_layout(d)? {
@@ -544,7 +547,11 @@ impl Scene {
                 return Ok(true);
             }
         }
-        *self = Scene::new(d)?;
+        // Remesh: the new mesh starts from the current deployed shape (seed.rs).
+        let mut fresh = Scene::new(d)?;
+        fresh.use_sensitivity_predictor = self.use_sensitivity_predictor;
+        fresh.seed_from(self);
+        *self = fresh;
         Ok(false)
     }
 

@@ -1,0 +1,135 @@
+//! Warm start of a rebuilt scene from the previous one (issue 8: an edit that remeshes starts
+//! its re-solve from the previous deployed shape, interpolated, not from the flat layout).
+//!
+//! Each new vertex takes the old deformed position at its layout point: the old fabric
+//! triangle containing it maps it affinely (exact piecewise-linear interpolation of the old
+//! shape); a point outside the old fabric (rod-only scenes, a domain that grew) follows the
+//! nearest old vertex through that vertex's deformation map F (`deformation_maps`). Junction
+//! frames start at the rotation nearest to [F | n] (polar decomposition), twists at 0 about
+//! the transported reference frames; the gauge is re-picked at the seeded shape (a 3-2-1 set
+//! chosen on the flat layout could over-constrain a deployed one).
+
+use super::Scene;
+use crate::mesh::locate::{self, Locator};
+use crate::model::gauge;
+use nalgebra::{Matrix2, Matrix3, Matrix3x2, Vector2, Vector3};
+
+impl Scene {
+    /// Carry `old`'s deformed shape over to this freshly built scene (same design units, any
+    /// mesh). Nothing happens when `old` is still flat: the flat start and its branch rule
+    /// stay in charge.
+    pub(crate) fn seed_from(&mut self, old: &Scene) {
+        if old.positions.iter().all(|p| p[2] == 0.0) {
+            return;
+        }
+        let maps = old.deformation_maps();
+        let tris = old.triangles();
+        let locator = Locator::new(&old.layout, tris);
+        let n = self.layout.len();
+        let mut x = vec![[0.0; 3]; n];
+        let mut f: Vec<Option<Matrix3x2<f64>>> = vec![None; n];
+        for v in 0..n {
+            let p = self.layout[v];
+            if let Some((t, b)) = locator.locate(p) {
+                let tri = tris[t];
+                for k in 0..3 {
+                    x[v][k] = (0..3).map(|i| b[i] * old.positions[tri[i]][k]).sum();
+                }
+                f[v] = triangle_map(&old.layout, &old.positions, &tri);
+            } else if let Some(u) = locate::nearest(&old.layout, p) {
+                let d = Vector2::new(p[0] - old.layout[u][0], p[1] - old.layout[u][1]);
+                let dx = maps[u].map_or(Vector3::new(d.x, d.y, 0.0), |m| m * d);
+                for k in 0..3 {
+                    x[v][k] = old.positions[u][k] + dx[k];
+                }
+                f[v] = maps[u];
+            }
+        }
+        // Supports at the old continuation progress (the old shape has them there).
+        for (v, t) in &self.anchors {
+            for k in 0..3 {
+                let base = if k < 2 { self.layout[*v][k] } else { 0.0 };
+                x[*v][k] = base + old.anchor_progress * (t[k] - base);
+            }
+        }
+        let mut z = self.state.z.clone();
+        for (v, p) in x.iter().enumerate() {
+            z[3 * v..3 * v + 3].copy_from_slice(p);
+        }
+        for (j, junction) in self.network.junctions.iter().enumerate() {
+            let o = self.model.omega(j);
+            let w = f[junction.vertex].map_or(Vector3::zeros(), |m| rotation_vector(&m));
+            z[o..o + 3].copy_from_slice(w.as_slice());
+        }
+        self.state = self.model.accept(&self.state, &z);
+        self.positions = self.model.positions(&self.state);
+        self.anchor_progress = if self.anchors.is_empty() {
+            1.0
+        } else {
+            old.anchor_progress
+        };
+        let anchored: Vec<usize> = self.anchors.iter().map(|a| a.0).collect();
+        let mut fixed: Vec<usize> = anchored
+            .iter()
+            .flat_map(|&v| [3 * v, 3 * v + 1, 3 * v + 2])
+            .collect();
+        fixed.extend(gauge::gauge_dofs(&self.model, &self.positions, &anchored));
+        fixed.sort_unstable();
+        fixed.dedup();
+        self.fixed = fixed;
+        self.solver = None;
+        self.at_equilibrium = false;
+    }
+}
+
+/// Deformation gradient F (3×2, layout → deformed) of one triangle; None if degenerate.
+fn triangle_map(layout: &[[f64; 2]], x: &[[f64; 3]], t: &[usize; 3]) -> Option<Matrix3x2<f64>> {
+    let l = |i: usize| Vector2::new(layout[t[i]][0], layout[t[i]][1]);
+    let p = |i: usize| Vector3::new(x[t[i]][0], x[t[i]][1], x[t[i]][2]);
+    let dm = Matrix2::from_columns(&[l(1) - l(0), l(2) - l(0)]);
+    let ds = Matrix3x2::from_columns(&[p(1) - p(0), p(2) - p(0)]);
+    dm.try_inverse().map(|inv| ds * inv)
+}
+
+/// Rotation vector of the rotation nearest to [F e₁, F e₂, n] (n the unit normal F e₁ × F e₂):
+/// the local rigid rotation of the layout frame, the junction's start frame.
+fn rotation_vector(f: &Matrix3x2<f64>) -> Vector3<f64> {
+    let (a, b) = (f.column(0).into_owned(), f.column(1).into_owned());
+    let c = a.cross(&b);
+    if c.norm() <= 1e-12 * (a.norm() * b.norm()).max(1e-300) {
+        return Vector3::zeros();
+    }
+    let m = Matrix3::from_columns(&[a, b, c.normalize()]);
+    let svd = m.svd(true, true);
+    let (Some(u), Some(vt)) = (svd.u, svd.v_t) else {
+        return Vector3::zeros();
+    };
+    let mut r = u * vt;
+    if r.determinant() < 0.0 {
+        let mut u2 = u;
+        u2.column_mut(2).neg_mut();
+        r = u2 * vt;
+    }
+    nalgebra::Rotation3::from_matrix_unchecked(r).scaled_axis()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rotation_vector_recovers_a_rotated_stretched_frame() {
+        let w = Vector3::new(0.3, -0.5, 0.8);
+        let r = nalgebra::Rotation3::new(w);
+        // Layout frame stretched in-plane (1.2, 0.9) and sheared a little, then rotated.
+        let s = Matrix3x2::new(1.2, 0.05, 0.0, 0.9, 0.0, 0.0);
+        let got = rotation_vector(&(r.matrix() * s));
+        // The polar factor of a small in-plane shear is a small in-plane rotation: compare
+        // against the rotation of the symmetric-part frame exactly via the 2D polar angle.
+        let s2 = Matrix2::<f64>::new(1.2, 0.05, 0.0, 0.9);
+        let th = (s2[(1, 0)] - s2[(0, 1)]).atan2(s2[(0, 0)] + s2[(1, 1)]);
+        let expect = r * nalgebra::Rotation3::new(Vector3::new(0.0, 0.0, th));
+        let back = nalgebra::Rotation3::new(got);
+        assert!((back.matrix() - expect.matrix()).norm() < 1e-12);
+    }
+}
