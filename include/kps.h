@@ -17,6 +17,16 @@
 #include <stddef.h>
 #include <stdint.h>
 
+// `KpsPrintOptions.format`: RepRap/Marlin G-code (G21, G90, M82; E restarts at 0 every layer).
+#define KPS_PRINT_GCODE 0
+
+// `KpsPrintOptions.format`: plain-text polylines. Grammar: a line `kps-print-paths 1`, `#`
+// comment lines, `units mm`, `layer_height H`, `layers L`, `paths P`, then per path a line
+// `path rod=R pass=J passes=N layer=K z=Z closed=0|1 points=M`, the start point `X Y`, M−1
+// lines `X Y W H` (end point, width and height of the segment to it; mm) and `endpath`; the
+// file ends with `end`. X, Y are bed coordinates (layout + origin).
+#define KPS_PRINT_POLYLINES 1
+
 // Major version (the shared object's soname is libkps.so.MAJOR).
 #define KPS_VERSION_MAJOR 0
 
@@ -125,6 +135,44 @@ typedef struct KpsResultReport {
   // The call's status (same as its return value).
   enum KpsStatus status;
 } KpsResultReport;
+
+// Settings of `kps_scene_write_print_paths`; fill with `kps_print_options_default`. Lengths mm,
+// speeds mm/s, temperatures °C. Each rod segment is printed in max(1, round(w_n / layer_height))
+// layers and each rod in N = ceil(max w_b / max_line_width) parallel passes of width w_b / N,
+// symmetric about the centreline; ghost rods are not printed.
+typedef struct KpsPrintOptions {
+  // Widest line one pass deposits (≈ nozzle diameter); default 0.4. Must be > 0.
+  double max_line_width;
+  // Layer height; default 0.1. Must be > 0.
+  double layer_height;
+  // Filament diameter; default 1.75. Must be > 0.
+  double filament_diameter;
+  // Speed of extruding moves; default 30 (paper §6.2). Must be > 0.
+  double print_speed;
+  // Speed of travel moves; default 120. Must be > 0.
+  double travel_speed;
+  // Nozzle temperature; default 210 (paper §6.2); 0 emits no nozzle heating. In [0, 500].
+  double nozzle_temperature;
+  // Bed temperature; default 60 (paper §6.2); 0 emits no bed heating. In [0, 500].
+  double bed_temperature;
+  // Height of the print surface above the bed (before adding the fabric); default 0.
+  double z_offset;
+  // Bed X of layout x = 0; default 0.
+  double origin_x;
+  // Bed Y of layout y = 0; default 0.
+  double origin_y;
+  // Lift for travel moves above the current layer; default 1.0; ≥ 0.
+  double z_hop;
+  // Part-cooling fan from layer 2 on, percent; default 100; in [0, 100].
+  double fan_speed;
+  // Add the design's fabric thickness to z_offset, because the stretched fabric lies on the
+  // bed and the first layer (at z = base + layer_height) starts at its surface; default true.
+  bool on_fabric;
+  // Home all axes (G28) before printing; default true.
+  bool home;
+  // KPS_PRINT_GCODE (default) or KPS_PRINT_POLYLINES.
+  uint32_t format;
+} KpsPrintOptions;
 
 // Sizes of a scene (`kps_scene_info`).
 typedef struct KpsSceneInfo {
@@ -267,6 +315,21 @@ enum KpsStatus kps_result_options_default(struct KpsResultOptions *options);
 // `options` may be NULL (defaults); `result_report` (may be NULL) is written whenever it ran.
 enum KpsStatus kps_edit_result(struct KpsEdit *edit, const struct KpsResultOptions *options, struct KpsResultReport *result_report);
 
+// Default print options: max_line_width 0.4, layer_height 0.1, filament_diameter 1.75,
+// print_speed 30, travel_speed 120, nozzle 210 °C, bed 60 °C, z_offset 0, on_fabric true,
+// origin (0, 0), z_hop 1, fan 100 %, home true, KPS_PRINT_GCODE.
+enum KpsStatus kps_print_options_default(struct KpsPrintOptions *opts);
+
+// Write the print paths of the scene's simulated rods on the flat layout to the NUL-terminated
+// UTF-8 `path`, as G-code or polylines (`opts->format`); `opts` may be NULL (defaults). Layer ℓ
+// is printed at z = z_offset (+ fabric thickness if on_fabric) + ℓ·layer_height; bed
+// coordinates = layout + origin. G-code: absolute E (M82) reset by G92 E0 at every layer, each
+// segment adding width·layer_height·length / (π d²/4) of filament; travel lifts by z_hop (no
+// retraction). Errors: KPS_ERROR_NULL_ARGUMENT (path), KPS_ERROR_INVALID_HANDLE,
+// KPS_ERROR_INVALID_ARGUMENT (a bad option, named as `opts.<field>`, or settings that would need
+// more than 10000 layers or passes per rod), KPS_ERROR_IO.
+enum KpsStatus kps_scene_write_print_paths(const struct KpsScene *scene, const struct KpsPrintOptions *opts, const char *path);
+
 // Build a scene from a design (the scene keeps its own copy): sample the rods, mesh the
 // fabric conformingly, set up the flat initial state. Errors: KPS_ERROR_NULL_ARGUMENT,
 // KPS_ERROR_INVALID_HANDLE, KPS_ERROR_INVALID_DESIGN (e.g. the mesh would exceed its size
@@ -306,9 +369,14 @@ enum KpsStatus kps_scene_control_point_vertex(const struct KpsScene *scene, size
 // buffer returns KPS_ERROR_BUFFER_TOO_SMALL and still sets `*count`.
 enum KpsStatus kps_scene_rod_vertices(const struct KpsScene *scene, size_t rod, uint32_t *idx, size_t n, size_t *count);
 
-// Write the flat print layout as SVG at 1:1 mm to the NUL-terminated UTF-8 `path`: rod
-// centrelines at their in-plane width, the fabric outline, ghost rods dashed, junctions
-// (circles) and split pins (diamonds) marked. Errors: KPS_ERROR_IO.
+// Write the print sheet: the flat layout as SVG at 1:1 mm to the NUL-terminated UTF-8 `path`.
+// Rods are filled outlines of their in-plane width w_b (`<path id="rod-R" class="rod-outline">`,
+// offset ±w_b/2 along the mitred normal at each rod vertex; closed rods as two rings, evenodd);
+// the fabric cut line; ghost rods dashed (not printed); junctions (circles) and split pins
+// (diamonds); registration marks outside the four corners; a 10 mm scale bar; a text block with
+// design, pre-stretch, materials, width ranges and "print at 100 %". Coordinates have 7
+// decimals; the root's `data-layout-to-sheet="1 0 0 -1 tx ty"` maps layout to sheet (y flipped).
+// Errors: KPS_ERROR_NULL_ARGUMENT, KPS_ERROR_INVALID_HANDLE, KPS_ERROR_IO.
 enum KpsStatus kps_scene_write_svg_layout(const struct KpsScene *scene, const char *path);
 
 // S = dx/dp at the current equilibrium, dense column-major: `S[i + rows·j]` is the derivative

@@ -11,6 +11,7 @@
 
 mod design;
 mod edit;
+mod fabrication;
 mod guard;
 mod handles;
 mod scene;
@@ -21,6 +22,7 @@ mod version;
 
 pub use design::*;
 pub use edit::*;
+pub use fabrication::*;
 pub use scene::*;
 pub use sensitivity::*;
 pub use solve::*;

@@ -208,9 +208,14 @@ pub extern "C" fn kps_scene_rod_vertices(
     })
 }
 
-/// Write the flat print layout as SVG at 1:1 mm to the NUL-terminated UTF-8 `path`: rod
-/// centrelines at their in-plane width, the fabric outline, ghost rods dashed, junctions
-/// (circles) and split pins (diamonds) marked. Errors: KPS_ERROR_IO.
+/// Write the print sheet: the flat layout as SVG at 1:1 mm to the NUL-terminated UTF-8 `path`.
+/// Rods are filled outlines of their in-plane width w_b (`<path id="rod-R" class="rod-outline">`,
+/// offset ±w_b/2 along the mitred normal at each rod vertex; closed rods as two rings, evenodd);
+/// the fabric cut line; ghost rods dashed (not printed); junctions (circles) and split pins
+/// (diamonds); registration marks outside the four corners; a 10 mm scale bar; a text block with
+/// design, pre-stretch, materials, width ranges and "print at 100 %". Coordinates have 7
+/// decimals; the root's `data-layout-to-sheet="1 0 0 -1 tx ty"` maps layout to sheet (y flipped).
+/// Errors: KPS_ERROR_NULL_ARGUMENT, KPS_ERROR_INVALID_HANDLE, KPS_ERROR_IO.
 #[no_mangle]
 pub extern "C" fn kps_scene_write_svg_layout(
     scene: *const KpsScene,
