@@ -1,7 +1,8 @@
 //! Runs the C-ABI harnesses against the freshly built shared library:
 //!
 //! * `ffi_tests/test_api.c` (handles, designs, scene queries) and `ffi_tests/test_solve.c`
-//!   (solve, step, cancel, forward edits, OBJ/PLY export, the elastica), each compiled as C11 with
+//!   (solve, step, cancel, forward edits, OBJ/PLY export, the elastica), `ffi_tests/test_fabrication.c`
+//!   (print paths, print sheet), each compiled as C11 with
 //!   gcc and as C++17 with g++, then run with the repository root as its argument;
 //! * `ffi_tests/test_ctypes.py`, run with python3 (ctypes, dlopen of `libkps.so`).
 //!
@@ -231,6 +232,26 @@ fn c_inverse_harness_gxx_cxx17() {
         &["-x", "c++", "-std=c++17"],
         "test_inverse.c",
         "test_inverse_cxx17",
+    );
+}
+
+#[test]
+fn c_fabrication_harness_gcc_c11() {
+    build_and_run_c(
+        "gcc",
+        &["-std=c11"],
+        "test_fabrication.c",
+        "test_fabrication_c11",
+    );
+}
+
+#[test]
+fn c_fabrication_harness_gxx_cxx17() {
+    build_and_run_c(
+        "g++",
+        &["-x", "c++", "-std=c++17"],
+        "test_fabrication.c",
+        "test_fabrication_cxx17",
     );
 }
 
