@@ -48,7 +48,7 @@ from ctypes import (CFUNCTYPE, POINTER, byref, c_bool, c_char, c_char_p, c_doubl
 
 __all__ = [
     "Design", "Scene", "Modes", "Edit", "KpsError", "Status", "SceneInfo", "SolveReport",
-    "TargetReport", "ResultReport",
+    "TargetReport", "ResultReport", "PRINT_GCODE", "PRINT_POLYLINES",
     "load", "library_path", "version", "version_string", "status_name", "HAVE_NUMPY",
 ]
 
@@ -202,6 +202,32 @@ class _ResultReport(ctypes.Structure):
     ]
 
 
+class _PrintOptions(ctypes.Structure):
+    _fields_ = [
+        ("max_line_width", c_double),
+        ("layer_height", c_double),
+        ("filament_diameter", c_double),
+        ("print_speed", c_double),
+        ("travel_speed", c_double),
+        ("nozzle_temperature", c_double),
+        ("bed_temperature", c_double),
+        ("z_offset", c_double),
+        ("origin_x", c_double),
+        ("origin_y", c_double),
+        ("z_hop", c_double),
+        ("fan_speed", c_double),
+        ("on_fabric", c_bool),
+        ("home", c_bool),
+        ("format", c_uint32),
+    ]
+
+
+#: ``KpsPrintOptions.format`` values (``KPS_PRINT_GCODE``, ``KPS_PRINT_POLYLINES``).
+PRINT_GCODE = 0
+PRINT_POLYLINES = 1
+_PRINT_FORMATS = {"gcode": PRINT_GCODE, "polylines": PRINT_POLYLINES}
+
+
 #: What :meth:`Edit.target` reports (``KpsTargetReport``).
 TargetReport = collections.namedtuple(
     "TargetReport", "predicted_error force_norm force_residual seconds force_seconds")
@@ -246,6 +272,8 @@ _DECLS = {
     "kps_scene_write_svg_layout": (_st, [_H, c_char_p]),
     "kps_scene_write_obj": (_st, [_H, c_char_p]),
     "kps_scene_write_ply": (_st, [_H, c_char_p]),
+    "kps_print_options_default": (_st, [POINTER(_PrintOptions)]),
+    "kps_scene_write_print_paths": (_st, [_H, POINTER(_PrintOptions), c_char_p]),
     "kps_solve_options_default": (_st, [POINTER(_SolveOptions)]),
     "kps_scene_solve": (_st, [_H, POINTER(_SolveOptions), POINTER(_SolveReport)]),
     "kps_scene_step": (_st, [_H, POINTER(_SolveReport)]),
@@ -788,6 +816,44 @@ class Scene(_Handle):
     def write_svg_layout(self, path):
         """The flat print layout as SVG at 1:1 mm."""
         _call("kps_scene_write_svg_layout", self._c(), _path_arg(path))
+
+    def write_print_paths(self, path, **options):
+        """Print paths of the rods (ghost rods excluded) as G-code or polylines.
+
+        ``options`` override fields of ``KpsPrintOptions`` (defaults in brackets; mm, mm/s, °C):
+        ``max_line_width`` [0.4], ``layer_height`` [0.1], ``filament_diameter`` [1.75],
+        ``print_speed`` [30], ``travel_speed`` [120], ``nozzle_temperature`` [210],
+        ``bed_temperature`` [60], ``z_offset`` [0], ``origin_x`` / ``origin_y`` [0],
+        ``z_hop`` [1], ``fan_speed`` [100 %], ``on_fabric`` [True: add the fabric thickness],
+        ``home`` [True: G28], ``format`` ["gcode" or "polylines", or :data:`PRINT_GCODE` /
+        :data:`PRINT_POLYLINES`]. An unknown option raises :class:`TypeError`; an invalid value
+        raises ERROR_INVALID_ARGUMENT naming ``opts.<field>``.
+        """
+        lib = _lib()
+        opts = _PrintOptions()
+        st = lib.kps_print_options_default(byref(opts))
+        if st != Status.OK:
+            raise _error(st, "kps_print_options_default")
+        names = {f for f, _ in _PrintOptions._fields_}
+        for key, value in options.items():
+            if key not in names:
+                raise TypeError("write_print_paths: unknown option %r (one of %s)"
+                                % (key, ", ".join(sorted(names))))
+            if key == "format" and isinstance(value, str):
+                if value not in _PRINT_FORMATS:
+                    raise KpsError(Status.ERROR_INVALID_ARGUMENT, "KPS_ERROR_INVALID_ARGUMENT",
+                                   "opts.format: must be 'gcode' or 'polylines' (got %r)" % value,
+                                   "kps_scene_write_print_paths")
+                value = _PRINT_FORMATS[value]
+            elif key == "format" and not 0 <= int(value) < 2 ** 32:
+                raise KpsError(Status.ERROR_INVALID_ARGUMENT, "KPS_ERROR_INVALID_ARGUMENT",
+                               "opts.format: unknown format %r" % value, "kps_scene_write_print_paths")
+            elif key in ("on_fabric", "home"):
+                value = bool(value)
+            elif key != "format":
+                value = float(value)
+            setattr(opts, key, value)
+        _call("kps_scene_write_print_paths", self._c(), byref(opts), _path_arg(path))
 
     def sensitivity(self):
         """S = dx/dp at the current equilibrium (DESIGN.md §6): (3V, P) — numpy array when numpy

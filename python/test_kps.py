@@ -383,6 +383,58 @@ class SceneQueryTest(Base):
             self.assertEqual(f, self.scene.info().triangles)
 
 
+class PrintPathsTest(Base):
+    """kps_scene_write_print_paths through Scene.write_print_paths (disk-cross: w_n 0.6, w_b 3)."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.design = kps.Design.from_file(DISK)
+        cls.scene = kps.Scene(cls.design)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.scene.close()
+        cls.design.close()
+
+    def test_gcode_and_polylines(self):
+        with tempfile.TemporaryDirectory(prefix="kps-py-") as tmp:
+            g = os.path.join(tmp, "a.gcode")
+            self.scene.write_print_paths(g)
+            with open(g, encoding="utf-8") as fh:
+                text = fh.read()
+            self.assertIn("\nG21\nG90\nM82\n", text)
+            self.assertEqual(text.count("\nG92 E0\n"), 6)  # round(0.6 / 0.1) layers
+            self.assertIn("; rod 0 pass 8/8 closed\n", text)  # ceil(3 / 0.4) passes
+            p = os.path.join(tmp, "a.txt")
+            self.scene.write_print_paths(p, format="polylines", max_line_width=3.0, layer_height=0.3,
+                                         origin_x=50, home=False)
+            with open(p, encoding="utf-8") as fh:
+                lines = fh.read().splitlines()
+            self.assertEqual(lines[0], "kps-print-paths 1")
+            self.assertIn("layers 2", lines)
+            self.assertEqual(lines[-1], "end")
+            self.scene.write_print_paths(os.path.join(tmp, "b.gcode"), format=kps.PRINT_GCODE, home=False)
+            with open(os.path.join(tmp, "b.gcode"), encoding="utf-8") as fh:
+                self.assertNotIn("\nG28\n", fh.read())
+
+    def test_errors(self):
+        with tempfile.TemporaryDirectory(prefix="kps-py-") as tmp:
+            path = os.path.join(tmp, "x.gcode")
+            e = self.assertKpsError(Status.ERROR_INVALID_ARGUMENT, self.scene.write_print_paths, path,
+                                    layer_height=-1)
+            self.assertIn("opts.layer_height", e.message)
+            e = self.assertKpsError(Status.ERROR_INVALID_ARGUMENT, self.scene.write_print_paths, path,
+                                    format=5)
+            self.assertIn("opts.format", e.message)
+            self.assertKpsError(Status.ERROR_INVALID_ARGUMENT, self.scene.write_print_paths, path,
+                                format="stl")
+            with self.assertRaises(TypeError):
+                self.scene.write_print_paths(path, nozzle=0.4)
+            self.assertFalse(os.path.exists(path))
+            self.assertKpsError(Status.ERROR_IO, self.scene.write_print_paths,
+                                os.path.join(tmp, "missing-dir", "x.gcode"))
+
+
 class SolveTest(Base):
     """One disk-cross solve shared by the tests that need an equilibrium."""
 
