@@ -12,6 +12,7 @@
 mod design;
 mod design_edit;
 mod edit;
+mod fabrication;
 mod guard;
 mod handles;
 mod scene;
@@ -23,6 +24,7 @@ mod version;
 pub use design::*;
 pub use design_edit::*;
 pub use edit::*;
+pub use fabrication::*;
 pub use scene::*;
 pub use sensitivity::*;
 pub use solve::*;
