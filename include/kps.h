@@ -84,7 +84,9 @@ typedef struct KpsScene KpsScene;
 // (`control_point` ≥ 0) or, with `control_point` = −1, a new one at `xy` (mm; its widths are
 // the mean widths of the design).
 typedef struct KpsRodPoint {
+  // Index of an existing control point, or −1 for a new point at `xy`.
   int64_t control_point;
+  // Layout position (mm) of a new point; ignored for an existing one.
   double xy[2];
 } KpsRodPoint;
 

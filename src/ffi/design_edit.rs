@@ -16,7 +16,9 @@ use crate::design::edit::{self, RodPoint};
 #[repr(C)]
 #[derive(Clone, Copy, Debug)]
 pub struct KpsRodPoint {
+    /// Index of an existing control point, or −1 for a new point at `xy`.
     pub control_point: i64,
+    /// Layout position (mm) of a new point; ignored for an existing one.
     pub xy: [f64; 2],
 }
 
