@@ -27,6 +27,18 @@
 // file ends with `end`. X, Y are bed coordinates (layout + origin).
 #define KPS_PRINT_POLYLINES 1
 
+// `kps_scene_field`: rod axial strain ℓ/ℓ̄ − 1 per vertex (mean over incident simulated rod
+// edges; compression < 0; 0 off rods).
+#define KPS_FIELD_ROD_STRAIN 0
+
+// `kps_scene_field`: fabric minimum principal stretch per vertex relative to the rest
+// (layout / s), area-weighted over incident triangles; below 1 the fabric sags or wrinkles;
+// NaN off fabric and for `tension` films.
+#define KPS_FIELD_FABRIC_MIN_STRETCH 1
+
+// `kps_scene_field`: fabric maximum principal stretch per vertex (as the minimum).
+#define KPS_FIELD_FABRIC_MAX_STRETCH 2
+
 // Major version (the shared object's soname is libkps.so.MAJOR).
 #define KPS_VERSION_MAJOR 0
 
@@ -183,6 +195,18 @@ typedef struct KpsPrintOptions {
   // KPS_PRINT_GCODE (default) or KPS_PRINT_POLYLINES.
   uint32_t format;
 } KpsPrintOptions;
+
+// Axial strain summary of one design rod (`kps_scene_rod_strain`).
+typedef struct KpsRodStrain {
+  // Most compressive (lowest) edge strain.
+  double min;
+  // Length-weighted mean strain (relative change of the rod's length).
+  double mean;
+  // Highest edge strain.
+  double max;
+  // Mesh vertex at the start of the most compressed edge.
+  uint32_t min_vertex;
+} KpsRodStrain;
 
 // Sizes of a scene (`kps_scene_info`).
 typedef struct KpsSceneInfo {
@@ -375,6 +399,22 @@ enum KpsStatus kps_print_options_default(struct KpsPrintOptions *opts);
 // KPS_ERROR_INVALID_ARGUMENT (a bad option, named as `opts.<field>`, or settings that would need
 // more than 10000 layers or passes per rod), KPS_ERROR_IO.
 enum KpsStatus kps_scene_write_print_paths(const struct KpsScene *scene, const struct KpsPrintOptions *opts, const char *path);
+
+// Fill `values` (length `n` ≥ vertex count) with guidance field `field` (KPS_FIELD_*) of the
+// current state, one value per mesh vertex. Errors: KPS_ERROR_INVALID_ARGUMENT (unknown
+// field), KPS_ERROR_BUFFER_TOO_SMALL.
+enum KpsStatus kps_scene_field(const struct KpsScene *scene, uint32_t field, double *values, size_t n);
+
+// Strain summary of design rod `rod` in the current state. Errors: KPS_ERROR_INVALID_ARGUMENT
+// (no such rod, or a ghost rod — it has no rod mechanics).
+enum KpsStatus kps_scene_rod_strain(const struct KpsScene *scene, size_t rod, struct KpsRodStrain *out_strain);
+
+// The design report of the current state as JSON (UTF-8, NUL-terminated): the most
+// compressed rods (strains, where, suggestions `ghost_rod` / `split_rod`) and the sagging
+// fabric regions (λ_min < 1: triangles, layout area and centroid, suggested
+// `increase_stretch` with width compensation). snprintf convention: `(NULL, 0, &len)` gives
+// the needed length (including the NUL); a short buffer returns KPS_ERROR_BUFFER_TOO_SMALL.
+enum KpsStatus kps_scene_design_report(const struct KpsScene *scene, char *buf, size_t cap, size_t *len);
 
 // Build a scene from a design (the scene keeps its own copy): sample the rods, mesh the
 // fabric conformingly, set up the flat initial state. Errors: KPS_ERROR_NULL_ARGUMENT,

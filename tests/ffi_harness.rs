@@ -255,6 +255,21 @@ fn c_fabrication_harness_gxx_cxx17() {
     );
 }
 
+#[test]
+fn c_edit_harness_gcc_c11() {
+    build_and_run_c("gcc", &["-std=c11"], "test_edit.c", "test_edit_c11");
+}
+
+#[test]
+fn c_edit_harness_gxx_cxx17() {
+    build_and_run_c(
+        "g++",
+        &["-x", "c++", "-std=c++17"],
+        "test_edit.c",
+        "test_edit_cxx17",
+    );
+}
+
 /// The C++17 build runs a sample of the S columns (the C11 run checks all of them).
 #[test]
 fn c_sensitivity_harness_gxx_cxx17() {

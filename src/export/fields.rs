@@ -31,6 +31,41 @@ pub fn fabric_min_stretch(m: &Model, x: &[[f64; 3]]) -> Vec<f64> {
         .collect()
 }
 
+/// Maximum principal stretch per vertex (area-weighted like `fabric_min_stretch`).
+pub fn fabric_max_stretch(m: &Model, x: &[[f64; 3]]) -> Vec<f64> {
+    let mut acc = vec![0.0; m.n_vertices];
+    let mut w = vec![0.0; m.n_vertices];
+    if let Fabric::Stvk { csts, .. } = &m.fabric {
+        for c in csts {
+            let (lmax, _) =
+                stvk::principal_stretches(&v(x, c.v[0]), &v(x, c.v[1]), &v(x, c.v[2]), &c.rest);
+            for &i in &c.v {
+                acc[i] += c.rest.area * lmax;
+                w[i] += c.rest.area;
+            }
+        }
+    }
+    acc.iter()
+        .zip(&w)
+        .map(|(a, b)| if *b > 0.0 { a / b } else { f64::NAN })
+        .collect()
+}
+
+/// Per fabric triangle (mesh order): (λ_max, λ_min, rest area); empty without a StVK fabric.
+pub fn triangle_stretches(m: &Model, x: &[[f64; 3]]) -> Vec<(f64, f64, f64)> {
+    match &m.fabric {
+        Fabric::Stvk { csts, .. } => csts
+            .iter()
+            .map(|c| {
+                let (a, b) =
+                    stvk::principal_stretches(&v(x, c.v[0]), &v(x, c.v[1]), &v(x, c.v[2]), &c.rest);
+                (a, b, c.rest.area)
+            })
+            .collect(),
+        _ => Vec::new(),
+    }
+}
+
 /// Rod axial strain ℓ/ℓ̄ − 1 per vertex (mean over incident simulated rod edges); 0 off rods.
 pub fn rod_axial_strain(m: &Model, x: &[[f64; 3]]) -> Vec<f64> {
     let mut acc = vec![0.0; m.n_vertices];

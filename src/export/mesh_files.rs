@@ -44,11 +44,13 @@ pub fn obj(scene: &Scene) -> String {
     s
 }
 
-/// ASCII PLY with per-vertex `min_stretch` (fabric minimum principal stretch; NaN off fabric)
+/// ASCII PLY with per-vertex `min_stretch` / `max_stretch` (fabric principal stretches; NaN off
+/// fabric)
 /// and `rod_strain` (axial strain, compression < 0; 0 off rods), and the fabric faces.
 pub fn ply(scene: &Scene) -> String {
     let stretch = fields::fabric_min_stretch(&scene.model, &scene.positions);
     let strain = fields::rod_axial_strain(&scene.model, &scene.positions);
+    let max_stretch = fields::fabric_max_stretch(&scene.model, &scene.positions);
     let tris = scene.triangles();
     let mut s = String::new();
     let _ = writeln!(
@@ -58,7 +60,7 @@ pub fn ply(scene: &Scene) -> String {
         scene.design.name
     );
     let _ = writeln!(s, "element vertex {}", scene.positions.len());
-    let _ = writeln!(s, "property double x\nproperty double y\nproperty double z\nproperty double min_stretch\nproperty double rod_strain");
+    let _ = writeln!(s, "property double x\nproperty double y\nproperty double z\nproperty double min_stretch\nproperty double max_stretch\nproperty double rod_strain");
     let _ = writeln!(
         s,
         "element face {}\nproperty list uchar uint vertex_indices\nend_header",
@@ -67,8 +69,8 @@ pub fn ply(scene: &Scene) -> String {
     for (i, p) in scene.positions.iter().enumerate() {
         let _ = writeln!(
             s,
-            "{:.9} {:.9} {:.9} {:.9} {:.9e}",
-            p[0], p[1], p[2], stretch[i], strain[i]
+            "{:.9} {:.9} {:.9} {:.9} {:.9} {:.9e}",
+            p[0], p[1], p[2], stretch[i], max_stretch[i], strain[i]
         );
     }
     for t in tris {

@@ -7,6 +7,7 @@ pub mod outline;
 pub mod print_gcode;
 pub mod print_path;
 pub mod print_polylines;
+pub mod report;
 pub mod svg;
 mod svg_sheet;
 

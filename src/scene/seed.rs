@@ -14,10 +14,14 @@ use crate::mesh::locate::{self, Locator};
 use crate::model::gauge;
 use nalgebra::{Matrix2, Matrix3, Matrix3x2, Vector2, Vector3};
 
+/// Fraction of the new layout's vertices the old layout must cover for a seeded start.
+const MIN_COVERED: f64 = 0.9;
+
 impl Scene {
     /// Carry `old`'s deformed shape over to this freshly built scene (same design units, any
-    /// mesh). Nothing happens when `old` is still flat: the flat start and its branch rule
-    /// stay in charge.
+    /// mesh). Nothing happens when `old` is still flat (the flat start and its branch rule
+    /// stay in charge) or when the new layout is mostly outside the old one (a different
+    /// design rather than an edit: fewer than `MIN_COVERED` of its vertices covered).
     pub(crate) fn seed_from(&mut self, old: &Scene) {
         if old.positions.iter().all(|p| p[2] == 0.0) {
             return;
@@ -26,6 +30,22 @@ impl Scene {
         let tris = old.triangles();
         let locator = Locator::new(&old.layout, tris);
         let n = self.layout.len();
+        // An edit, not a different design: most new vertices lie on the old layout (inside
+        // an old triangle or within 5 % of the diameter of an old vertex), else a flat start.
+        let reach = 0.05 * old.diameter();
+        let covered = self
+            .layout
+            .iter()
+            .filter(|&&p| {
+                locator.locate(p).is_some()
+                    || locate::nearest(&old.layout, p).is_some_and(|u| {
+                        (old.layout[u][0] - p[0]).hypot(old.layout[u][1] - p[1]) <= reach
+                    })
+            })
+            .count();
+        if (covered as f64) < MIN_COVERED * n as f64 {
+            return;
+        }
         let mut x = vec![[0.0; 3]; n];
         let mut f: Vec<Option<Matrix3x2<f64>>> = vec![None; n];
         for v in 0..n {

@@ -1,0 +1,109 @@
+//! C API: design guidance (paper §5.1; issue 8) — per-vertex fields, per-rod strain and the
+//! design report of the scene's current state.
+
+use super::guard::{guard, out, out_slice, write_string, FfiError};
+use super::scene::{with_scene, KpsScene};
+use super::status::KpsStatus;
+use crate::export::{fields, report};
+use std::os::raw::c_char;
+
+/// `kps_scene_field`: rod axial strain ℓ/ℓ̄ − 1 per vertex (mean over incident simulated rod
+/// edges; compression < 0; 0 off rods).
+pub const KPS_FIELD_ROD_STRAIN: u32 = 0;
+/// `kps_scene_field`: fabric minimum principal stretch per vertex relative to the rest
+/// (layout / s), area-weighted over incident triangles; below 1 the fabric sags or wrinkles;
+/// NaN off fabric and for `tension` films.
+pub const KPS_FIELD_FABRIC_MIN_STRETCH: u32 = 1;
+/// `kps_scene_field`: fabric maximum principal stretch per vertex (as the minimum).
+pub const KPS_FIELD_FABRIC_MAX_STRETCH: u32 = 2;
+
+/// Axial strain summary of one design rod (`kps_scene_rod_strain`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default)]
+pub struct KpsRodStrain {
+    /// Most compressive (lowest) edge strain.
+    pub min: f64,
+    /// Length-weighted mean strain (relative change of the rod's length).
+    pub mean: f64,
+    /// Highest edge strain.
+    pub max: f64,
+    /// Mesh vertex at the start of the most compressed edge.
+    pub min_vertex: u32,
+}
+
+/// Fill `values` (length `n` ≥ vertex count) with guidance field `field` (KPS_FIELD_*) of the
+/// current state, one value per mesh vertex. Errors: KPS_ERROR_INVALID_ARGUMENT (unknown
+/// field), KPS_ERROR_BUFFER_TOO_SMALL.
+#[no_mangle]
+pub extern "C" fn kps_scene_field(
+    scene: *const KpsScene,
+    field: u32,
+    values: *mut f64,
+    n: usize,
+) -> KpsStatus {
+    guard("kps_scene_field", || {
+        let v = with_scene(scene, |s| {
+            Ok(match field {
+                KPS_FIELD_ROD_STRAIN => fields::rod_axial_strain(&s.model, &s.positions),
+                KPS_FIELD_FABRIC_MIN_STRETCH => fields::fabric_min_stretch(&s.model, &s.positions),
+                KPS_FIELD_FABRIC_MAX_STRETCH => fields::fabric_max_stretch(&s.model, &s.positions),
+                f => {
+                    return Err(FfiError::invalid(format!(
+                        "field: unknown field {f} (KPS_FIELD_ROD_STRAIN, _FABRIC_MIN_STRETCH, _FABRIC_MAX_STRETCH)"
+                    )))
+                }
+            })
+        })?;
+        out_slice(values, n, v.len(), "values")?.copy_from_slice(&v);
+        Ok(())
+    })
+}
+
+/// Strain summary of design rod `rod` in the current state. Errors: KPS_ERROR_INVALID_ARGUMENT
+/// (no such rod, or a ghost rod — it has no rod mechanics).
+#[no_mangle]
+pub extern "C" fn kps_scene_rod_strain(
+    scene: *const KpsScene,
+    rod: usize,
+    out_strain: *mut KpsRodStrain,
+) -> KpsStatus {
+    guard("kps_scene_rod_strain", || {
+        let o = out(out_strain, "out_strain")?;
+        let s = with_scene(scene, |s| {
+            let n = s.design.rods.len();
+            if rod >= n {
+                return Err(FfiError::invalid(format!(
+                    "rod: {rod} does not exist ({n} rods)"
+                )));
+            }
+            fields::rod_strains(s)[rod].ok_or_else(|| {
+                FfiError::invalid(format!("rod: {rod} is a ghost rod (no rod mechanics)"))
+            })
+        })?;
+        *o = KpsRodStrain {
+            min: s.min,
+            mean: s.mean,
+            max: s.max,
+            min_vertex: s.min_vertex as u32,
+        };
+        Ok(())
+    })
+}
+
+/// The design report of the current state as JSON (UTF-8, NUL-terminated): the most
+/// compressed rods (strains, where, suggestions `ghost_rod` / `split_rod`) and the sagging
+/// fabric regions (λ_min < 1: triangles, layout area and centroid, suggested
+/// `increase_stretch` with width compensation). snprintf convention: `(NULL, 0, &len)` gives
+/// the needed length (including the NUL); a short buffer returns KPS_ERROR_BUFFER_TOO_SMALL.
+#[no_mangle]
+pub extern "C" fn kps_scene_design_report(
+    scene: *const KpsScene,
+    buf: *mut c_char,
+    cap: usize,
+    len: *mut usize,
+) -> KpsStatus {
+    guard("kps_scene_design_report", || {
+        let text = with_scene(scene, |s| Ok(report::design_report(s)))?;
+        write_string(&text, buf, cap, len, "buf")
+    })
+}
