@@ -35,6 +35,16 @@ static char *json_of(const KpsDesign *d) {
     return buf;
 }
 
+/* The scene's current design as JSON (caller frees). */
+static char *scene_json(const KpsScene *s) {
+    KpsDesign *d = NULL;
+    char *j;
+    if (!CHECK_OK(kps_scene_get_design(s, &d))) return NULL;
+    j = json_of(d);
+    kps_design_free(d);
+    return j;
+}
+
 /* Expect `st` with a message containing `frag`, and the design unchanged from `before`. */
 static void expect_rejected(const KpsDesign *d, const char *before, KpsStatus got, KpsStatus want,
                             const char *frag) {
@@ -204,6 +214,45 @@ static void remesh_and_guidance(void) {
     kps_design_free(d);
 }
 
+/* kps_scene_compensate_stretch: errors before a solve, then a design at the new stretch whose
+   predicted change is below the uncompensated one; the scene itself is unchanged. */
+static void compensation(void) {
+    KpsDesign *d = design_with_field("disk-cross", "anchors", NULL), *c = (KpsDesign *)(uintptr_t)0xDEAD;
+    KpsScene *s = NULL;
+    KpsStretchReport rep;
+    KpsSolveReport r;
+    char *before, *after, *cj;
+    g_context = "kps_scene_compensate_stretch";
+    if (!d || !CHECK_OK(kps_scene_new(d, &s))) {
+        kps_design_free(d);
+        return;
+    }
+    CHECK_STATUS(kps_scene_compensate_stretch(s, 1.36, &c, &rep), KPS_ERROR_NOT_CONVERGED);
+    CHECK(c == (KpsDesign *)(uintptr_t)0xDEAD);
+    CHECK_OK(kps_scene_solve(s, NULL, &r));
+    CHECK_STATUS(kps_scene_compensate_stretch(s, -1.0, &c, &rep), KPS_ERROR_INVALID_ARGUMENT);
+    CHECK_MSG("stretch");
+    CHECK_STATUS(kps_scene_compensate_stretch(s, 1.36, NULL, &rep), KPS_ERROR_NULL_ARGUMENT);
+    CHECK_STATUS(kps_scene_compensate_stretch(NULL, 1.36, &c, &rep), KPS_ERROR_NULL_ARGUMENT);
+    before = scene_json(s);
+    if (CHECK_OK(kps_scene_compensate_stretch(s, 1.36, &c, &rep))) {
+        CHECK(rep.predicted_compensated < rep.predicted_uncompensated);
+        CHECK(rep.max_relative_width_change > 0.0);
+        cj = json_of(c);
+        CHECK(cj && strstr(cj, "\"stretch\": 1.36") != NULL);
+        free(cj);
+        printf("stretch 1.3 -> 1.36: predicted change %.3f mm uncompensated, %.3f mm compensated\n",
+               rep.predicted_uncompensated, rep.predicted_compensated);
+        kps_design_free(c);
+    }
+    after = scene_json(s);
+    CHECK(before && after && strcmp(before, after) == 0);
+    free(before);
+    free(after);
+    CHECK_OK(kps_scene_free(s));
+    kps_design_free(d);
+}
+
 int main(int argc, char **argv) {
     if (argc < 2) {
         fprintf(stderr, "usage: %s <repo-root>\n", argv[0]);
@@ -213,5 +262,6 @@ int main(int argc, char **argv) {
     rejected_edits();
     edits_and_inverses();
     remesh_and_guidance();
+    compensation();
     return check_summary();
 }

@@ -208,6 +208,20 @@ typedef struct KpsRodStrain {
   uint32_t min_vertex;
 } KpsRodStrain;
 
+// Outcome of `kps_scene_compensate_stretch`.
+typedef struct KpsStretchReport {
+  // Predicted RMS shape change per vertex (mm, rigid motion removed) of the stretch change
+  // alone (first order: x_s Δs).
+  double predicted_uncompensated;
+  // The same with the compensated widths (x_s Δs + S_w Δw).
+  double predicted_compensated;
+  // Largest relative width change |Δw|/w.
+  double max_relative_width_change;
+  // Widths held at a `width_bounds` limit.
+  size_t clamped;
+  double seconds;
+} KpsStretchReport;
+
 // Sizes of a scene (`kps_scene_info`).
 typedef struct KpsSceneInfo {
   // Mesh vertices (rod and fabric share vertices; rod vertices come first).
@@ -415,6 +429,16 @@ enum KpsStatus kps_scene_rod_strain(const struct KpsScene *scene, size_t rod, st
 // `increase_stretch` with width compensation). snprintf convention: `(NULL, 0, &len)` gives
 // the needed length (including the NUL); a short buffer returns KPS_ERROR_BUFFER_TOO_SMALL.
 enum KpsStatus kps_scene_design_report(const struct KpsScene *scene, char *buf, size_t cap, size_t *len);
+
+// Stretch increase with width compensation (paper §5.1): a new design (`*out_design`, owned by
+// the caller) with pre-stretch `stretch` and widths changed so that the deployed shape changes
+// least to first order — least squares of x_s Δs + S_w Δw after removing rigid motion,
+// widths kept within `width_bounds` (x_s = dz/ds and S at the current equilibrium). Apply it
+// with `kps_scene_set_design` and re-solve. The scene is not changed (S stays cached).
+// Errors: KPS_ERROR_NOT_CONVERGED (not at a converged, stable equilibrium),
+// KPS_ERROR_INVALID_ARGUMENT (stretch not finite or ≤ 0, rod-only scene, `tension` film),
+// KPS_ERROR_NUMERICAL.
+enum KpsStatus kps_scene_compensate_stretch(struct KpsScene *scene, double stretch, struct KpsDesign **out_design, struct KpsStretchReport *report);
 
 // Build a scene from a design (the scene keeps its own copy): sample the rods, mesh the
 // fabric conformingly, set up the flat initial state. Errors: KPS_ERROR_NULL_ARGUMENT,

@@ -310,3 +310,119 @@ fn rejected_edits_name_the_problem() {
     .unwrap_err();
     assert!(err.message.contains("adding rod 5"), "{}", err.message);
 }
+
+/// RMS per vertex of x − x0 after the best rigid alignment of x onto x0 (Kabsch).
+fn aligned_rms(x: &[[f64; 3]], x0: &[[f64; 3]]) -> f64 {
+    use nalgebra::{Matrix3, Vector3};
+    let n = x.len() as f64;
+    let c = |p: &[[f64; 3]]| {
+        p.iter()
+            .fold(Vector3::zeros(), |a, q| a + Vector3::new(q[0], q[1], q[2]))
+            / n
+    };
+    let (ca, cb) = (c(x), c(x0));
+    let mut h = Matrix3::zeros();
+    for (a, b) in x.iter().zip(x0) {
+        let (pa, pb) = (
+            Vector3::new(a[0], a[1], a[2]) - ca,
+            Vector3::new(b[0], b[1], b[2]) - cb,
+        );
+        h += pa * pb.transpose();
+    }
+    let svd = h.svd(true, true);
+    let (u, vt) = (svd.u.unwrap(), svd.v_t.unwrap());
+    let mut d = Matrix3::identity();
+    if (vt.transpose() * u.transpose()).determinant() < 0.0 {
+        d[(2, 2)] = -1.0;
+    }
+    let r = vt.transpose() * d * u.transpose();
+    let sum: f64 = x
+        .iter()
+        .zip(x0)
+        .map(|(a, b)| {
+            let pa = r * (Vector3::new(a[0], a[1], a[2]) - ca) + cb;
+            (pa - Vector3::new(b[0], b[1], b[2])).norm_squared()
+        })
+        .sum();
+    (sum / n).sqrt()
+}
+
+#[test]
+fn stretch_derivative_matches_re_solved_equilibria() {
+    // x_s = dz/ds against a fourth-order central difference of warm re-solves (h = 1e-3 in s,
+    // Newton tolerance 1e-11, the solver's floor). The layout does not depend on s, so the fixed DOFs stay and the
+    // re-solves are path-independent.
+    let d = common::load("square-frame");
+    let mut s = Scene::new(&d).unwrap();
+    let tight = NewtonSettings {
+        tolerance: 1e-11,
+        ..NewtonSettings::default()
+    };
+    let (_, res) = s.solve(&tight, &mut |_, _, _| false);
+    res.unwrap();
+    let xs = kps::sensitivity::stretch::stretch_derivative(&mut s).unwrap();
+    let s0 = d.membrane.as_ref().unwrap().stretch;
+    let h = 1e-3;
+    let mut at = |k: f64| {
+        s.set_design(&edit::set_stretch(&d, s0 + k * h).unwrap())
+            .unwrap();
+        let (_, res) = s.solve(&tight, &mut |_, _, _| false);
+        res.unwrap();
+        s.state.z.clone()
+    };
+    let (p1, p2, m1, m2) = (at(1.0), at(2.0), at(-1.0), at(-2.0));
+    let n = 3 * s.positions.len();
+    let (mut err, mut norm) = (0.0f64, 0.0f64);
+    for i in 0..n {
+        let fd = (-p2[i] + 8.0 * p1[i] - 8.0 * m1[i] + m2[i]) / (12.0 * h);
+        err = err.max((fd - xs[i]).abs());
+        norm = norm.max(xs[i].abs());
+    }
+    println!(
+        "dz/ds: max |x_s| {norm:.4e} mm, max error {:.3e} relative",
+        err / norm
+    );
+    assert!(norm > 1.0, "the shape responds to the stretch");
+    assert!(
+        err <= 1e-5 * norm,
+        "dz/ds error {:.3e} relative",
+        err / norm
+    );
+}
+
+#[test]
+fn width_compensation_keeps_the_shape_closer_than_stretch_alone() {
+    // Paper §5.1: raise s 1.3 → 1.36 on disk-cross (34 width parameters). Both designs are
+    // re-solved warm from the same equilibrium; the compensated one must change the deployed
+    // shape (rigidly aligned RMS per vertex) clearly less.
+    let d = common::load("disk-cross");
+    let mut s = Scene::new(&d).unwrap();
+    assert!(solve(&mut s).1);
+    let x0 = s.positions.clone();
+    let c = kps::sensitivity::stretch::compensate(&mut s, 1.36).unwrap();
+    println!(
+        "predicted change: {:.3} mm uncompensated, {:.3} mm compensated; max |Δw|/w {:.3}, {} clamped, {:.3} s",
+        c.predicted_uncompensated,
+        c.predicted_compensated,
+        c.max_relative_width_change,
+        c.clamped,
+        c.seconds
+    );
+    assert!(c.predicted_compensated < c.predicted_uncompensated);
+    assert_eq!(c.design.membrane.as_ref().unwrap().stretch, 1.36);
+    let change = |e: &Design| {
+        let mut t = Scene::new(&d).unwrap();
+        assert!(solve(&mut t).1);
+        t.set_design(e).unwrap();
+        assert!(solve(&mut t).1);
+        aligned_rms(&t.positions, &x0)
+    };
+    let plain = change(&edit::set_stretch(&d, 1.36).unwrap());
+    let comp = change(&c.design);
+    println!("re-solved change: {plain:.3} mm stretch only, {comp:.3} mm compensated");
+    // Measured 0.017 vs 0.341 mm (20×); the linearization is good to O(Δs²), so require 5×.
+    assert!(
+        comp < 0.2 * plain,
+        "compensated {comp:.3} vs plain {plain:.3} mm"
+    );
+}

@@ -107,3 +107,58 @@ pub extern "C" fn kps_scene_design_report(
         write_string(&text, buf, cap, len, "buf")
     })
 }
+
+/// Outcome of `kps_scene_compensate_stretch`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default)]
+pub struct KpsStretchReport {
+    /// Predicted RMS shape change per vertex (mm, rigid motion removed) of the stretch change
+    /// alone (first order: x_s Δs).
+    pub predicted_uncompensated: f64,
+    /// The same with the compensated widths (x_s Δs + S_w Δw).
+    pub predicted_compensated: f64,
+    /// Largest relative width change |Δw|/w.
+    pub max_relative_width_change: f64,
+    /// Widths held at a `width_bounds` limit.
+    pub clamped: usize,
+    pub seconds: f64,
+}
+
+/// Stretch increase with width compensation (paper §5.1): a new design (`*out_design`, owned by
+/// the caller) with pre-stretch `stretch` and widths changed so that the deployed shape changes
+/// least to first order — least squares of x_s Δs + S_w Δw after removing rigid motion,
+/// widths kept within `width_bounds` (x_s = dz/ds and S at the current equilibrium). Apply it
+/// with `kps_scene_set_design` and re-solve. The scene is not changed (S stays cached).
+/// Errors: KPS_ERROR_NOT_CONVERGED (not at a converged, stable equilibrium),
+/// KPS_ERROR_INVALID_ARGUMENT (stretch not finite or ≤ 0, rod-only scene, `tension` film),
+/// KPS_ERROR_NUMERICAL.
+#[no_mangle]
+pub extern "C" fn kps_scene_compensate_stretch(
+    scene: *mut KpsScene,
+    stretch: f64,
+    out_design: *mut *mut super::design::KpsDesign,
+    report: *mut KpsStretchReport,
+) -> KpsStatus {
+    guard("kps_scene_compensate_stretch", || {
+        let o = out(out_design, "out_design")?;
+        let rep = if report.is_null() {
+            None
+        } else {
+            Some(out(report, "report")?)
+        };
+        let c = with_scene(scene, |s| {
+            Ok(crate::sensitivity::stretch::compensate(s, stretch)?)
+        })?;
+        if let Some(r) = rep {
+            *r = KpsStretchReport {
+                predicted_uncompensated: c.predicted_uncompensated,
+                predicted_compensated: c.predicted_compensated,
+                max_relative_width_change: c.max_relative_width_change,
+                clamped: c.clamped,
+                seconds: c.seconds,
+            };
+        }
+        *o = super::design::design_handle(c.design);
+        Ok(())
+    })
+}

@@ -14,6 +14,7 @@ pub mod mixed;
 pub mod modes;
 pub mod rest_force;
 pub mod rest_map;
+pub mod stretch;
 
 use crate::error::{Error, ErrorKind, Result};
 use crate::scene::Scene;

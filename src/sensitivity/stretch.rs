@@ -1,0 +1,201 @@
+//! Stretch increase with width compensation (paper §5.1; issue 8 item 3).
+//!
+//! Raising the pre-stretch s tightens sagging fabric but also pulls the rods harder and
+//! changes the shape. To first order the deployed positions move by
+//! Δx ≈ x_s Δs + S_w Δw, with x_s = dz/ds = −K⁻¹ ∂g/∂s and S_w the width columns of the
+//! sensitivity S. The compensation picks the width change that keeps the shape change
+//! smallest in the least-squares sense, measured after removing rigid motions
+//! (P = I − TTᵀ, T the six rigid modes of the current positions):
+//!   min ‖P (x_s Δs + S_w D y)‖² + μ ‖y‖²,  Δw = D y,  w + Δw within `width_bounds`,
+//! D = diag(w) (relative width changes), μ = 1e-6 · max diag(DᵀS_wᵀPS_wD) (a tiny Tikhonov term
+//! for directions the shape does not see). Bounds are handled by an active set: widths that
+//! would leave the bounds are fixed there and the rest re-solved, until none does.
+//!
+//! ∂g/∂s is a central difference of the assembled gradient (models rebuilt at s(1 ± 1e-4)):
+//! the fabric energy is smooth in s, so the truncation error is O(1e-8) relative and
+//! round-off O(1e-12) relative to the element forces — well below what a first-order
+//! compensation needs. (An analytic form follows from the homogeneity of the fabric energy in
+//! (layout, s): ∂g/∂s = −(1/s) Σ_v ∂g_fab/∂x̄_v · x̄_v; not wired up yet.)
+
+use super::Sensitivity;
+use crate::design::{edit, Design, FabricMaterial};
+use crate::error::{Error, ErrorKind, Result};
+use crate::model::system::Model;
+use crate::scene::{rod_widths, Scene};
+use faer::Mat;
+use nalgebra::{DMatrix, DVector};
+
+/// Result of `compensate`.
+#[derive(Clone, Debug)]
+pub struct StretchCompensation {
+    /// The design at the new stretch with compensated widths.
+    pub design: Design,
+    /// Predicted RMS shape change per vertex (mm, rigid motion removed) without compensation.
+    pub predicted_uncompensated: f64,
+    /// The same with the compensated widths.
+    pub predicted_compensated: f64,
+    /// Largest relative width change |Δw|/w.
+    pub max_relative_width_change: f64,
+    /// Widths held at a bound.
+    pub clamped: usize,
+    pub seconds: f64,
+}
+
+fn stvk_stretch(d: &Design) -> Result<f64> {
+    match &d.membrane {
+        Some(m) if matches!(m.material, FabricMaterial::Stvk { .. }) => Ok(m.stretch),
+        Some(_) => Err(Error::invalid_argument(
+            "stretch: a `tension` film has no pre-stretch",
+        )),
+        None => Err(Error::invalid_argument(
+            "stretch: the design has no membrane (a rod-only scene)",
+        )),
+    }
+}
+
+/// x_s = dz/ds at the scene's (converged, stable) equilibrium, over all DOFs (fixed DOFs 0:
+/// the layout, hence the supports and the gauge, does not depend on s).
+pub fn stretch_derivative(scene: &mut Scene) -> Result<Vec<f64>> {
+    if !scene.at_equilibrium {
+        return Err(Error::new(
+            ErrorKind::NotConverged,
+            "the stretch derivative needs a converged, stable equilibrium: solve the scene first",
+        ));
+    }
+    let s = stvk_stretch(&scene.design)?;
+    let h = 1e-4 * s;
+    let (wn, wb) = rod_widths(&scene.design, &scene.sampling);
+    let tris = scene.triangles().to_vec();
+    let nd = scene.model.n_dofs();
+    let mut g_s = vec![0.0; nd];
+    for (sign, ss) in [(1.0, s + h), (-1.0, s - h)] {
+        let d = edit::set_stretch(&scene.design, ss)?;
+        let m = Model::new(&d, &scene.network, &scene.layout, &tris, &wn, &wb)?;
+        let (mut g, mut gabs) = (vec![0.0; nd], vec![0.0; nd]);
+        m.assemble(&scene.state, &mut g, &mut gabs, None);
+        for (a, b) in g_s.iter_mut().zip(&g) {
+            *a += sign * b / (2.0 * h);
+        }
+    }
+    scene.ensure_solver_default()?;
+    let solver = scene.solver.as_mut().expect("solver was just built");
+    if !solver.factor_at(&scene.model, &scene.state) {
+        return Err(Error::numerical(
+            "the equilibrium's Hessian is not positive definite: dz/ds is undefined",
+        ));
+    }
+    let nf = solver.free_dofs.len();
+    let mut b = Mat::<f64>::from_fn(nf, 1, |i, _| -g_s[solver.free_dofs[i]]);
+    solver.solve_free(b.as_mut())?;
+    let mut xs = vec![0.0; nd];
+    for (i, &d) in solver.free_dofs.iter().enumerate() {
+        xs[d] = b[(i, 0)];
+    }
+    if xs.iter().any(|v| !v.is_finite()) {
+        return Err(Error::numerical("non-finite stretch derivative"));
+    }
+    Ok(xs)
+}
+
+/// Remove the rigid-motion part: v − T (Tᵀ v).
+fn project(t: &Mat<f64>, v: &mut [f64]) {
+    for m in 0..t.ncols() {
+        let c = t.col(m);
+        let dot: f64 = (0..v.len()).map(|i| c[i] * v[i]).sum();
+        for (i, x) in v.iter_mut().enumerate() {
+            *x -= dot * c[i];
+        }
+    }
+}
+
+fn rms_per_vertex(v: &[f64]) -> f64 {
+    (v.iter().map(|x| x * x).sum::<f64>() / (v.len() / 3).max(1) as f64).sqrt()
+}
+
+/// New design at `stretch` with widths compensated to first order (module doc). The scene
+/// must be at a converged, stable equilibrium; it is not changed (S is cached).
+pub fn compensate(scene: &mut Scene, stretch: f64) -> Result<StretchCompensation> {
+    let t0 = std::time::Instant::now();
+    let s0 = stvk_stretch(&scene.design)?;
+    let target = edit::set_stretch(&scene.design, stretch)?;
+    let xs = stretch_derivative(scene)?;
+    let ds = stretch - s0;
+    let nv = scene.positions.len();
+    let nq = scene.design.control_points.len();
+    let p0 = scene.design.parameters();
+    let x: Vec<f64> = scene.positions.iter().flatten().copied().collect();
+    let t = crate::inverse::edit::rigid_modes(&x);
+    let mut b: Vec<f64> = xs[..3 * nv].iter().map(|v| v * ds).collect();
+    project(&t, &mut b);
+    let sens: &Sensitivity = scene.sensitivity()?;
+    // A = P S_w D, one column per width parameter (w_n then w_b).
+    let nw = 2 * nq;
+    let cols: Vec<Vec<f64>> = (0..nw)
+        .map(|j| {
+            let w = p0[2 * nq + j];
+            let mut c: Vec<f64> = (0..3 * nv).map(|i| sens.dz[(i, 2 * nq + j)] * w).collect();
+            project(&t, &mut c);
+            c
+        })
+        .collect();
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    let n = DMatrix::<f64>::from_fn(nw, nw, |i, j| dot(&cols[i], &cols[j]));
+    let r = DVector::<f64>::from_fn(nw, |i, _| dot(&cols[i], &b));
+    let mu = 1e-6 * (0..nw).map(|i| n[(i, i)]).fold(0.0, f64::max).max(1e-300);
+    let [lo, hi] = scene.design.width_bounds;
+    // Active set: y_j fixed at its bound for clamped widths.
+    let mut y = DVector::<f64>::zeros(nw);
+    let mut fixed = vec![false; nw];
+    for _ in 0..=nw {
+        let free: Vec<usize> = (0..nw).filter(|&j| !fixed[j]).collect();
+        let mut a = DMatrix::<f64>::zeros(free.len(), free.len());
+        let mut rhs = DVector::<f64>::zeros(free.len());
+        for (k, &i) in free.iter().enumerate() {
+            rhs[k] = -r[i]
+                - (0..nw)
+                    .filter(|&j| fixed[j])
+                    .map(|j| n[(i, j)] * y[j])
+                    .sum::<f64>();
+            for (l, &j) in free.iter().enumerate() {
+                a[(k, l)] = n[(i, j)] + if k == l { mu } else { 0.0 };
+            }
+        }
+        let sol = a
+            .cholesky()
+            .ok_or_else(|| Error::numerical("width compensation: singular normal equations"))?
+            .solve(&rhs);
+        let mut newly = false;
+        for (k, &j) in free.iter().enumerate() {
+            y[j] = sol[k];
+            let w = p0[2 * nq + j];
+            let wnew = w * (1.0 + y[j]);
+            if wnew < lo || wnew > hi {
+                y[j] = wnew.clamp(lo, hi) / w - 1.0;
+                fixed[j] = true;
+                newly = true;
+            }
+        }
+        if !newly {
+            break;
+        }
+    }
+    let mut resid = b.clone();
+    for (j, c) in cols.iter().enumerate() {
+        for (e, v) in resid.iter_mut().zip(c) {
+            *e += v * y[j];
+        }
+    }
+    let mut p = p0.clone();
+    for j in 0..nw {
+        p[2 * nq + j] = (p0[2 * nq + j] * (1.0 + y[j])).clamp(lo, hi);
+    }
+    let design = target.with_parameters(&p)?;
+    Ok(StretchCompensation {
+        design,
+        predicted_uncompensated: rms_per_vertex(&b),
+        predicted_compensated: rms_per_vertex(&resid),
+        max_relative_width_change: y.iter().fold(0.0, |m: f64, v| m.max(v.abs())),
+        clamped: fixed.iter().filter(|f| **f).count(),
+        seconds: t0.elapsed().as_secs_f64(),
+    })
+}
