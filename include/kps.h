@@ -219,6 +219,7 @@ typedef struct KpsStretchReport {
   double max_relative_width_change;
   // Widths held at a `width_bounds` limit.
   size_t clamped;
+  // Wall time of the call (s): dz/ds, S when not cached, the least squares.
   double seconds;
 } KpsStretchReport;
 

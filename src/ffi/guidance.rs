@@ -121,6 +121,7 @@ pub struct KpsStretchReport {
     pub max_relative_width_change: f64,
     /// Widths held at a `width_bounds` limit.
     pub clamped: usize,
+    /// Wall time of the call (s): dz/ds, S when not cached, the least squares.
     pub seconds: f64,
 }
 
