@@ -285,3 +285,78 @@ pub fn force_parameter_derivative(
     );
     out
 }
+
+/// ∂g/∂s, the force derivative with respect to the StVK pre-stretch s (n_dofs; zero for rods,
+/// `tension` films and rod-only scenes). The fabric's rest is r̄ = x̄/s, so with the elements'
+/// rest derivatives ∂g/∂r̄ (the same as in `add_force_parameter_derivative`):
+/// ∂g/∂s = Σ_v ∂g/∂r̄_v · ∂r̄_v/∂s = −(1/s) Σ_v ∂g/∂r̄_v · r̄_v (CSTs and hinges).
+pub fn force_stretch_derivative(
+    model: &Model,
+    st: &State,
+    d: &Design,
+    layout: &[[f64; 2]],
+) -> Vec<f64> {
+    let mut out = vec![0.0; model.n_dofs()];
+    let z = &st.z;
+    let Some(s) = d.membrane.as_ref().map(|m| m.stretch) else {
+        return out;
+    };
+    let r = |v: usize| Vector2::new(layout[v][0], layout[v][1]) / s;
+    // out[dofs] += −(1/s) M · (r̄ of the element's vertices, stacked (x, y) per vertex).
+    let mut add = |dofs: &[usize], verts: &[usize], m: &[f64]| {
+        let nr = dofs.len();
+        for (k, &v) in verts.iter().enumerate() {
+            let rv = r(v);
+            for (c, rc) in [rv.x, rv.y].into_iter().enumerate() {
+                let col = &m[(2 * k + c) * nr..(2 * k + c + 1) * nr];
+                for (i, &dof) in dofs.iter().enumerate() {
+                    out[dof] -= col[i] * rc / s;
+                }
+            }
+        }
+    };
+    let tri = |t: &[usize; 3]| {
+        let (a, b, c) = (3 * t[0], 3 * t[1], 3 * t[2]);
+        [a, a + 1, a + 2, b, b + 1, b + 2, c, c + 1, c + 2]
+    };
+    if let Fabric::Stvk {
+        mat,
+        thickness,
+        csts,
+    } = &model.fabric
+    {
+        for c in csts {
+            let m = stvk::d_gradient_d_rest(
+                &v3(z, c.v[0]),
+                &v3(z, c.v[1]),
+                &v3(z, c.v[2]),
+                &r(c.v[0]),
+                &r(c.v[1]),
+                &r(c.v[2]),
+                mat,
+                *thickness,
+            );
+            add(&tri(&c.v), &c.v, m.as_slice());
+        }
+        for h in &model.hinges {
+            let x = [v3(z, h.v[0]), v3(z, h.v[1]), v3(z, h.v[2]), v3(z, h.v[3])];
+            let m = hinge::d_gradient_d_rest(
+                &x[0],
+                &x[1],
+                &x[2],
+                &x[3],
+                &r(h.v[0]),
+                &r(h.v[1]),
+                &r(h.v[2]),
+                &r(h.v[3]),
+                model.hinge_k,
+            );
+            let dofs: Vec<usize> =
+                h.v.iter()
+                    .flat_map(|&v| [3 * v, 3 * v + 1, 3 * v + 2])
+                    .collect();
+            add(&dofs, &h.v, m.as_slice());
+        }
+    }
+    out
+}

@@ -11,17 +11,14 @@
 //! for directions the shape does not see). Bounds are handled by an active set: widths that
 //! would leave the bounds are fixed there and the rest re-solved, until none does.
 //!
-//! ∂g/∂s is a central difference of the assembled gradient (models rebuilt at s(1 ± 1e-4)):
-//! the fabric energy is smooth in s, so the truncation error is O(1e-8) relative and
-//! round-off O(1e-12) relative to the element forces — well below what a first-order
-//! compensation needs. (An analytic form follows from the homogeneity of the fabric energy in
-//! (layout, s): ∂g/∂s = −(1/s) Σ_v ∂g_fab/∂x̄_v · x̄_v; not wired up yet.)
+//! ∂g/∂s is exact: the fabric rest is x̄/s, so ∂g/∂s = −(1/s) Σ_v ∂g/∂r̄_v · r̄_v with the
+//! elements' rest derivatives (`mixed::force_stretch_derivative`); a unit test checks it
+//! against central differences of the assembled gradient.
 
 use super::Sensitivity;
 use crate::design::{edit, Design, FabricMaterial};
 use crate::error::{Error, ErrorKind, Result};
-use crate::model::system::Model;
-use crate::scene::{rod_widths, Scene};
+use crate::scene::Scene;
 use faer::Mat;
 use nalgebra::{DMatrix, DVector};
 
@@ -62,21 +59,14 @@ pub fn stretch_derivative(scene: &mut Scene) -> Result<Vec<f64>> {
             "the stretch derivative needs a converged, stable equilibrium: solve the scene first",
         ));
     }
-    let s = stvk_stretch(&scene.design)?;
-    let h = 1e-4 * s;
-    let (wn, wb) = rod_widths(&scene.design, &scene.sampling);
-    let tris = scene.triangles().to_vec();
+    stvk_stretch(&scene.design)?;
     let nd = scene.model.n_dofs();
-    let mut g_s = vec![0.0; nd];
-    for (sign, ss) in [(1.0, s + h), (-1.0, s - h)] {
-        let d = edit::set_stretch(&scene.design, ss)?;
-        let m = Model::new(&d, &scene.network, &scene.layout, &tris, &wn, &wb)?;
-        let (mut g, mut gabs) = (vec![0.0; nd], vec![0.0; nd]);
-        m.assemble(&scene.state, &mut g, &mut gabs, None);
-        for (a, b) in g_s.iter_mut().zip(&g) {
-            *a += sign * b / (2.0 * h);
-        }
-    }
+    let g_s = super::mixed::force_stretch_derivative(
+        &scene.model,
+        &scene.state,
+        &scene.design,
+        &scene.layout,
+    );
     scene.ensure_solver_default()?;
     let solver = scene.solver.as_mut().expect("solver was just built");
     if !solver.factor_at(&scene.model, &scene.state) {
@@ -198,4 +188,60 @@ pub fn compensate(scene: &mut Scene, stretch: f64) -> Result<StretchCompensation
         clamped: fixed.iter().filter(|f| **f).count(),
         seconds: t0.elapsed().as_secs_f64(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::design::{edit, from_json};
+    use crate::model::system::Model;
+    use crate::scene::{rod_widths, Scene};
+
+    #[test]
+    fn stretch_force_derivative_matches_central_differences() {
+        // At a non-equilibrium, non-planar state (the flat layout lifted by a bump) so that
+        // membrane and hinge terms all contribute; h = 1e-5 s: truncation ~1e-10 relative.
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/designs/disk-cross.json"
+        ))
+        .unwrap();
+        let d = from_json(&text).unwrap();
+        let mut sc = Scene::new(&d).unwrap();
+        let mut z = sc.state.z.clone();
+        for v in 0..sc.positions.len() {
+            let p = sc.layout[v];
+            z[3 * v + 2] = 10.0 * (-(p[0] * p[0] + p[1] * p[1]) / 1800.0).exp() + 0.01 * p[0];
+        }
+        sc.state = sc.model.accept(&sc.state, &z);
+        let exact = super::super::mixed::force_stretch_derivative(
+            &sc.model, &sc.state, &sc.design, &sc.layout,
+        );
+        let s = d.membrane.as_ref().unwrap().stretch;
+        let h = 1e-5 * s;
+        let (wn, wb) = rod_widths(&d, &sc.sampling);
+        let tris = sc.triangles().to_vec();
+        let nd = sc.model.n_dofs();
+        let mut fd = vec![0.0; nd];
+        for (sign, ss) in [(1.0, s + h), (-1.0, s - h)] {
+            let e = edit::set_stretch(&d, ss).unwrap();
+            let m = Model::new(&e, &sc.network, &sc.layout, &tris, &wn, &wb).unwrap();
+            let (mut g, mut gabs) = (vec![0.0; nd], vec![0.0; nd]);
+            m.assemble(&sc.state, &mut g, &mut gabs, None);
+            for (a, b) in fd.iter_mut().zip(&g) {
+                *a += sign * b / (2.0 * h);
+            }
+        }
+        let scale = exact.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let err = exact
+            .iter()
+            .zip(&fd)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        println!("∂g/∂s: max {scale:.3e}, error {err:.3e}");
+        assert!(scale > 0.0);
+        assert!(
+            err <= 1e-6 * scale,
+            "∂g/∂s error {:.3e} of {scale:.3e}",
+            err
+        );
+    }
 }
