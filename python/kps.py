@@ -222,6 +222,32 @@ class _PrintOptions(ctypes.Structure):
     ]
 
 
+class _RodPoint(ctypes.Structure):
+    _fields_ = [("control_point", ctypes.c_int64), ("xy", c_double * 2)]
+
+
+class _RodStrain(ctypes.Structure):
+    _fields_ = [("min", c_double), ("mean", c_double), ("max", c_double), ("min_vertex", c_uint32)]
+
+
+class _StretchReport(ctypes.Structure):
+    _fields_ = [
+        ("predicted_uncompensated", c_double),
+        ("predicted_compensated", c_double),
+        ("max_relative_width_change", c_double),
+        ("clamped", c_size_t),
+        ("seconds", c_double),
+    ]
+
+
+#: What :meth:`Scene.rod_strain` reports (``KpsRodStrain``).
+RodStrain = collections.namedtuple("RodStrain", "min mean max min_vertex")
+#: What :meth:`Scene.compensate_stretch` reports (``KpsStretchReport``).
+StretchReport = collections.namedtuple(
+    "StretchReport", "predicted_uncompensated predicted_compensated max_relative_width_change clamped seconds")
+#: ``kps_scene_field`` fields by name.
+FIELDS = {"rod_strain": 0, "min_stretch": 1, "max_stretch": 2}
+
 #: ``KpsPrintOptions.format`` values (``KPS_PRINT_GCODE``, ``KPS_PRINT_POLYLINES``).
 PRINT_GCODE = 0
 PRINT_POLYLINES = 1
@@ -260,6 +286,18 @@ _DECLS = {
     "kps_design_parameter_count": (_st, [_H, POINTER(c_size_t)]),
     "kps_design_get_parameters": (_st, [_H, POINTER(c_double), c_size_t]),
     "kps_design_set_parameters": (_st, [_H, POINTER(c_double), c_size_t]),
+    "kps_design_set_stretch": (_st, [_H, c_double]),
+    "kps_design_set_rod_ghost": (_st, [_H, c_size_t, c_bool]),
+    "kps_design_set_split": (_st, [_H, c_uint32, c_bool]),
+    "kps_design_insert_control_point": (_st, [_H, c_size_t, c_double, POINTER(c_uint32)]),
+    "kps_design_split_rod": (_st, [_H, c_size_t, c_double, POINTER(c_uint32)]),
+    "kps_design_remove_control_point": (_st, [_H, c_uint32]),
+    "kps_design_add_rod": (_st, [_H, POINTER(_RodPoint), c_size_t, c_bool, POINTER(c_size_t)]),
+    "kps_design_remove_rod": (_st, [_H, c_size_t]),
+    "kps_scene_field": (_st, [_H, c_uint32, POINTER(c_double), c_size_t]),
+    "kps_scene_rod_strain": (_st, [_H, c_size_t, POINTER(_RodStrain)]),
+    "kps_scene_design_report": (_st, [_H, POINTER(c_char), c_size_t, POINTER(c_size_t)]),
+    "kps_scene_compensate_stretch": (_st, [_H, c_double, POINTER(_H), POINTER(_StretchReport)]),
     "kps_scene_new": (_st, [_H, POINTER(_H)]),
     "kps_scene_free": (_st, [_H]),
     "kps_scene_info": (_st, [_H, POINTER(_SceneInfo)]),
@@ -646,6 +684,54 @@ class Design(_Handle):
 
     parameters = property(get_parameters, set_parameters, doc="The parameter vector (get/set).")
 
+    # Forward edits (paper §5.1). Each is validated before it applies; on error (KpsError) the
+    # design is unchanged. Apply to a scene with Scene.set_design, then solve.
+    def set_stretch(self, stretch):
+        """Membrane pre-stretch s > 0 (StVK fabric)."""
+        _call("kps_design_set_stretch", self._c(), float(stretch))
+
+    def set_rod_ghost(self, rod, ghost=True):
+        """Make a rod a ghost rod (membrane boundary only, no rod mechanics) or simulated again."""
+        _call("kps_design_set_rod_ghost", self._c(), rod, bool(ghost))
+
+    def set_split(self, point, split=True):
+        """Add or remove a split pin (position shared, no moment) at a control point."""
+        _call("kps_design_set_split", self._c(), point, bool(split))
+
+    def insert_control_point(self, rod, t):
+        """Insert a control point into a rod at spline parameter t; returns its index."""
+        i = c_uint32(0)
+        _call("kps_design_insert_control_point", self._c(), rod, float(t), byref(i))
+        return i.value
+
+    def split_rod(self, rod, t):
+        """Split a rod at spline parameter t (new control point + pin); returns the point."""
+        i = c_uint32(0)
+        _call("kps_design_split_rod", self._c(), rod, float(t), byref(i))
+        return i.value
+
+    def remove_control_point(self, point):
+        """Remove a control point from every rod through it; later indices shift down."""
+        _call("kps_design_remove_control_point", self._c(), point)
+
+    def add_rod(self, points, closed=False):
+        """Add a rod through ``points``: each an existing control-point index or an (x, y) pair
+        for a new point. Returns the rod index."""
+        arr = (_RodPoint * len(points))()
+        for k, p in enumerate(points):
+            if isinstance(p, int):
+                arr[k].control_point = p
+            else:
+                arr[k].control_point = -1
+                arr[k].xy[0], arr[k].xy[1] = float(p[0]), float(p[1])
+        r = c_size_t(0)
+        _call("kps_design_add_rod", self._c(), arr, len(points), bool(closed), byref(r))
+        return r.value
+
+    def remove_rod(self, rod):
+        """Remove a rod (and the control points only it used); later rods shift down."""
+        _call("kps_design_remove_rod", self._c(), rod)
+
     @property
     def name(self):
         """The design's ``name`` field."""
@@ -854,6 +940,39 @@ class Scene(_Handle):
                 value = float(value)
             setattr(opts, key, value)
         _call("kps_scene_write_print_paths", self._c(), byref(opts), _path_arg(path))
+
+    def field(self, name):
+        """Per-vertex guidance field: ``rod_strain``, ``min_stretch`` or ``max_stretch``."""
+        if name not in FIELDS:
+            raise ValueError("field(): unknown field %r (one of %s)" % (name, ", ".join(FIELDS)))
+        n = self.info().vertices
+        buf, ptr = _out_array(c_double, n)
+        _call("kps_scene_field", self._c(), FIELDS[name], ptr, n)
+        return _result(buf, None)
+
+    def rod_strain(self, rod):
+        """Strain summary of a design rod (:data:`RodStrain`)."""
+        r = _RodStrain()
+        _call("kps_scene_rod_strain", self._c(), rod, byref(r))
+        return RodStrain(r.min, r.mean, r.max, r.min_vertex)
+
+    def design_report(self):
+        """The design report (most compressed rods, sagging regions, suggestions) as a dict."""
+        n = c_size_t(0)
+        _call("kps_scene_design_report", self._c(), None, 0, byref(n))
+        buf = ctypes.create_string_buffer(n.value)
+        _call("kps_scene_design_report", self._c(), buf, n.value, byref(n))
+        return _json.loads(buf.value.decode("utf-8"))
+
+    def compensate_stretch(self, stretch):
+        """A new :class:`Design` at pre-stretch ``stretch`` with widths compensated to first
+        order, and its :data:`StretchReport`. Needs a converged, stable equilibrium."""
+        h = c_void_p()
+        r = _StretchReport()
+        _call("kps_scene_compensate_stretch", self._c(), float(stretch), byref(h), byref(r))
+        return Design._adopt(h.value), StretchReport(
+            r.predicted_uncompensated, r.predicted_compensated, r.max_relative_width_change,
+            r.clamped, r.seconds)
 
     def sensitivity(self):
         """S = dx/dp at the current equilibrium (DESIGN.md §6): (3V, P) — numpy array when numpy

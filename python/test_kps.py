@@ -621,6 +621,55 @@ class EditTest(Base):
                 self.assertLessEqual(r.objective, r.initial_objective)
 
 
+class ForwardEditTest(Base):
+    """Forward design tools through the bindings (numerics: tests/forward_edit.rs,
+    ffi_tests/test_edit.c): edits and their inverses, rejected edits, guidance, compensation."""
+
+    def test_edits_round_trip_and_errors(self):
+        with kps.Design.from_file(DISK) as d:
+            orig = d.to_json()
+            i = d.insert_control_point(0, 2.5)
+            self.assertEqual(i, 17)
+            d.remove_control_point(i)
+            self.assertEqual(d.to_json(), orig)
+            r = d.add_rod([16, (30.0, 30.0)])
+            self.assertEqual(r, 3)
+            d.remove_rod(r)
+            self.assertEqual(d.to_json(), orig)
+            d.set_rod_ghost(1)
+            self.assertTrue(d.to_dict()["rods"][1]["ghost"])
+            d.set_rod_ghost(1, False)
+            self.assertEqual(d.to_json(), orig)
+            with self.assertRaises(kps.KpsError) as cm:
+                d.set_stretch(-1.0)
+            self.assertEqual(cm.exception.status, Status.ERROR_INVALID_ARGUMENT)
+            self.assertIn("stretch", str(cm.exception))
+            self.assertEqual(d.to_json(), orig)
+            k = d.split_rod(0, 0.25)
+            self.assertIn(k, d.to_dict()["splits"])
+
+    def test_guidance_and_compensation(self):
+        with kps.Scene.from_file(DISK) as s:
+            s.solve()
+            n = s.info().vertices
+            strain = s.field("rod_strain")
+            self.assertEqual(len(strain), n)
+            self.assertLess(min(strain), 0.0)
+            self.assertEqual(len(s.field("min_stretch")), n)
+            with self.assertRaises(ValueError):
+                s.field("nope")
+            rs = s.rod_strain(0)
+            self.assertLessEqual(rs.min, rs.mean)
+            self.assertLessEqual(rs.mean, rs.max)
+            rep = s.design_report()
+            self.assertIn("most_compressed_rods", rep)
+            self.assertIn("sagging_regions", rep)
+            d, r = s.compensate_stretch(1.36)
+            with d:
+                self.assertEqual(d.to_dict()["membrane"]["stretch"], 1.36)
+                self.assertLess(r.predicted_compensated, r.predicted_uncompensated)
+
+
 class SensitivityTest(Base):
     """S and modes through the bindings; the numerics are checked by ffi_tests/test_sensitivity.c,
     here: shapes, errors, and the first-order relation shape(i) = S · parameters(i)."""
