@@ -402,12 +402,15 @@ fn asan_ubsan_test_solve() {
     assert_summary("test_solve (ASan)", &o, " checks, 0 failures");
 }
 
-/// The sensitivity (a sample of S's columns) and inverse-design harnesses under the sanitizers.
+/// The sensitivity (a sample of S's columns), inverse-design, forward-edit and fabrication
+/// harnesses under the sanitizers.
 #[test]
 fn asan_ubsan_test_sensitivity_and_inverse() {
     for (src, name) in [
         ("ffi_tests/test_sensitivity.c", "test_sensitivity_asan"),
         ("ffi_tests/test_inverse.c", "test_inverse_asan"),
+        ("ffi_tests/test_edit.c", "test_edit_asan"),
+        ("ffi_tests/test_fabrication.c", "test_fabrication_asan"),
     ] {
         let exe = compile(src, name, Build::Sanitized);
         let mut cmd = sanitized_cmd(&exe);

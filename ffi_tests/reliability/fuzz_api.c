@@ -247,6 +247,9 @@ static const char *const FN_NAMES[] = {
     "kps_scene_write_obj",       "kps_scene_write_ply",        "kps_solve_options_default",
     "kps_scene_solve",           "kps_scene_step",             "kps_scene_set_design",
     "kps_status_name/kps_last_error_message/kps_version",
+    "kps_design_set_stretch/_set_rod_ghost/_set_split/_insert_control_point/_split_rod/_remove_control_point/"
+    "_add_rod/_remove_rod",
+    "kps_scene_field/_rod_strain/_design_report/_compensate_stretch",
 };
 #define N_FN (int)(sizeof FN_NAMES / sizeof FN_NAMES[0])
 
@@ -502,8 +505,15 @@ static void call_from_json(rng_t *r) {
     KpsStatus st;
     COUNT_FN(0);
     switch (rng_below(r, 8)) {
-    case 0: /* truncated */
-        len = rng_below(r, len);
+    case 0: /* truncated: cut at least one byte of the document itself (cutting only trailing
+               whitespace leaves valid JSON) */
+        {
+            size_t end = len;
+            while (end > 0 && (TEXTS[t][end - 1] == ' ' || TEXTS[t][end - 1] == '\n' ||
+                               TEXTS[t][end - 1] == '\r' || TEXTS[t][end - 1] == '\t'))
+                end--;
+            len = end ? rng_below(r, end) : 0;
+        }
         allowed = ST(KPS_ERROR_PARSE);
         ARGS("text %lu truncated to %lu", (unsigned long)t, (unsigned long)len);
         break;
@@ -1211,6 +1221,189 @@ static void call_set_design(rng_t *r) {
     }
 }
 
+/* A random index: usually in range, sometimes at or past the end, or huge. */
+static size_t pick_index(rng_t *r, size_t n) {
+    switch (rng_below(r, 6)) {
+    case 0: return n;
+    case 1: return SIZE_MAX / 2;
+    default: return n ? rng_below(r, n) : 0;
+    }
+}
+
+/* Forward design edits: random arguments (indices in and out of range, NaN/huge numbers,
+   NULL out-parameters). A failed edit must leave the design's JSON unchanged. */
+static void call_design_edit(rng_t *r) {
+    char args[200];
+    harg h = pick_design(r);
+    unsigned allowed = handle_errors(h);
+    char *before = h.kind == H_LIVE ? design_json_quiet(h.p) : NULL;
+    size_t q = h.kind == H_LIVE ? D[h.slot].nparams / 4 : 4, rods = 6, out_rod = 0;
+    uint32_t out_pt = 0;
+    int null_out = rng_chance(r, 0.1);
+    static const double nums[] = {1.3, 1.05, 2.0, 0.0, -1.0, NAN, INFINITY, 1e300, 0.5, 1.5, 2.25};
+    double x = nums[rng_below(r, sizeof nums / sizeof nums[0])];
+    const char *fn;
+    KpsStatus st;
+    unsigned base = ST(KPS_OK) | ST(KPS_ERROR_INVALID_ARGUMENT) | ST(KPS_ERROR_INVALID_DESIGN);
+    COUNT_FN(25);
+    switch (rng_below(r, 8)) {
+    case 0:
+        fn = "kps_design_set_stretch";
+        ARGS("%s, %g", h.what, x);
+        st = kps_design_set_stretch((KpsDesign *)h.p, x);
+        break;
+    case 1: {
+        size_t rod = pick_index(r, rods);
+        int g = rng_chance(r, 0.5);
+        fn = "kps_design_set_rod_ghost";
+        ARGS("%s, rod %lu, %d", h.what, (unsigned long)rod, g);
+        st = kps_design_set_rod_ghost((KpsDesign *)h.p, rod, g != 0);
+        break;
+    }
+    case 2: {
+        uint32_t c = (uint32_t)pick_index(r, q);
+        int on = rng_chance(r, 0.6);
+        fn = "kps_design_set_split";
+        ARGS("%s, point %u, %d", h.what, (unsigned)c, on);
+        st = kps_design_set_split((KpsDesign *)h.p, c, on != 0);
+        break;
+    }
+    case 3:
+    case 4: {
+        size_t rod = pick_index(r, rods);
+        int split = rng_chance(r, 0.5);
+        fn = split ? "kps_design_split_rod" : "kps_design_insert_control_point";
+        ARGS("%s, rod %lu, t %g%s", h.what, (unsigned long)rod, x, null_out ? ", NULL out" : "");
+        st = split ? kps_design_split_rod((KpsDesign *)h.p, rod, x, null_out ? NULL : &out_pt)
+                   : kps_design_insert_control_point((KpsDesign *)h.p, rod, x, null_out ? NULL : &out_pt);
+        if (null_out) base |= ST(KPS_ERROR_NULL_ARGUMENT);
+        break;
+    }
+    case 5: {
+        uint32_t c = (uint32_t)pick_index(r, q);
+        fn = "kps_design_remove_control_point";
+        ARGS("%s, point %u", h.what, (unsigned)c);
+        st = kps_design_remove_control_point((KpsDesign *)h.p, c);
+        break;
+    }
+    case 6: {
+        KpsRodPoint pts[4];
+        size_t n = 2 + rng_below(r, 3), k;
+        int closed = n >= 3 && rng_chance(r, 0.3);
+        for (k = 0; k < n; k++) {
+            pts[k].control_point = rng_chance(r, 0.5) ? -1 : (rng_chance(r, 0.1) ? -5 : (int64_t)pick_index(r, q));
+            pts[k].xy[0] = (rng_unit(r) - 0.5) * 200.0;
+            pts[k].xy[1] = rng_chance(r, 0.05) ? NAN : (rng_unit(r) - 0.5) * 200.0;
+        }
+        fn = "kps_design_add_rod";
+        ARGS("%s, %lu points, closed %d%s", h.what, (unsigned long)n, closed, null_out ? ", NULL out" : "");
+        st = kps_design_add_rod((KpsDesign *)h.p, pts, n, closed != 0, null_out ? NULL : &out_rod);
+        if (null_out) base |= ST(KPS_ERROR_NULL_ARGUMENT);
+        break;
+    }
+    default: {
+        size_t rod = pick_index(r, rods);
+        fn = "kps_design_remove_rod";
+        ARGS("%s, rod %lu", h.what, (unsigned long)rod);
+        st = kps_design_remove_rod((KpsDesign *)h.p, rod);
+        break;
+    }
+    }
+    if (!allowed) allowed = base;
+    /* a NULL out-parameter (base has NULL_ARGUMENT only for the calls that got one) may be
+       reported before the handle is looked up */
+    allowed |= base & ST(KPS_ERROR_NULL_ARGUMENT);
+    check_call(fn, st, allowed, args);
+    if (h.kind == H_LIVE) {
+        if (st != KPS_OK) {
+            char *after = design_json_quiet(h.p);
+            sup_counters[C_STATE_CHECKS]++;
+            CHECKF(before && after && strcmp(before, after) == 0,
+                   "case %ld step %d: %s(%s) failed with %s but changed the design's JSON", g_case, g_step, fn, args,
+                   kps_status_name(st));
+            free(after);
+        } else {
+            CHECK_OK(kps_design_parameter_count(h.p, &D[h.slot].nparams));
+        }
+    }
+    free(before);
+}
+
+/* Guidance queries and the stretch compensation: read-only for the scene (its observable state
+   must not change), with random fields, rods, buffer lengths and stretches. */
+static void call_guidance(rng_t *r) {
+    char args[160];
+    harg s = pick_scene(r);
+    unsigned allowed = handle_errors(s);
+    sstate before;
+    size_t V = s.kind == H_LIVE ? S[s.slot].info.vertices : 8, n;
+    const char *fn;
+    KpsStatus st;
+    COUNT_FN(26);
+    if (s.kind == H_LIVE) state_take(s.slot, &before);
+    switch (rng_below(r, 4)) {
+    case 0: {
+        uint32_t f = rng_chance(r, 0.8) ? (uint32_t)rng_below(r, 3) : (uint32_t)rng_next(r);
+        gbuf g;
+        n = pick_len(r, V);
+        gb_alloc(&g, n, sizeof(double));
+        fn = "kps_scene_field";
+        ARGS("%s, field %u, n %lu (vertices %lu)", s.what, (unsigned)f, (unsigned long)n, (unsigned long)V);
+        st = kps_scene_field((KpsScene *)s.p, f, (double *)g.p, n);
+        if (!allowed) allowed = ST(KPS_OK) | ST(KPS_ERROR_INVALID_ARGUMENT) | ST(KPS_ERROR_BUFFER_TOO_SMALL) |
+                                (g.p ? 0u : ST(KPS_ERROR_NULL_ARGUMENT));
+        CHECKF(gb_guard_ok(&g), "case %ld step %d: kps_scene_field wrote past the buffer", g_case, g_step);
+        free(g.p);
+        break;
+    }
+    case 1: {
+        KpsRodStrain rs;
+        size_t rod = pick_index(r, s.kind == H_LIVE ? S[s.slot].info.rods : 4);
+        fn = "kps_scene_rod_strain";
+        ARGS("%s, rod %lu", s.what, (unsigned long)rod);
+        st = kps_scene_rod_strain((KpsScene *)s.p, rod, &rs);
+        if (!allowed) allowed = ST(KPS_OK) | ST(KPS_ERROR_INVALID_ARGUMENT);
+        if (st == KPS_OK) CHECK(rs.min <= rs.mean && rs.mean <= rs.max);
+        break;
+    }
+    case 2: {
+        size_t need = 0, len = 0;
+        gbuf g;
+        fn = "kps_scene_design_report";
+        if (s.kind == H_LIVE) CHECK_OK(kps_scene_design_report((KpsScene *)s.p, NULL, 0, &need));
+        n = pick_len(r, need);
+        gb_alloc(&g, n, 1);
+        ARGS("%s, cap %lu (needed %lu)", s.what, (unsigned long)n, (unsigned long)need);
+        st = kps_scene_design_report((KpsScene *)s.p, (char *)g.p, n, &len);
+        if (!allowed) allowed = ST(KPS_OK) | ST(KPS_ERROR_BUFFER_TOO_SMALL) | (g.p ? 0u : ST(KPS_ERROR_NULL_ARGUMENT));
+        if (st == KPS_OK && g.p) CHECK(len == need && strlen((char *)g.p) + 1 == len);
+        CHECKF(gb_guard_ok(&g), "case %ld step %d: kps_scene_design_report wrote past the buffer", g_case, g_step);
+        free(g.p);
+        break;
+    }
+    default: {
+        static const double st_vals[] = {1.35, 1.2, -1.0, NAN, 1e300};
+        double x = st_vals[rng_below(r, 5)];
+        KpsDesign *out = NULL;
+        KpsStretchReport rep;
+        fn = "kps_scene_compensate_stretch";
+        ARGS("%s, stretch %g", s.what, x);
+        st = kps_scene_compensate_stretch((KpsScene *)s.p, x, &out, &rep);
+        if (!allowed)
+            allowed = ST(KPS_OK) | ST(KPS_ERROR_INVALID_ARGUMENT) | ST(KPS_ERROR_NOT_CONVERGED) |
+                      ST(KPS_ERROR_NUMERICAL) | ST(KPS_ERROR_INVALID_DESIGN);
+        if (st == KPS_OK) adopt_design(out);
+        break;
+    }
+    }
+    check_call(fn, st, allowed, args);
+    if (s.kind == H_LIVE) {
+        sup_counters[C_STATE_CHECKS]++;
+        CHECKF(state_same(s.slot, &before), "case %ld step %d: %s(%s) changed the scene", g_case, g_step, fn, args);
+        state_free(&before);
+    }
+}
+
 static void call_misc(rng_t *r) {
     COUNT_FN(24);
     switch (rng_below(r, 3)) {
@@ -1301,6 +1494,8 @@ static void run_case(long ci) {
         case 25: call_solve(&r, 1); break;
         case 26:
         case 27: call_set_design(&r); break;
+        case 28: call_design_edit(&r); break;
+        case 29: call_guidance(&r); break;
         default: call_misc(&r); break;
         }
     }

@@ -132,7 +132,9 @@ pub fn rod_strains(scene: &crate::scene::Scene) -> Vec<Option<RodStrain>> {
                 len += ld;
                 rest += lr;
             }
-            s.mean = len / rest - 1.0;
+            // Length-weighted mean of the edge strains; clamped against round-off so that
+            // min ≤ mean ≤ max holds exactly.
+            s.mean = (len / rest - 1.0).clamp(s.min, s.max);
             Some(s)
         })
         .collect()

@@ -137,19 +137,20 @@ pub extern "C" fn kps_design_add_rod(
     guard("kps_design_add_rod", || {
         let pts = slice(points, n, "points")?;
         let o = out(out_rod, "out_rod")?;
-        let mut list = Vec::with_capacity(n);
-        for (k, p) in pts.iter().enumerate() {
-            list.push(match p.control_point {
-                -1 => RodPoint::New(p.xy),
-                c if c >= 0 => RodPoint::Existing(c as usize),
-                c => {
-                    return Err(FfiError::invalid(format!(
-                        "points[{k}].control_point: {c} is neither an index nor -1 (new point)"
-                    )))
-                }
-            });
-        }
+        // Points are converted inside the lookup, so a bad handle is reported first.
         let r = with_design(design, |d| {
+            let mut list = Vec::with_capacity(n);
+            for (k, p) in pts.iter().enumerate() {
+                list.push(match p.control_point {
+                    -1 => RodPoint::New(p.xy),
+                    c if c >= 0 => RodPoint::Existing(c as usize),
+                    c => {
+                        return Err(FfiError::invalid(format!(
+                            "points[{k}].control_point: {c} is neither an index nor -1 (new point)"
+                        )))
+                    }
+                });
+            }
             let (e, r) = edit::add_rod(d, &list, closed)?;
             *d = e;
             Ok(r)
