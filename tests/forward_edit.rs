@@ -426,3 +426,49 @@ fn width_compensation_keeps_the_shape_closer_than_stretch_alone() {
         "compensated {comp:.3} vs plain {plain:.3} mm"
     );
 }
+
+#[test]
+fn the_design_report_finds_sagging_fabric_and_compressed_rods() {
+    // The report is a function of the state. Shrink square-frame's flat layout uniformly by
+    // 0.7: relative to the fabric rest (layout / 1.3) every triangle has both principal
+    // stretches exactly 1.3 · 0.7 = 0.91 < 1 — one sagging region covering the whole fabric,
+    // and the suggested stretch must make it tense: ≥ 1.3 / 0.91. Unscaled (λ = 1.3): none.
+    let d = common::load("square-frame");
+    let mut s = Scene::new(&d).unwrap();
+    assert!(kps::export::report::sagging_regions(&s).is_empty());
+    let mut z = s.state.z.clone();
+    for v in 0..s.positions.len() {
+        z[3 * v] *= 0.7;
+        z[3 * v + 1] *= 0.7;
+    }
+    s.state = s.model.accept(&s.state, &z);
+    s.positions = s.model.positions(&s.state);
+    let regions = kps::export::report::sagging_regions(&s);
+    assert_eq!(regions.len(), 1);
+    let g = &regions[0];
+    assert_eq!(g.triangles, s.triangles().len());
+    assert!(
+        (g.min_stretch - 0.91).abs() < 1e-12,
+        "λ_min {}",
+        g.min_stretch
+    );
+    let layout_area: f64 = s
+        .triangles()
+        .iter()
+        .map(|t| kps::mesh::signed_area(&s.layout, t))
+        .sum();
+    assert!((g.area - layout_area).abs() < 1e-9 * layout_area);
+    assert!((g.centroid[0] - 60.0).abs() < 1e-6 && (g.centroid[1] - 60.0).abs() < 1e-6);
+    let rep: serde_json::Value =
+        serde_json::from_str(&kps::export::report::design_report(&s)).unwrap();
+    let sug = &rep["sagging_regions"][0]["suggestions"][0];
+    assert_eq!(sug["action"], "increase_stretch");
+    assert!(sug["stretch"].as_f64().unwrap() >= 1.3 / 0.91);
+    // Shrunk rods are compressed by exactly 0.3 (every edge scales by 0.7).
+    let rods = rep["most_compressed_rods"].as_array().unwrap();
+    assert_eq!(rods.len(), d.rods.len());
+    for r in rods {
+        assert!((r["mean_strain"].as_f64().unwrap() + 0.3).abs() < 1e-12);
+        assert_eq!(r["suggestions"][0]["action"], "ghost_rod");
+    }
+}
