@@ -275,6 +275,16 @@ fn rod_geometry_errors() {
         ErrorKind::InvalidDesign,
         &["rods[1] and rods[2] cross at (50.000000, 50.000000)"],
     );
+    // A rod that duplicates a segment of another overlaps it (not a crossing).
+    let duplicate = with(|v| {
+        v["rods"] = serde_json::json!([{"points": [0, 1]}, {"points": [1, 2]}, {"points": [2, 3]},
+                                        {"points": [3, 0]}, {"points": [0, 1]}]);
+    });
+    expect_err(
+        &duplicate,
+        ErrorKind::InvalidDesign,
+        &["rods[0] and rods[4] overlap", "remove the duplicate"],
+    );
     // A rod dangling outside the fabric.
     let dangling = with(|v| {
         v["control_points"]

@@ -169,7 +169,25 @@ fn check_crossings(lines: &[Vec<PVert>]) -> Result<()> {
                     continue;
                 }
             }
-            let msg = if ra == rb {
+            // Collinear contact is an overlap (a stretch of layout claimed twice), not a
+            // crossing: say so, it calls for a different fix (remove a duplicate rod).
+            let scale = [a.p, b.p, c.p, e.p]
+                .iter()
+                .fold(1.0f64, |m, p| m.max(p[0].abs()).max(p[1].abs()));
+            let collinear = orient(a.p, b.p, c.p).abs() <= 1e-12 * scale * scale
+                && orient(a.p, b.p, e.p).abs() <= 1e-12 * scale * scale;
+            let msg = if collinear && ra == rb {
+                format!(
+                    "rods[{ra}]: runs back over itself near ({:.6}, {:.6}) (overlapping segments)",
+                    x[0], x[1]
+                )
+            } else if collinear {
+                format!(
+                    "rods[{ra}] and rods[{rb}] overlap near ({:.6}, {:.6}): the same stretch of layout \
+                     belongs to both (remove the duplicate, or let them meet at a control point)",
+                    x[0], x[1]
+                )
+            } else if ra == rb {
                 format!(
                     "rods[{ra}]: crosses itself at ({:.6}, {:.6}) without a shared control point",
                     x[0], x[1]
