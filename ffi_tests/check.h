@@ -14,6 +14,13 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* Helpers a program may leave unused (-Wall -Werror builds). */
+#if defined(__GNUC__)
+#define KPS_CHECK_MAYBE_UNUSED __attribute__((unused))
+#else
+#define KPS_CHECK_MAYBE_UNUSED
+#endif
+
 static int g_checks = 0;
 static int g_failures = 0;
 static KpsStatus g_status = KPS_OK; /* status of the most recent call made through a macro */
@@ -71,7 +78,7 @@ static int check_msg_impl(const char *fragment, const char *file, int line) {
 #define CHECK_OK(expr) CHECK_STATUS(expr, KPS_OK)
 #define CHECK_MSG(fragment) check_msg_impl((fragment), __FILE__, __LINE__)
 
-static void *xmalloc(size_t n) {
+KPS_CHECK_MAYBE_UNUSED static void *xmalloc(size_t n) {
     void *p = malloc(n ? n : 1);
     if (!p) {
         fprintf(stderr, "out of memory\n");
@@ -84,7 +91,7 @@ static void *xmalloc(size_t n) {
 static const char *g_root = ".";
 
 /* The file <g_root>/<rel>, NUL-terminated (exits on an I/O error: the harness cannot run). */
-static char *read_repo_text(const char *rel) {
+KPS_CHECK_MAYBE_UNUSED static char *read_repo_text(const char *rel) {
     char path[4096];
     FILE *f;
     long n;
@@ -107,7 +114,7 @@ static char *read_repo_text(const char *rel) {
 
 /* designs/<name>.json loaded, with the empty list `"<field>": []` replaced by `value` (JSON
    text) when `value` is non-NULL. NULL (and a failed check) on error. */
-static KpsDesign *design_with_field(const char *name, const char *field, const char *value) {
+KPS_CHECK_MAYBE_UNUSED static KpsDesign *design_with_field(const char *name, const char *field, const char *value) {
     char rel[256], key[128], *text, *out;
     KpsDesign *d = NULL;
     snprintf(rel, sizeof rel, "designs/%s.json", name);
@@ -132,7 +139,7 @@ static KpsDesign *design_with_field(const char *name, const char *field, const c
     return d;
 }
 
-static int check_summary(void) {
+KPS_CHECK_MAYBE_UNUSED static int check_summary(void) {
     printf("%d checks, %d failures\n", g_checks, g_failures);
     return g_failures ? 1 : 0;
 }

@@ -35,60 +35,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-/* ------------------------------------------------------------------------------------------ */
-/* Check machinery                                                                            */
-/* ------------------------------------------------------------------------------------------ */
-
-static int g_checks = 0;
-static int g_failures = 0;
-static KpsStatus g_status = KPS_OK; /* status of the most recent call made through a macro */
-static const char *g_context = "";  /* what is being tested (e.g. the design file name) */
-
-static const char *last_message(void) {
-    static char buf[4096];
-    kps_last_error_message(buf, sizeof buf);
-    return buf;
-}
-
-static void report_failure(const char *file, int line, const char *what) {
-    g_failures++;
-    fprintf(stderr, "%s:%d: FAILED [%s]: %s\n    status of the last checked call: %s (%d)\n"
-            "    kps_last_error_message (from the most recent failing call): %s\n", file,
-            line, g_context, what, kps_status_name((int32_t)g_status), (int)g_status, last_message());
-}
-
-static int check_impl(int ok, const char *expr, const char *file, int line) {
-    g_checks++;
-    if (!ok) report_failure(file, line, expr);
-    return ok;
-}
-
-static int check_status_impl(KpsStatus got, KpsStatus want, const char *expr, const char *file, int line) {
-    char what[1024];
-    g_checks++;
-    g_status = got;
-    if (got == want) return 1;
-    snprintf(what, sizeof what, "%s returned %s (%d), expected %s (%d)", expr, kps_status_name((int32_t)got),
-             (int)got, kps_status_name((int32_t)want), (int)want);
-    report_failure(file, line, what);
-    return 0;
-}
-
-/* The last error message contains `fragment`. */
-static int check_msg_impl(const char *fragment, const char *file, int line) {
-    char what[1024];
-    const char *msg = last_message();
-    g_checks++;
-    if (strstr(msg, fragment) != NULL) return 1;
-    snprintf(what, sizeof what, "last error message does not contain \"%s\"", fragment);
-    report_failure(file, line, what);
-    return 0;
-}
-
-#define CHECK(cond) check_impl((cond) ? 1 : 0, #cond, __FILE__, __LINE__)
-#define CHECK_STATUS(expr, want) check_status_impl((expr), (want), #expr, __FILE__, __LINE__)
-#define CHECK_OK(expr) CHECK_STATUS(expr, KPS_OK)
-#define CHECK_MSG(fragment) check_msg_impl((fragment), __FILE__, __LINE__)
+#include "check.h"
 
 /* Sentinels for "out-parameter untouched on failure". */
 #define SENTINEL_SIZE (SIZE_MAX / 255u * 0x5Au) /* every byte 0x5A, as memset(.., 0x5A, ..) */
@@ -100,15 +47,6 @@ static const double SENTINEL_DOUBLE = -7.0e300;
 /* ------------------------------------------------------------------------------------------ */
 /* Small utilities                                                                            */
 /* ------------------------------------------------------------------------------------------ */
-
-static void *xmalloc(size_t n) {
-    void *p = malloc(n ? n : 1);
-    if (!p) {
-        fprintf(stderr, "out of memory\n");
-        exit(3);
-    }
-    return p;
-}
 
 static char *xstrdup(const char *s) {
     size_t n = strlen(s) + 1;

@@ -35,66 +35,9 @@
 #include <time.h>
 #include <unistd.h>
 
-/* ------------------------------------------------------------------------------------------ */
-/* Check machinery (as in test_api.c)                                                         */
-/* ------------------------------------------------------------------------------------------ */
+#include "check.h"
 
-static int g_checks = 0;
-static int g_failures = 0;
 static int g_findings = 0;
-static KpsStatus g_status = KPS_OK; /* status of the most recent call made through a macro */
-static const char *g_context = "";  /* what is being tested */
-
-static const char *last_message(void) {
-    static char buf[4096];
-    kps_last_error_message(buf, sizeof buf);
-    return buf;
-}
-
-static void report_failure(const char *file, int line, const char *what) {
-    g_failures++;
-    fprintf(stderr, "%s:%d: FAILED [%s]: %s\n    status of the last checked call: %s (%d)\n"
-            "    kps_last_error_message (from the most recent failing call): %s\n", file,
-            line, g_context, what, kps_status_name((int32_t)g_status), (int)g_status, last_message());
-}
-
-static int check_impl(int ok, const char *expr, const char *file, int line) {
-    g_checks++;
-    if (!ok) report_failure(file, line, expr);
-    return ok;
-}
-
-static int check_status_impl(KpsStatus got, KpsStatus want, const char *expr, const char *file, int line) {
-    char what[1024];
-    g_checks++;
-    g_status = got;
-    if (got == want) return 1;
-    snprintf(what, sizeof what, "%s returned %s (%d), expected %s (%d)", expr, kps_status_name((int32_t)got),
-             (int)got, kps_status_name((int32_t)want), (int)want);
-    report_failure(file, line, what);
-    return 0;
-}
-
-/* The last error message contains `fragment` (ASCII case-insensitive). */
-static int check_msg_impl(const char *fragment, const char *file, int line) {
-    char what[1024];
-    const char *msg = last_message();
-    size_t n = strlen(fragment), i, j;
-    g_checks++;
-    for (i = 0; msg[i]; i++) {
-        for (j = 0; j < n && msg[i + j]; j++)
-            if (tolower((unsigned char)msg[i + j]) != tolower((unsigned char)fragment[j])) break;
-        if (j == n) return 1;
-    }
-    snprintf(what, sizeof what, "last error message does not contain \"%s\"", fragment);
-    report_failure(file, line, what);
-    return 0;
-}
-
-#define CHECK(cond) check_impl((cond) ? 1 : 0, #cond, __FILE__, __LINE__)
-#define CHECK_STATUS(expr, want) check_status_impl((expr), (want), #expr, __FILE__, __LINE__)
-#define CHECK_OK(expr) CHECK_STATUS(expr, KPS_OK)
-#define CHECK_MSG(fragment) check_msg_impl((fragment), __FILE__, __LINE__)
 
 /* A deviation worth reporting that the header does not strictly promise: printed, not failed. */
 #define FINDING(...)                                                                              \
@@ -132,15 +75,6 @@ static int g_strict = 0;
 /* Utilities                                                                                  */
 /* ------------------------------------------------------------------------------------------ */
 
-static void *xmalloc(size_t n) {
-    void *p = malloc(n ? n : 1);
-    if (!p) {
-        fprintf(stderr, "out of memory\n");
-        exit(3);
-    }
-    return p;
-}
-
 static char *join_path(const char *a, const char *b) {
     size_t na = strlen(a), nb = strlen(b);
     char *p = (char *)xmalloc(na + nb + 2);
@@ -177,8 +111,6 @@ static double now_seconds(void) {
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
-
-static const char *g_root = ".";
 
 static KpsDesign *load_design(const char *name) {
     char *rel = join_path("designs", name);
