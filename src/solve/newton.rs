@@ -34,8 +34,12 @@ pub struct NewtonSettings {
     pub max_tangent_rotation: f64,
     /// Largest raw reference-twist increment per step. Default π/2.
     pub max_twist_increment: f64,
-    /// Residual below which an indefinite Hessian triggers the negative-curvature escape
-    /// (the point is a saddle, not just far from equilibrium). Default 1e-4.
+    /// Residual below which an indefinite Hessian also computes the negative-curvature escape
+    /// direction (the point may be a saddle, not just far from equilibrium). Default ∞: every
+    /// indefinite iteration computes it (16–33 triangular solves of inverse iteration at Car
+    /// size). Measured with 1e-4: Car's first 40 iterations drop from 238 to 158 ms each, but
+    /// the catenoid and the elastica then stall (their continuation needs escapes at larger
+    /// residuals), so the cheaper gate is not the default.
     pub escape_residual: f64,
     /// Escape step: largest vertex displacement of the first trial, as a fraction of the
     /// design diameter. Default 0.05.

@@ -1,0 +1,29 @@
+//! Developer probe: run N Newton iterations of a design from flat (for profiling).
+fn main() {
+    let path = std::env::args().nth(1).unwrap();
+    let n: u32 = std::env::args()
+        .nth(2)
+        .and_then(|a| a.parse().ok())
+        .unwrap_or(20);
+    let d = kps::design::from_json(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let mut s = kps::Scene::new(&d).unwrap();
+    let set = kps::solve::newton::NewtonSettings {
+        max_iterations: n,
+        ..Default::default()
+    };
+    let t = std::time::Instant::now();
+    let (r, _) = s.solve(&set, &mut kps::solve::newton::no_progress);
+    for (i, h) in r.history.iter().enumerate().take(0) {
+        println!(
+            "  {i}: res {:.3e} alpha {:.2e} mu {:.1e} escape {}",
+            h.residual, h.alpha, h.regularization, h.escape
+        );
+    }
+    println!(
+        "{} iterations in {:.3} s ({:.1} ms each), residual {:.3e}",
+        r.iterations,
+        t.elapsed().as_secs_f64(),
+        1e3 * t.elapsed().as_secs_f64() / r.iterations.max(1) as f64,
+        r.residual
+    );
+}
