@@ -13,6 +13,13 @@ fn main() {
     };
     let t = std::time::Instant::now();
     let (r, _) = s.solve(&set, &mut kps::solve::newton::no_progress);
+    let mut hash: u64 = 0xcbf29ce484222325;
+    for p in &s.positions {
+        for v in p {
+            hash = (hash ^ v.to_bits()).wrapping_mul(0x100000001b3);
+        }
+    }
+    println!("positions hash {hash:016x}, energy {:.17e}", r.energy);
     for (i, h) in r.history.iter().enumerate().take(0) {
         println!(
             "  {i}: res {:.3e} alpha {:.2e} mu {:.1e} escape {}",

@@ -118,3 +118,45 @@ fn ghost_split_hole_and_tension_scenes_match_finite_differences() {
     check_scene("catenoid", 23);
     check_scene("elastica", 29);
 }
+
+#[test]
+fn parallel_fabric_assembly_is_bit_identical_to_serial() {
+    // A mesh above the parallel threshold (4000 CSTs + hinges), at a non-planar state so
+    // that every term is active: energy, gradient, force magnitudes and Hessian values must
+    // agree bit for bit for 1, 2 and 3 threads (elements are scattered in element order).
+    let mut d = common::load("disk-cross");
+    d.resolution.membrane_edge = 2.0;
+    let mut s = kps::Scene::new(&d).unwrap();
+    let n_el = s.triangles().len() + s.model.hinges.len();
+    assert!(n_el >= 4000, "{n_el} fabric elements");
+    let mut z = s.state.z.clone();
+    for v in 0..s.positions.len() {
+        let p = s.layout[v];
+        z[3 * v + 2] = 8.0 * (-(p[0] * p[0] + p[1] * p[1]) / 2000.0).exp() + 0.02 * p[1];
+    }
+    s.state = s.model.accept(&s.state, &z);
+    s.ensure_solver_default().unwrap();
+    let nd = s.model.n_dofs();
+    let mut runs = Vec::new();
+    for threads in [1, 2, 3] {
+        let (model, state) = (&s.model, &s.state);
+        let solver = s.solver.as_mut().unwrap();
+        let (mut g, mut gabs) = (vec![0.0; nd], vec![0.0; nd]);
+        let e =
+            model.assemble_with_threads(state, &mut g, &mut gabs, Some(&mut solver.asm), threads);
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
+        runs.push((
+            e.to_bits(),
+            bits(&g),
+            bits(&gabs),
+            bits(solver.asm.mat.val()),
+        ));
+    }
+    assert!(runs[0].3.iter().any(|&b| b != 0));
+    for r in &runs[1..] {
+        assert!(
+            r == &runs[0],
+            "parallel assembly differs from the serial one"
+        );
+    }
+}

@@ -79,6 +79,27 @@ pub enum Fabric {
 /// the smallest value with which Newton converges robustly (25 iterations on the catenoid).
 pub const TENSION_REGULARIZATION: f64 = 1e-3;
 
+/// Values per CST (energy, 9 gradient, 81 Hessian) and per hinge (1 + 12 + 144) in the
+/// parallel element evaluation.
+const CST_LOCAL: usize = 91;
+const HINGE_LOCAL: usize = 157;
+/// Fabric elements (CSTs + hinges) from which the Hessian assembly evaluates them in parallel
+/// (below, thread start-up costs more than it saves).
+const PARALLEL_MIN_ELEMENTS: usize = 4000;
+
+/// Threads of the parallel element evaluation: the available cores, capped at 8;
+/// `KPS_ASSEMBLY_THREADS` overrides (1 = serial).
+fn assembly_threads() -> usize {
+    static N: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+    *N.get_or_init(|| {
+        std::env::var("KPS_ASSEMBLY_THREADS")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+            .clamp(1, 8)
+    })
+}
+
 /// The time-parallel state at a base point (sheet §1.6): DOF values plus rod frames.
 #[derive(Clone, Debug, PartialEq)]
 pub struct State {
@@ -595,6 +616,70 @@ impl Model {
         e
     }
 
+    /// Local results of every CST and hinge (energy, gradient, Hessian; `CST_LOCAL` /
+    /// `HINGE_LOCAL` values each, CSTs first) into `out`, the elements split over `threads`
+    /// scoped threads. Each element's values come from the same functions as the serial
+    /// path, and the caller scatters them in element order, so the assembly is bit-identical
+    /// to the serial one for any thread count.
+    fn fabric_locals(&self, z: &[f64], out: &mut [f64], threads: usize) {
+        let Fabric::Stvk {
+            mat,
+            thickness,
+            csts,
+        } = &self.fabric
+        else {
+            return;
+        };
+        let (cst_part, hinge_part) = out.split_at_mut(csts.len() * CST_LOCAL);
+        let cst = |c: &CstEl, l: &mut [f64]| {
+            let (x0, x1, x2) = (v3(z, c.v[0]), v3(z, c.v[1]), v3(z, c.v[2]));
+            l[0] = stvk::energy(&x0, &x1, &x2, &c.rest, mat, *thickness);
+            l[1..10].copy_from_slice(
+                stvk::gradient(&x0, &x1, &x2, &c.rest, mat, *thickness).as_slice(),
+            );
+            l[10..CST_LOCAL]
+                .copy_from_slice(stvk::hessian(&x0, &x1, &x2, &c.rest, mat, *thickness).as_slice());
+        };
+        let hinge_fn = |h: &HingeEl, l: &mut [f64]| {
+            let x = [v3(z, h.v[0]), v3(z, h.v[1]), v3(z, h.v[2]), v3(z, h.v[3])];
+            l[0] = hinge::energy(&x[0], &x[1], &x[2], &x[3], &h.rest, self.hinge_k);
+            l[1..13].copy_from_slice(
+                hinge::gradient(&x[0], &x[1], &x[2], &x[3], &h.rest, self.hinge_k).as_slice(),
+            );
+            l[13..HINGE_LOCAL].copy_from_slice(
+                hinge::hessian(&x[0], &x[1], &x[2], &x[3], &h.rest, self.hinge_k).as_slice(),
+            );
+        };
+        let per = |n: usize| n.div_ceil(threads).max(1);
+        let (nc, nh) = (per(csts.len()), per(self.hinges.len()));
+        std::thread::scope(|sc| {
+            let jobs = cst_part
+                .chunks_mut(nc * CST_LOCAL)
+                .zip(csts.chunks(nc))
+                .map(|(o, e)| (Some((o, e)), None))
+                .chain(
+                    hinge_part
+                        .chunks_mut(nh * HINGE_LOCAL)
+                        .zip(self.hinges.chunks(nh))
+                        .map(|(o, e)| (None, Some((o, e)))),
+                );
+            for (c, h) in jobs {
+                sc.spawn(move || {
+                    if let Some((o, e)) = c {
+                        for (l, el) in o.chunks_mut(CST_LOCAL).zip(e) {
+                            cst(el, l);
+                        }
+                    }
+                    if let Some((o, e)) = h {
+                        for (l, el) in o.chunks_mut(HINGE_LOCAL).zip(e) {
+                            hinge_fn(el, l);
+                        }
+                    }
+                });
+            }
+        });
+    }
+
     /// Energy, gradient (into `g`), per-DOF sum of element force magnitudes (into `gabs`, for
     /// the dimensionless residual) and, if given, the Hessian (into `asm`), at the base point.
     pub fn assemble(
@@ -602,7 +687,20 @@ impl Model {
         st: &State,
         g: &mut [f64],
         gabs: &mut [f64],
+        asm: Option<&mut Assembler>,
+    ) -> f64 {
+        self.assemble_with_threads(st, g, gabs, asm, assembly_threads())
+    }
+
+    /// `assemble` with an explicit thread count for the fabric elements (1 = serial); the
+    /// result does not depend on it (tested bit for bit).
+    pub fn assemble_with_threads(
+        &self,
+        st: &State,
+        g: &mut [f64],
+        gabs: &mut [f64],
         mut asm: Option<&mut Assembler>,
+        threads: usize,
     ) -> f64 {
         let z = &st.z;
         g.iter_mut().for_each(|v| *v = 0.0);
@@ -665,6 +763,37 @@ impl Model {
             let (a, b, c) = (3 * t[0], 3 * t[1], 3 * t[2]);
             [a, a + 1, a + 2, b, b + 1, b + 2, c, c + 1, c + 2]
         };
+        // Large StVK fabrics with a Hessian: element values in parallel, scattered here in
+        // element order (bit-identical to the serial loops below).
+        if let (Some(asm), Fabric::Stvk { csts, .. }) = (asm.as_deref_mut(), &self.fabric) {
+            if threads > 1 && csts.len() + self.hinges.len() >= PARALLEL_MIN_ELEMENTS {
+                let mut buf = std::mem::take(&mut asm.scratch);
+                buf.resize(
+                    csts.len() * CST_LOCAL + self.hinges.len() * HINGE_LOCAL,
+                    0.0,
+                );
+                self.fabric_locals(z, &mut buf, threads);
+                for (c, l) in csts.iter().zip(buf.chunks(CST_LOCAL)) {
+                    energy += l[0];
+                    scatter(&tri(&c.v), &l[1..10], g, gabs);
+                    asm.add(el, 9, &l[10..CST_LOCAL]);
+                    el += 1;
+                }
+                let hinge_buf = &buf[csts.len() * CST_LOCAL..];
+                let mut dofs = [0usize; 12];
+                for (h, l) in self.hinges.iter().zip(hinge_buf.chunks(HINGE_LOCAL)) {
+                    for (k, &v) in h.v.iter().enumerate() {
+                        dofs[3 * k..3 * k + 3].copy_from_slice(&[3 * v, 3 * v + 1, 3 * v + 2]);
+                    }
+                    energy += l[0];
+                    scatter(&dofs, &l[1..13], g, gabs);
+                    asm.add(el, 12, &l[13..HINGE_LOCAL]);
+                    el += 1;
+                }
+                asm.scratch = buf;
+                return energy;
+            }
+        }
         match &self.fabric {
             Fabric::None => {}
             Fabric::Stvk {

@@ -15,6 +15,9 @@ pub struct Assembler {
     /// Per element: k×k positions (row-major over local indices), SKIP for fixed DOFs and
     /// for the strict upper triangle's duplicates.
     maps: Vec<Vec<usize>>,
+    /// Scratch of per-element local results for the parallel element evaluation (kept so
+    /// that an assembly allocates nothing after the first).
+    pub scratch: Vec<f64>,
 }
 
 impl Assembler {
@@ -78,6 +81,7 @@ impl Assembler {
             mat,
             diag,
             maps,
+            scratch: Vec::new(),
         }
     }
 
