@@ -13,35 +13,23 @@ fn v(x: &[[f64; 3]], i: usize) -> Vector3<f64> {
 /// Minimum principal stretch per vertex (area-weighted mean over incident triangles, relative
 /// to the fabric rest = layout / s); NaN at vertices without fabric or with a tension film.
 pub fn fabric_min_stretch(m: &Model, x: &[[f64; 3]]) -> Vec<f64> {
-    let mut acc = vec![0.0; m.n_vertices];
-    let mut w = vec![0.0; m.n_vertices];
-    if let Fabric::Stvk { csts, .. } = &m.fabric {
-        for c in csts {
-            let (_, lmin) =
-                stvk::principal_stretches(&v(x, c.v[0]), &v(x, c.v[1]), &v(x, c.v[2]), &c.rest);
-            for &i in &c.v {
-                acc[i] += c.rest.area * lmin;
-                w[i] += c.rest.area;
-            }
-        }
-    }
-    acc.iter()
-        .zip(&w)
-        .map(|(a, b)| if *b > 0.0 { a / b } else { f64::NAN })
-        .collect()
+    vertex_average(m, x, |t| t.1)
 }
 
 /// Maximum principal stretch per vertex (area-weighted like `fabric_min_stretch`).
 pub fn fabric_max_stretch(m: &Model, x: &[[f64; 3]]) -> Vec<f64> {
+    vertex_average(m, x, |t| t.0)
+}
+
+/// Rest-area-weighted mean over each vertex's triangles of `pick(λ_max, λ_min, area)`.
+fn vertex_average(m: &Model, x: &[[f64; 3]], pick: impl Fn(&(f64, f64, f64)) -> f64) -> Vec<f64> {
     let mut acc = vec![0.0; m.n_vertices];
     let mut w = vec![0.0; m.n_vertices];
     if let Fabric::Stvk { csts, .. } = &m.fabric {
-        for c in csts {
-            let (lmax, _) =
-                stvk::principal_stretches(&v(x, c.v[0]), &v(x, c.v[1]), &v(x, c.v[2]), &c.rest);
+        for (c, t) in csts.iter().zip(triangle_stretches(m, x)) {
             for &i in &c.v {
-                acc[i] += c.rest.area * lmax;
-                w[i] += c.rest.area;
+                acc[i] += t.2 * pick(&t);
+                w[i] += t.2;
             }
         }
     }

@@ -4,7 +4,6 @@
 
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 
-pub const SKIP: usize = usize::MAX;
 
 /// Lower-triangular CSC matrix over the free DOFs with per-element scatter maps.
 pub struct Assembler {
@@ -12,9 +11,12 @@ pub struct Assembler {
     pub mat: SparseColMat<usize, f64>,
     /// Position of each diagonal entry in the value array.
     pub diag: Vec<usize>,
-    /// Per element: k×k positions (row-major over local indices), SKIP for fixed DOFs and
-    /// for the strict upper triangle's duplicates.
-    maps: Vec<Vec<usize>>,
+    /// Scatter lists, all elements in one array: element e's entries are
+    /// `entries[start[e]..start[e + 1]]`, each (value position, local index lb·k + la) in
+    /// the order la-major, lb-minor — fixed DOFs and the strict upper triangle's duplicates
+    /// are left out, so `add` runs branch-free over contiguous memory.
+    entries: Vec<(u32, u32)>,
+    start: Vec<usize>,
     /// Scratch of per-element local results for the parallel element evaluation (kept so
     /// that an assembly allocates nothing after the first).
     pub scratch: Vec<f64>,
@@ -50,25 +52,29 @@ impl Assembler {
             let s = &rowidx[colptr[c]..colptr[c + 1]];
             colptr[c] + s.binary_search(&r).expect("pattern entry")
         };
-        let maps = elements
-            .iter()
-            .map(|dofs| {
-                let k = dofs.len();
-                let mut m = vec![SKIP; k * k];
-                for (la, &a) in dofs.iter().enumerate() {
-                    for (lb, &b) in dofs.iter().enumerate() {
-                        if let (Some(i), Some(j)) = (free[a], free[b]) {
-                            // Entry (i, j) with i ≥ j lives in column j; the mirrored local pair
-                            // maps to the same slot, so only one of them is kept.
-                            if i > j || (i == j && la <= lb) {
-                                m[la * k + lb] = find(j, i);
-                            }
+        assert!(
+            rowidx.len() < u32::MAX as usize,
+            "Hessian pattern with {} entries exceeds the scatter index range",
+            rowidx.len()
+        );
+        let mut entries = Vec::new();
+        let mut start = Vec::with_capacity(elements.len() + 1);
+        start.push(0);
+        for dofs in elements {
+            let k = dofs.len();
+            for (la, &a) in dofs.iter().enumerate() {
+                for (lb, &b) in dofs.iter().enumerate() {
+                    if let (Some(i), Some(j)) = (free[a], free[b]) {
+                        // Entry (i, j) with i ≥ j lives in column j; the mirrored local pair
+                        // maps to the same slot, so only one of them is kept.
+                        if i > j || (i == j && la <= lb) {
+                            entries.push((find(j, i) as u32, (lb * k + la) as u32));
                         }
                     }
                 }
-                m
-            })
-            .collect();
+            }
+            start.push(entries.len());
+        }
         let diag = (0..n_free).map(|i| find(i, i)).collect();
         let nnz = rowidx.len();
         // SAFETY: colptr is non-decreasing, ends at nnz, and row indices are sorted and unique
@@ -80,7 +86,8 @@ impl Assembler {
             n: n_free,
             mat,
             diag,
-            maps,
+            entries,
+            start,
             scratch: Vec::new(),
         }
     }
@@ -89,18 +96,14 @@ impl Assembler {
         self.mat.val_mut().iter_mut().for_each(|v| *v = 0.0);
     }
 
-    /// Scatter-add the local Hessian of element `e` (k×k, column-major slice as nalgebra stores it).
+    /// Scatter-add the local Hessian of element `e` (k×k, column-major slice as nalgebra
+    /// stores it; `k` is implied by the element's scatter list and kept for call-site clarity).
     #[inline]
     pub fn add(&mut self, e: usize, k: usize, local: &[f64]) {
-        let m = &self.maps[e];
+        debug_assert!(local.len() >= k * k);
         let vals = self.mat.val_mut();
-        for la in 0..k {
-            for lb in 0..k {
-                let p = m[la * k + lb];
-                if p != SKIP {
-                    vals[p] += local[lb * k + la];
-                }
-            }
+        for &(p, l) in &self.entries[self.start[e]..self.start[e + 1]] {
+            vals[p as usize] += local[l as usize];
         }
     }
 
