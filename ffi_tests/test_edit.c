@@ -59,7 +59,7 @@ static void expect_rejected(const KpsDesign *d, const char *before, KpsStatus go
 static void rejected_edits(void) {
     KpsDesign *d = design_with_field("square-ghost-split", "anchors", NULL);
     char *before;
-    uint32_t pt = 77;
+    size_t pt = 77;
     size_t rod = 77;
     KpsRodPoint crossing[2] = {{-1, {60.0, 60.0}}, {-1, {200.0, 60.0}}};
     KpsRodPoint bad_index[2] = {{-2, {0, 0}}, {0, {0, 0}}};
@@ -94,7 +94,7 @@ static void rejected_edits(void) {
 static void edits_and_inverses(void) {
     KpsDesign *d = design_with_field("disk-cross", "anchors", NULL);
     char *orig, *j;
-    uint32_t pt = 0;
+    size_t pt = 0;
     size_t n = 0, rod = 0;
     KpsRodPoint pts[2] = {{16, {0, 0}}, {-1, {30.0, 30.0}}};
     g_context = "edits and their inverses";

@@ -334,22 +334,22 @@ enum KpsStatus kps_design_set_rod_ghost(struct KpsDesign *design, size_t rod, bo
 // Add (`split` = true) or remove a split pin at control point `point`: rods meeting there
 // share the position only, no moment (paper §5.1 rod splitting). Asking for the current
 // state is not an error.
-enum KpsStatus kps_design_set_split(struct KpsDesign *design, uint32_t point, bool split);
+enum KpsStatus kps_design_set_split(struct KpsDesign *design, size_t point, bool split);
 
 // Insert a new control point into rod `rod` at spline parameter `t` (0 < t < segments;
 // segment ⌊t⌋ from the rod's point ⌊t⌋ to the next, local parameter t − ⌊t⌋), at the curve
 // point, with widths from the same spline basis. The curve is re-interpolated through it, so
 // the two adjacent segments change slightly. `*out_point` receives its index (the last).
-enum KpsStatus kps_design_insert_control_point(struct KpsDesign *design, size_t rod, double t, uint32_t *out_point);
+enum KpsStatus kps_design_insert_control_point(struct KpsDesign *design, size_t rod, double t, size_t *out_point);
 
 // Split rod `rod` at spline parameter `t`: `kps_design_insert_control_point` followed by a
 // split pin there. To split at an existing control point use `kps_design_set_split`.
-enum KpsStatus kps_design_split_rod(struct KpsDesign *design, size_t rod, double t, uint32_t *out_point);
+enum KpsStatus kps_design_split_rod(struct KpsDesign *design, size_t rod, double t, size_t *out_point);
 
 // Remove control point `point` from every rod through it and from the splits; later control
 // points shift down by one (widths, anchors, constraints and `initial.z` follow). Errors
 // name a rod left with too few points or an anchor/constraint selecting the point.
-enum KpsStatus kps_design_remove_control_point(struct KpsDesign *design, uint32_t point);
+enum KpsStatus kps_design_remove_control_point(struct KpsDesign *design, size_t point);
 
 // Add a rod through the `n` points (≥ 2; ≥ 3 when `closed`). `*out_rod` receives its index
 // (the last); new control points are appended in the order given.

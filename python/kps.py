@@ -288,10 +288,10 @@ _DECLS = {
     "kps_design_set_parameters": (_st, [_H, POINTER(c_double), c_size_t]),
     "kps_design_set_stretch": (_st, [_H, c_double]),
     "kps_design_set_rod_ghost": (_st, [_H, c_size_t, c_bool]),
-    "kps_design_set_split": (_st, [_H, c_uint32, c_bool]),
-    "kps_design_insert_control_point": (_st, [_H, c_size_t, c_double, POINTER(c_uint32)]),
-    "kps_design_split_rod": (_st, [_H, c_size_t, c_double, POINTER(c_uint32)]),
-    "kps_design_remove_control_point": (_st, [_H, c_uint32]),
+    "kps_design_set_split": (_st, [_H, c_size_t, c_bool]),
+    "kps_design_insert_control_point": (_st, [_H, c_size_t, c_double, POINTER(c_size_t)]),
+    "kps_design_split_rod": (_st, [_H, c_size_t, c_double, POINTER(c_size_t)]),
+    "kps_design_remove_control_point": (_st, [_H, c_size_t]),
     "kps_design_add_rod": (_st, [_H, POINTER(_RodPoint), c_size_t, c_bool, POINTER(c_size_t)]),
     "kps_design_remove_rod": (_st, [_H, c_size_t]),
     "kps_scene_field": (_st, [_H, c_uint32, POINTER(c_double), c_size_t]),
@@ -700,13 +700,13 @@ class Design(_Handle):
 
     def insert_control_point(self, rod, t):
         """Insert a control point into a rod at spline parameter t; returns its index."""
-        i = c_uint32(0)
+        i = c_size_t(0)
         _call("kps_design_insert_control_point", self._c(), rod, float(t), byref(i))
         return i.value
 
     def split_rod(self, rod, t):
         """Split a rod at spline parameter t (new control point + pin); returns the point."""
-        i = c_uint32(0)
+        i = c_size_t(0)
         _call("kps_design_split_rod", self._c(), rod, float(t), byref(i))
         return i.value
 

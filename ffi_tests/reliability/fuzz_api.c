@@ -1238,7 +1238,7 @@ static void call_design_edit(rng_t *r) {
     unsigned allowed = handle_errors(h);
     char *before = h.kind == H_LIVE ? design_json_quiet(h.p) : NULL;
     size_t q = h.kind == H_LIVE ? D[h.slot].nparams / 4 : 4, rods = 6, out_rod = 0;
-    uint32_t out_pt = 0;
+    size_t out_pt = 0;
     int null_out = rng_chance(r, 0.1);
     static const double nums[] = {1.3, 1.05, 2.0, 0.0, -1.0, NAN, INFINITY, 1e300, 0.5, 1.5, 2.25};
     double x = nums[rng_below(r, sizeof nums / sizeof nums[0])];
@@ -1261,10 +1261,10 @@ static void call_design_edit(rng_t *r) {
         break;
     }
     case 2: {
-        uint32_t c = (uint32_t)pick_index(r, q);
+        size_t c = pick_index(r, q);
         int on = rng_chance(r, 0.6);
         fn = "kps_design_set_split";
-        ARGS("%s, point %u, %d", h.what, (unsigned)c, on);
+        ARGS("%s, point %lu, %d", h.what, (unsigned long)c, on);
         st = kps_design_set_split((KpsDesign *)h.p, c, on != 0);
         break;
     }
@@ -1280,9 +1280,9 @@ static void call_design_edit(rng_t *r) {
         break;
     }
     case 5: {
-        uint32_t c = (uint32_t)pick_index(r, q);
+        size_t c = pick_index(r, q);
         fn = "kps_design_remove_control_point";
-        ARGS("%s, point %u", h.what, (unsigned)c);
+        ARGS("%s, point %lu", h.what, (unsigned long)c);
         st = kps_design_remove_control_point((KpsDesign *)h.p, c);
         break;
     }

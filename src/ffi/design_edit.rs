@@ -56,12 +56,12 @@ pub extern "C" fn kps_design_set_rod_ghost(
 #[no_mangle]
 pub extern "C" fn kps_design_set_split(
     design: *mut KpsDesign,
-    point: u32,
+    point: usize,
     split: bool,
 ) -> KpsStatus {
     guard("kps_design_set_split", || {
         with_design(design, |d| {
-            *d = edit::set_split(d, point as usize, split)?;
+            *d = edit::set_split(d, point, split)?;
             Ok(())
         })
     })
@@ -76,7 +76,7 @@ pub extern "C" fn kps_design_insert_control_point(
     design: *mut KpsDesign,
     rod: usize,
     t: f64,
-    out_point: *mut u32,
+    out_point: *mut usize,
 ) -> KpsStatus {
     guard("kps_design_insert_control_point", || {
         let o = out(out_point, "out_point")?;
@@ -85,7 +85,7 @@ pub extern "C" fn kps_design_insert_control_point(
             *d = e;
             Ok(i)
         })?;
-        *o = i as u32;
+        *o = i;
         Ok(())
     })
 }
@@ -97,7 +97,7 @@ pub extern "C" fn kps_design_split_rod(
     design: *mut KpsDesign,
     rod: usize,
     t: f64,
-    out_point: *mut u32,
+    out_point: *mut usize,
 ) -> KpsStatus {
     guard("kps_design_split_rod", || {
         let o = out(out_point, "out_point")?;
@@ -106,7 +106,7 @@ pub extern "C" fn kps_design_split_rod(
             *d = e;
             Ok(i)
         })?;
-        *o = i as u32;
+        *o = i;
         Ok(())
     })
 }
@@ -115,10 +115,10 @@ pub extern "C" fn kps_design_split_rod(
 /// points shift down by one (widths, anchors, constraints and `initial.z` follow). Errors
 /// name a rod left with too few points or an anchor/constraint selecting the point.
 #[no_mangle]
-pub extern "C" fn kps_design_remove_control_point(design: *mut KpsDesign, point: u32) -> KpsStatus {
+pub extern "C" fn kps_design_remove_control_point(design: *mut KpsDesign, point: usize) -> KpsStatus {
     guard("kps_design_remove_control_point", || {
         with_design(design, |d| {
-            *d = edit::remove_point(d, point as usize)?;
+            *d = edit::remove_point(d, point)?;
             Ok(())
         })
     })
