@@ -125,10 +125,12 @@ fn parallel_fabric_assembly_is_bit_identical_to_serial() {
     // that every term is active: energy, gradient, force magnitudes and Hessian values must
     // agree bit for bit for 1, 2 and 3 threads (elements are scattered in element order).
     let mut d = common::load("disk-cross");
-    d.resolution.membrane_edge = 2.0;
+    d.resolution.membrane_edge = 1.4;
     let mut s = kps::Scene::new(&d).unwrap();
-    let n_el = s.triangles().len() + s.model.hinges.len();
-    assert!(n_el >= 4000, "{n_el} fabric elements");
+    // Above the parallel threshold (4000 elements) and more than one 16384-element block of
+    // CSTs and of hinges, so block boundaries are exercised too.
+    let (n_tri, n_hinge) = (s.triangles().len(), s.model.hinges.len());
+    assert!(n_tri > 16384 && n_hinge > 16384, "{n_tri} triangles, {n_hinge} hinges");
     let mut z = s.state.z.clone();
     for v in 0..s.positions.len() {
         let p = s.layout[v];

@@ -115,7 +115,10 @@ pub extern "C" fn kps_design_split_rod(
 /// points shift down by one (widths, anchors, constraints and `initial.z` follow). Errors
 /// name a rod left with too few points or an anchor/constraint selecting the point.
 #[no_mangle]
-pub extern "C" fn kps_design_remove_control_point(design: *mut KpsDesign, point: usize) -> KpsStatus {
+pub extern "C" fn kps_design_remove_control_point(
+    design: *mut KpsDesign,
+    point: usize,
+) -> KpsStatus {
     guard("kps_design_remove_control_point", || {
         with_design(design, |d| {
             *d = edit::remove_point(d, point)?;

@@ -86,6 +86,8 @@ const HINGE_LOCAL: usize = 157;
 /// Fabric elements (CSTs + hinges) from which the Hessian assembly evaluates them in parallel
 /// (below, thread start-up costs more than it saves).
 const PARALLEL_MIN_ELEMENTS: usize = 4000;
+/// Elements evaluated per parallel block before they are scattered (bounds the scratch).
+const PARALLEL_BLOCK: usize = 16384;
 
 /// Threads of the parallel element evaluation: the available cores, capped at 8;
 /// `KPS_ASSEMBLY_THREADS` overrides (1 = serial).
@@ -616,64 +618,22 @@ impl Model {
         e
     }
 
-    /// Local results of every CST and hinge (energy, gradient, Hessian; `CST_LOCAL` /
-    /// `HINGE_LOCAL` values each, CSTs first) into `out`, the elements split over `threads`
-    /// scoped threads. Each element's values come from the same functions as the serial
-    /// path, and the caller scatters them in element order, so the assembly is bit-identical
-    /// to the serial one for any thread count.
-    fn fabric_locals(&self, z: &[f64], out: &mut [f64], threads: usize) {
-        let Fabric::Stvk {
-            mat,
-            thickness,
-            csts,
-        } = &self.fabric
-        else {
-            return;
-        };
-        let (cst_part, hinge_part) = out.split_at_mut(csts.len() * CST_LOCAL);
-        let cst = |c: &CstEl, l: &mut [f64]| {
-            let (x0, x1, x2) = (v3(z, c.v[0]), v3(z, c.v[1]), v3(z, c.v[2]));
-            l[0] = stvk::energy(&x0, &x1, &x2, &c.rest, mat, *thickness);
-            l[1..10].copy_from_slice(
-                stvk::gradient(&x0, &x1, &x2, &c.rest, mat, *thickness).as_slice(),
-            );
-            l[10..CST_LOCAL]
-                .copy_from_slice(stvk::hessian(&x0, &x1, &x2, &c.rest, mat, *thickness).as_slice());
-        };
-        let hinge_fn = |h: &HingeEl, l: &mut [f64]| {
-            let x = [v3(z, h.v[0]), v3(z, h.v[1]), v3(z, h.v[2]), v3(z, h.v[3])];
-            l[0] = hinge::energy(&x[0], &x[1], &x[2], &x[3], &h.rest, self.hinge_k);
-            l[1..13].copy_from_slice(
-                hinge::gradient(&x[0], &x[1], &x[2], &x[3], &h.rest, self.hinge_k).as_slice(),
-            );
-            l[13..HINGE_LOCAL].copy_from_slice(
-                hinge::hessian(&x[0], &x[1], &x[2], &x[3], &h.rest, self.hinge_k).as_slice(),
-            );
-        };
-        let per = |n: usize| n.div_ceil(threads).max(1);
-        let (nc, nh) = (per(csts.len()), per(self.hinges.len()));
+    /// `eval(element, out)` for every element of `els` into consecutive `width`-value slots
+    /// of `out`, split over `threads` scoped threads. Each slot is written by exactly one
+    /// call, so the values do not depend on the thread count.
+    fn parallel_locals<E: Sync>(
+        els: &[E],
+        width: usize,
+        out: &mut [f64],
+        threads: usize,
+        eval: &(dyn Fn(&E, &mut [f64]) + Sync),
+    ) {
+        let per = els.len().div_ceil(threads).max(1);
         std::thread::scope(|sc| {
-            let jobs = cst_part
-                .chunks_mut(nc * CST_LOCAL)
-                .zip(csts.chunks(nc))
-                .map(|(o, e)| (Some((o, e)), None))
-                .chain(
-                    hinge_part
-                        .chunks_mut(nh * HINGE_LOCAL)
-                        .zip(self.hinges.chunks(nh))
-                        .map(|(o, e)| (None, Some((o, e)))),
-                );
-            for (c, h) in jobs {
+            for (o, e) in out.chunks_mut(per * width).zip(els.chunks(per)) {
                 sc.spawn(move || {
-                    if let Some((o, e)) = c {
-                        for (l, el) in o.chunks_mut(CST_LOCAL).zip(e) {
-                            cst(el, l);
-                        }
-                    }
-                    if let Some((o, e)) = h {
-                        for (l, el) in o.chunks_mut(HINGE_LOCAL).zip(e) {
-                            hinge_fn(el, l);
-                        }
+                    for (l, el) in o.chunks_mut(width).zip(e) {
+                        eval(el, l);
                     }
                 });
             }
@@ -767,28 +727,57 @@ impl Model {
         // element order (bit-identical to the serial loops below).
         if let (Some(asm), Fabric::Stvk { csts, .. }) = (asm.as_deref_mut(), &self.fabric) {
             if threads > 1 && csts.len() + self.hinges.len() >= PARALLEL_MIN_ELEMENTS {
+                let Fabric::Stvk { mat, thickness, .. } = &self.fabric else {
+                    unreachable!("matched above")
+                };
+                let cst_eval = |c: &CstEl, l: &mut [f64]| {
+                    let (x0, x1, x2) = (v3(z, c.v[0]), v3(z, c.v[1]), v3(z, c.v[2]));
+                    l[0] = stvk::energy(&x0, &x1, &x2, &c.rest, mat, *thickness);
+                    l[1..10].copy_from_slice(
+                        stvk::gradient(&x0, &x1, &x2, &c.rest, mat, *thickness).as_slice(),
+                    );
+                    l[10..CST_LOCAL].copy_from_slice(
+                        stvk::hessian(&x0, &x1, &x2, &c.rest, mat, *thickness).as_slice(),
+                    );
+                };
+                let hinge_eval = |h: &HingeEl, l: &mut [f64]| {
+                    let x = [v3(z, h.v[0]), v3(z, h.v[1]), v3(z, h.v[2]), v3(z, h.v[3])];
+                    let k = self.hinge_k;
+                    l[0] = hinge::energy(&x[0], &x[1], &x[2], &x[3], &h.rest, k);
+                    l[1..13].copy_from_slice(
+                        hinge::gradient(&x[0], &x[1], &x[2], &x[3], &h.rest, k).as_slice(),
+                    );
+                    l[13..HINGE_LOCAL].copy_from_slice(
+                        hinge::hessian(&x[0], &x[1], &x[2], &x[3], &h.rest, k).as_slice(),
+                    );
+                };
+                // Blocks of PARALLEL_BLOCK elements bound the scratch (≈ 20 MB), whatever
+                // the mesh size.
                 let mut buf = std::mem::take(&mut asm.scratch);
-                buf.resize(
-                    csts.len() * CST_LOCAL + self.hinges.len() * HINGE_LOCAL,
-                    0.0,
-                );
-                self.fabric_locals(z, &mut buf, threads);
-                for (c, l) in csts.iter().zip(buf.chunks(CST_LOCAL)) {
-                    energy += l[0];
-                    scatter(&tri(&c.v), &l[1..10], g, gabs);
-                    asm.add(el, 9, &l[10..CST_LOCAL]);
-                    el += 1;
-                }
-                let hinge_buf = &buf[csts.len() * CST_LOCAL..];
-                let mut dofs = [0usize; 12];
-                for (h, l) in self.hinges.iter().zip(hinge_buf.chunks(HINGE_LOCAL)) {
-                    for (k, &v) in h.v.iter().enumerate() {
-                        dofs[3 * k..3 * k + 3].copy_from_slice(&[3 * v, 3 * v + 1, 3 * v + 2]);
+                buf.resize(PARALLEL_BLOCK * HINGE_LOCAL, 0.0);
+                for block in csts.chunks(PARALLEL_BLOCK) {
+                    let out = &mut buf[..block.len() * CST_LOCAL];
+                    Self::parallel_locals(block, CST_LOCAL, out, threads, &cst_eval);
+                    for (c, l) in block.iter().zip(out.chunks(CST_LOCAL)) {
+                        energy += l[0];
+                        scatter(&tri(&c.v), &l[1..10], g, gabs);
+                        asm.add(el, 9, &l[10..CST_LOCAL]);
+                        el += 1;
                     }
-                    energy += l[0];
-                    scatter(&dofs, &l[1..13], g, gabs);
-                    asm.add(el, 12, &l[13..HINGE_LOCAL]);
-                    el += 1;
+                }
+                let mut dofs = [0usize; 12];
+                for block in self.hinges.chunks(PARALLEL_BLOCK) {
+                    let out = &mut buf[..block.len() * HINGE_LOCAL];
+                    Self::parallel_locals(block, HINGE_LOCAL, out, threads, &hinge_eval);
+                    for (h, l) in block.iter().zip(out.chunks(HINGE_LOCAL)) {
+                        for (k, &v) in h.v.iter().enumerate() {
+                            dofs[3 * k..3 * k + 3].copy_from_slice(&[3 * v, 3 * v + 1, 3 * v + 2]);
+                        }
+                        energy += l[0];
+                        scatter(&dofs, &l[1..13], g, gabs);
+                        asm.add(el, 12, &l[13..HINGE_LOCAL]);
+                        el += 1;
+                    }
                 }
                 asm.scratch = buf;
                 return energy;

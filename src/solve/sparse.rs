@@ -4,7 +4,6 @@
 
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 
-
 /// Lower-triangular CSC matrix over the free DOFs with per-element scatter maps.
 pub struct Assembler {
     pub n: usize,
