@@ -313,38 +313,10 @@ fn rejected_edits_name_the_problem() {
 
 /// RMS per vertex of x − x0 after the best rigid alignment of x onto x0 (Kabsch).
 fn aligned_rms(x: &[[f64; 3]], x0: &[[f64; 3]]) -> f64 {
-    use nalgebra::{Matrix3, Vector3};
-    let n = x.len() as f64;
-    let c = |p: &[[f64; 3]]| {
-        p.iter()
-            .fold(Vector3::zeros(), |a, q| a + Vector3::new(q[0], q[1], q[2]))
-            / n
-    };
-    let (ca, cb) = (c(x), c(x0));
-    let mut h = Matrix3::zeros();
-    for (a, b) in x.iter().zip(x0) {
-        let (pa, pb) = (
-            Vector3::new(a[0], a[1], a[2]) - ca,
-            Vector3::new(b[0], b[1], b[2]) - cb,
-        );
-        h += pa * pb.transpose();
-    }
-    let svd = h.svd(true, true);
-    let (u, vt) = (svd.u.unwrap(), svd.v_t.unwrap());
-    let mut d = Matrix3::identity();
-    if (vt.transpose() * u.transpose()).determinant() < 0.0 {
-        d[(2, 2)] = -1.0;
-    }
-    let r = vt.transpose() * d * u.transpose();
-    let sum: f64 = x
-        .iter()
-        .zip(x0)
-        .map(|(a, b)| {
-            let pa = r * (Vector3::new(a[0], a[1], a[2]) - ca) + cb;
-            (pa - Vector3::new(b[0], b[1], b[2])).norm_squared()
-        })
-        .sum();
-    (sum / n).sqrt()
+    let flat = |p: &[[f64; 3]]| p.iter().flatten().copied().collect::<Vec<f64>>();
+    let (a, t) = (common::aligned(&flat(x), &flat(x0)), flat(x0));
+    let sum: f64 = a.iter().zip(&t).map(|(u, v)| (u - v) * (u - v)).sum();
+    (sum / x.len() as f64).sqrt()
 }
 
 #[test]

@@ -24,32 +24,6 @@ fn lift(p: &[f64]) -> Vec<f64> {
     p.chunks(2).flat_map(|c| [c[0], c[1], 0.0]).collect()
 }
 
-/// `x` rigidly aligned onto `t` (Kabsch; both 3 per point).
-fn aligned(x: &[f64], t: &[f64]) -> Vec<f64> {
-    use nalgebra::{Matrix3, Vector3};
-    let n = x.len() / 3;
-    let pt = |a: &[f64], i: usize| Vector3::new(a[3 * i], a[3 * i + 1], a[3 * i + 2]);
-    let ca = (0..n).map(|i| pt(x, i)).sum::<Vector3<f64>>() / n as f64;
-    let cb = (0..n).map(|i| pt(t, i)).sum::<Vector3<f64>>() / n as f64;
-    let mut h = Matrix3::zeros();
-    for i in 0..n {
-        h += (pt(x, i) - ca) * (pt(t, i) - cb).transpose();
-    }
-    let svd = h.svd(true, true);
-    let (u, vt) = (svd.u.unwrap(), svd.v_t.unwrap());
-    let mut d = Matrix3::identity();
-    if (vt.transpose() * u.transpose()).determinant() < 0.0 {
-        d[(2, 2)] = -1.0;
-    }
-    let r = vt.transpose() * d * u.transpose();
-    (0..n)
-        .flat_map(|i| {
-            let y = r * (pt(x, i) - ca) + cb;
-            [y.x, y.y, y.z]
-        })
-        .collect()
-}
-
 fn norm(v: impl Iterator<Item = f64>) -> f64 {
     v.map(|x| x * x).sum::<f64>().sqrt()
 }
@@ -107,7 +81,7 @@ fn feasible(anchored: bool) {
     );
     res.unwrap();
     // Without anchors the shape is defined up to a rigid motion: compare after alignment.
-    let x = aligned(&flat(&s), &x1);
+    let x = common::aligned(&flat(&s), &x1);
     let err = norm(x.iter().zip(&x1).map(|(a, b)| a - b));
     eprintln!("shape error {err:.3e} relative {:.3e}", err / dist);
     assert!(
@@ -116,7 +90,7 @@ fn feasible(anchored: bool) {
     );
     // Parameters: positions are identifiable up to an in-plane rigid motion of q, widths fully.
     let p = s.design.parameters();
-    let q: Vec<f64> = aligned(&lift(&p[..2 * nq]), &lift(&p1[..2 * nq]));
+    let q: Vec<f64> = common::aligned(&lift(&p[..2 * nq]), &lift(&p1[..2 * nq]));
     for i in 0..nq {
         for c in 0..2 {
             let e = (q[3 * i + c] - p1[2 * i + c]).abs();

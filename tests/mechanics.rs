@@ -130,7 +130,10 @@ fn parallel_fabric_assembly_is_bit_identical_to_serial() {
     // Above the parallel threshold (4000 elements) and more than one 16384-element block of
     // CSTs and of hinges, so block boundaries are exercised too.
     let (n_tri, n_hinge) = (s.triangles().len(), s.model.hinges.len());
-    assert!(n_tri > 16384 && n_hinge > 16384, "{n_tri} triangles, {n_hinge} hinges");
+    assert!(
+        n_tri > 16384 && n_hinge > 16384,
+        "{n_tri} triangles, {n_hinge} hinges"
+    );
     let mut z = s.state.z.clone();
     for v in 0..s.positions.len() {
         let p = s.layout[v];

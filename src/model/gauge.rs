@@ -63,6 +63,20 @@ pub fn anchors(d: &Design, s: &Sampling, layout: &[[f64; 2]]) -> Vec<(usize, [f6
     target.into_iter().collect()
 }
 
+/// Every fixed DOF, sorted: all three coordinates of the anchored vertices (`anchors`, as
+/// returned by [`anchors`]) plus the gauge DOFs picked at positions `x`.
+pub fn fixed_dofs(m: &Model, x: &[[f64; 3]], anchors: &[(usize, [f64; 3])]) -> Vec<usize> {
+    let anchored: Vec<usize> = anchors.iter().map(|a| a.0).collect();
+    let mut fixed: Vec<usize> = anchored
+        .iter()
+        .flat_map(|&v| [3 * v, 3 * v + 1, 3 * v + 2])
+        .collect();
+    fixed.extend(gauge_dofs(m, x, &anchored));
+    fixed.sort_unstable();
+    fixed.dedup();
+    fixed
+}
+
 /// Gauge DOFs to fix at positions `x` (global DOF indices), given the anchored vertices.
 pub fn gauge_dofs(m: &Model, x: &[[f64; 3]], anchored: &[usize]) -> Vec<usize> {
     let nd = m.n_dofs();

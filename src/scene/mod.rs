@@ -116,14 +116,7 @@ impl Scene {
             .iter()
             .any(|(v, t)| (0..3).any(|k| t[k] != if k < 2 { layout[*v][k] } else { 0.0 }));
         let state = model.initial_state(&positions);
-        let anchored: Vec<usize> = anchors.iter().map(|a| a.0).collect();
-        let mut fixed: Vec<usize> = anchored
-            .iter()
-            .flat_map(|&v| [3 * v, 3 * v + 1, 3 * v + 2])
-            .collect();
-        fixed.extend(gauge::gauge_dofs(&model, &positions, &anchored));
-        fixed.sort_unstable();
-        fixed.dedup();
+        let fixed = gauge::fixed_dofs(&model, &positions, &anchors);
         Ok(Scene {
             design: design.clone(),
             sampling,
@@ -518,19 +511,7 @@ impl Scene {
                     .eq(self.anchors.iter().map(|a| a.0));
                 if !same_support {
                     // A region anchor now selects other vertices: the fixed set changes.
-                    let mut fixed: Vec<usize> = anchors
-                        .iter()
-                        .flat_map(|(v, _)| [3 * v, 3 * v + 1, 3 * v + 2])
-                        .collect();
-                    let anchored: Vec<usize> = anchors.iter().map(|a| a.0).collect();
-                    fixed.extend(gauge::gauge_dofs(
-                        &model,
-                        &model.positions(&state),
-                        &anchored,
-                    ));
-                    fixed.sort_unstable();
-                    fixed.dedup();
-                    self.fixed = fixed;
+                    self.fixed = gauge::fixed_dofs(&model, &model.positions(&state), &anchors);
                     self.solver = None;
                 }
                 self.design = d.clone();

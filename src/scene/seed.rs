@@ -88,15 +88,7 @@ impl Scene {
         } else {
             old.anchor_progress
         };
-        let anchored: Vec<usize> = self.anchors.iter().map(|a| a.0).collect();
-        let mut fixed: Vec<usize> = anchored
-            .iter()
-            .flat_map(|&v| [3 * v, 3 * v + 1, 3 * v + 2])
-            .collect();
-        fixed.extend(gauge::gauge_dofs(&self.model, &self.positions, &anchored));
-        fixed.sort_unstable();
-        fixed.dedup();
-        self.fixed = fixed;
+        self.fixed = gauge::fixed_dofs(&self.model, &self.positions, &self.anchors);
         self.solver = None;
         self.at_equilibrium = false;
     }

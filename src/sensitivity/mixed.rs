@@ -189,20 +189,15 @@ pub fn add_force_parameter_derivative(
             thickness,
             csts,
         } => {
-            let r = |v: usize| l2(v) / stretch_s;
-            for c in csts {
-                let m = stvk::d_gradient_d_rest(
-                    &v3(z, c.v[0]),
-                    &v3(z, c.v[1]),
-                    &v3(z, c.v[2]),
-                    &r(c.v[0]),
-                    &r(c.v[1]),
-                    &r(c.v[2]),
-                    mat,
-                    *thickness,
-                );
-                sink.add(&tri(&c.v), &c.v, m.as_slice(), 1.0 / stretch_s);
-            }
+            cst_rest_blocks(
+                csts,
+                mat,
+                *thickness,
+                z,
+                layout,
+                stretch_s,
+                &mut |d, v, m| sink.add(d, v, m, 1.0 / stretch_s),
+            );
         }
         Fabric::Tension { films, reg, .. } => {
             // σ·area has no rest state; the regularization's rest is the layout.
@@ -221,26 +216,9 @@ pub fn add_force_parameter_derivative(
             }
         }
     }
-    let r = |v: usize| l2(v) / stretch_s;
-    for h in &model.hinges {
-        let x = [v3(z, h.v[0]), v3(z, h.v[1]), v3(z, h.v[2]), v3(z, h.v[3])];
-        let m = hinge::d_gradient_d_rest(
-            &x[0],
-            &x[1],
-            &x[2],
-            &x[3],
-            &r(h.v[0]),
-            &r(h.v[1]),
-            &r(h.v[2]),
-            &r(h.v[3]),
-            model.hinge_k,
-        );
-        let dofs: Vec<usize> =
-            h.v.iter()
-                .flat_map(|&v| [3 * v, 3 * v + 1, 3 * v + 2])
-                .collect();
-        sink.add(&dofs, &h.v, m.as_slice(), 1.0 / stretch_s);
-    }
+    hinge_rest_blocks(model, z, layout, stretch_s, &mut |d, v, m| {
+        sink.add(d, v, m, 1.0 / stretch_s)
+    });
     let sizes = (model.n_vertices, model.n_edges, model.n_junctions);
     let mut store = None;
     sink.finish(
@@ -315,48 +293,72 @@ pub fn force_stretch_derivative(
             }
         }
     };
-    let tri = |t: &[usize; 3]| {
-        let (a, b, c) = (3 * t[0], 3 * t[1], 3 * t[2]);
-        [a, a + 1, a + 2, b, b + 1, b + 2, c, c + 1, c + 2]
-    };
     if let Fabric::Stvk {
         mat,
         thickness,
         csts,
     } = &model.fabric
     {
-        for c in csts {
-            let m = stvk::d_gradient_d_rest(
-                &v3(z, c.v[0]),
-                &v3(z, c.v[1]),
-                &v3(z, c.v[2]),
-                &r(c.v[0]),
-                &r(c.v[1]),
-                &r(c.v[2]),
-                mat,
-                *thickness,
-            );
-            add(&tri(&c.v), &c.v, m.as_slice());
-        }
-        for h in &model.hinges {
-            let x = [v3(z, h.v[0]), v3(z, h.v[1]), v3(z, h.v[2]), v3(z, h.v[3])];
-            let m = hinge::d_gradient_d_rest(
-                &x[0],
-                &x[1],
-                &x[2],
-                &x[3],
-                &r(h.v[0]),
-                &r(h.v[1]),
-                &r(h.v[2]),
-                &r(h.v[3]),
-                model.hinge_k,
-            );
-            let dofs: Vec<usize> =
-                h.v.iter()
-                    .flat_map(|&v| [3 * v, 3 * v + 1, 3 * v + 2])
-                    .collect();
-            add(&dofs, &h.v, m.as_slice());
-        }
+        cst_rest_blocks(csts, mat, *thickness, z, layout, s, &mut add);
+        hinge_rest_blocks(model, z, layout, s, &mut add);
     }
     out
+}
+
+/// Receives one element's rest-derivative block: (DOFs, rest vertices, ∂g/∂r̄ column-major).
+type BlockSink<'a> = dyn FnMut(&[usize], &[usize], &[f64]) + 'a;
+
+/// `f(dofs, rest vertices, ∂g/∂r̄)` for every StVK CST, rest r̄ = x̄ / s (paper §4.3).
+fn cst_rest_blocks(
+    csts: &[crate::model::system::CstEl],
+    mat: &stvk::PlaneStress,
+    thickness: f64,
+    z: &[f64],
+    layout: &[[f64; 2]],
+    s: f64,
+    f: &mut BlockSink<'_>,
+) {
+    let r = |v: usize| Vector2::new(layout[v][0], layout[v][1]) / s;
+    for c in csts {
+        let m = stvk::d_gradient_d_rest(
+            &v3(z, c.v[0]),
+            &v3(z, c.v[1]),
+            &v3(z, c.v[2]),
+            &r(c.v[0]),
+            &r(c.v[1]),
+            &r(c.v[2]),
+            mat,
+            thickness,
+        );
+        let (a, b, d) = (3 * c.v[0], 3 * c.v[1], 3 * c.v[2]);
+        f(
+            &[a, a + 1, a + 2, b, b + 1, b + 2, d, d + 1, d + 2],
+            &c.v,
+            m.as_slice(),
+        );
+    }
+}
+
+/// `f(dofs, rest vertices, ∂g/∂r̄)` for every fabric hinge, rest r̄ = x̄ / s.
+fn hinge_rest_blocks(model: &Model, z: &[f64], layout: &[[f64; 2]], s: f64, f: &mut BlockSink<'_>) {
+    let r = |v: usize| Vector2::new(layout[v][0], layout[v][1]) / s;
+    let mut dofs = [0usize; 12];
+    for h in &model.hinges {
+        let x = [v3(z, h.v[0]), v3(z, h.v[1]), v3(z, h.v[2]), v3(z, h.v[3])];
+        let m = hinge::d_gradient_d_rest(
+            &x[0],
+            &x[1],
+            &x[2],
+            &x[3],
+            &r(h.v[0]),
+            &r(h.v[1]),
+            &r(h.v[2]),
+            &r(h.v[3]),
+            model.hinge_k,
+        );
+        for (k, &v) in h.v.iter().enumerate() {
+            dofs[3 * k..3 * k + 3].copy_from_slice(&[3 * v, 3 * v + 1, 3 * v + 2]);
+        }
+        f(&dofs, &h.v, m.as_slice());
+    }
 }
