@@ -66,6 +66,7 @@ class KpsSolveOptions(ctypes.Structure):
         ("max_iterations", c_uint32),
         ("progress", KpsProgressFn),
         ("user_data", c_void_p),
+        ("coarse_start_vertices", c_uint32),
     ]
 
 

@@ -258,6 +258,12 @@ typedef struct KpsSolveOptions {
   KpsProgressFn progress;
   // Passed unchanged to `progress`.
   void *user_data;
+  // A solve from the flat layout of a scene with at least this many vertices and no
+  // anchors first solves the design at twice the edge lengths (recursively) and starts
+  // from that shape; 0 = never. Iterations, budget and progress numbers include the coarse
+  // levels. Default 4000 (Car size: about 2× faster cold; the result can be a different,
+  // equally stable equilibrium than the direct solve's).
+  uint32_t coarse_start_vertices;
 } KpsSolveOptions;
 
 // What a step or solve did. Written whenever the solver ran, also when it returns
@@ -524,7 +530,8 @@ enum KpsStatus kps_modes_parameters(const struct KpsModes *modes, size_t i, doub
 // Release a modes handle. NULL is a no-op; KPS_ERROR_BUSY (not freed) while it is in use.
 enum KpsStatus kps_modes_free(struct KpsModes *modes);
 
-// Default options (tolerance 1e-9, 500 iterations, no callback).
+// Default options (tolerance 1e-9, 500 iterations, no callback, coarse start from 4000
+// vertices).
 enum KpsStatus kps_solve_options_default(struct KpsSolveOptions *options);
 
 // Run Newton to static equilibrium from the current state (warm after an edit; the flat

@@ -151,6 +151,7 @@ class _SolveOptions(ctypes.Structure):
         ("max_iterations", c_uint32),
         ("progress", _ProgressFn),
         ("user_data", c_void_p),
+        ("coarse_start_vertices", c_uint32),
     ]
 
 
@@ -832,11 +833,13 @@ class Scene(_Handle):
             status = r.status
         return SolveReport(r.iterations, r.residual, r.energy, r.min_eigenvalue, r.seconds, bool(r.stable), status)
 
-    def solve(self, tolerance=None, max_iterations=None, progress=None, check=True):
+    def solve(self, tolerance=None, max_iterations=None, progress=None, check=True,
+              coarse_start_vertices=None):
         """Newton to static equilibrium from the current state; returns a :data:`SolveReport`.
 
         ``tolerance`` (dimensionless residual, default 1e-9) and ``max_iterations`` (default 500)
-        override the library defaults. ``progress(iteration, residual, energy)`` is called before
+        override the library defaults; ``coarse_start_vertices`` (default 4000, 0 = never) is
+        the scene size from which a solve from the flat layout starts from a coarser solve. ``progress(iteration, residual, energy)`` is called before
         every iteration on this thread; a true return value cancels the solve. An exception
         raised by ``progress`` cancels the solve and is re-raised here. It must not use this
         scene (that raises ERROR_BUSY).
@@ -858,6 +861,12 @@ class Scene(_Handle):
                 raise KpsError(Status.ERROR_INVALID_ARGUMENT, "KPS_ERROR_INVALID_ARGUMENT",
                                "max_iterations %d is negative" % max_iterations, "kps_scene_solve")
             opts.max_iterations = int(max_iterations)
+        if coarse_start_vertices is not None:
+            if coarse_start_vertices < 0:
+                raise KpsError(Status.ERROR_INVALID_ARGUMENT, "KPS_ERROR_INVALID_ARGUMENT",
+                               "coarse_start_vertices %d is negative" % coarse_start_vertices,
+                               "kps_scene_solve")
+            opts.coarse_start_vertices = int(coarse_start_vertices)
         raised = []
         cb = None
         if progress is not None:

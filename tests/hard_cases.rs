@@ -29,8 +29,9 @@ fn run(name: &str) -> Scene {
         "{name}: {rep:?}"
     );
     // The accepted iterates never increase the energy (line search on E_k; the continuation
-    // stages of anchored designs restart the count, so compare within runs of the history).
-    for w in rep.history.windows(2) {
+    // stages of anchored designs restart the count, so compare within runs of the history;
+    // a coarse start's levels are other meshes).
+    for w in rep.history[rep.coarse_records..].windows(2) {
         if w[1].energy > w[0].energy {
             let rel = (w[1].energy - w[0].energy) / w[0].energy.abs().max(1e-300);
             assert!(

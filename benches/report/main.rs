@@ -124,7 +124,10 @@ struct Table1Row {
     vertices: usize,
     dofs: usize,
     build: f64,
+    /// Cold solve with the default settings (coarse start from 4000 vertices).
     cold: SolveReport,
+    /// Cold solve without the coarse start (every iteration on this mesh).
+    direct: SolveReport,
     kern: (f64, f64, f64),
     warm_pf: (u32, f64, bool),
     warm_s: (u32, f64, bool),
@@ -209,6 +212,15 @@ fn table1(md: &mut String, quick: bool) -> Vec<Table1Row> {
         )
         .unwrap();
         let d = designs::parse(&v);
+        let direct = {
+            let mut s = Scene::new(&d).unwrap();
+            let set = NewtonSettings {
+                max_iterations: 1000,
+                coarse_start_vertices: 0,
+                ..Default::default()
+            };
+            s.solve(&set, &mut no_progress).0
+        };
         let t = Instant::now();
         let mut s = Scene::new(&d).unwrap();
         let build = t.elapsed().as_secs_f64();
@@ -238,6 +250,7 @@ fn table1(md: &mut String, quick: bool) -> Vec<Table1Row> {
             dofs: info.dofs,
             build,
             cold,
+            direct,
             kern,
             warm_pf,
             warm_s,
@@ -248,20 +261,21 @@ fn table1(md: &mut String, quick: bool) -> Vec<Table1Row> {
         });
     }
     let _ = writeln!(md, "## Table 1 sizes\n");
-    let _ = writeln!(md, "Procedural designs (bench/designs/*.json): a wavy outer loop, an inner loop and radial spokes (every spoke end a T junction), Q control points as in the paper; `rod_edge` and `membrane_edge` tuned by bisection to the paper's rod-node and membrane-node counts (the paper's membrane nodes read as fabric vertices not on rods, so the target is rod + membrane nodes in total: with all vertices counted, a conforming 25° mesh of these networks needs ≥ 3× the rod nodes). Cold = from the flat layout; warm = control point 0 moved by 1 mm (set_design + solve), with the push-forward predictor and with the first-order predictor x + SΔp. Kernels at the equilibrium: Hessian assembly, one numeric factorization, one 1-RHS solve (medians of 5).\n");
-    let _ = writeln!(md, "| design | Q | rod nodes (paper) | vertices (paper rod + membr.) | DOFs | build ms | cold: it / ms / stable | ms per it | assembly ms | factor ms | solve ms | it ÷ factor | warm push-fwd: it / ms | warm x+SΔp: it / ms | paper statics ms | cold ÷ paper | warm ÷ paper |");
+    let _ = writeln!(md, "Procedural designs (bench/designs/*.json): a wavy outer loop, an inner loop and radial spokes (every spoke end a T junction), Q control points as in the paper; `rod_edge` and `membrane_edge` tuned by bisection to the paper's rod-node and membrane-node counts (the paper's membrane nodes read as fabric vertices not on rods, so the target is rod + membrane nodes in total: with all vertices counted, a conforming 25° mesh of these networks needs ≥ 3× the rod nodes). Cold = from the flat layout with the default settings (a scene of ≥ 4000 vertices first solves the design at twice the edge lengths, recursively, and starts from that shape; iterations include the coarse levels'); direct = from the flat layout without that coarse start (the per-iteration time and its ratio to one factorization use this solve, whose iterations are all on the row's mesh); warm = control point 0 moved by 1 mm (set_design + solve), with the push-forward predictor and with the first-order predictor x + SΔp. Kernels at the equilibrium: Hessian assembly, one numeric factorization, one 1-RHS solve (medians of 5).\n");
+    let _ = writeln!(md, "| design | Q | rod nodes (paper) | vertices (paper rod + membr.) | DOFs | build ms | cold: it / ms / stable | direct cold: it / ms / stable | ms per it | assembly ms | factor ms | solve ms | it ÷ factor | warm push-fwd: it / ms | warm x+SΔp: it / ms | paper statics ms | cold ÷ paper | warm ÷ paper |");
     let _ = writeln!(
         md,
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for r in &rows {
-        let per_it = r.cold.seconds / r.cold.iterations.max(1) as f64;
+        let per_it = r.direct.seconds / r.direct.iterations.max(1) as f64;
         let best_warm = r.warm_s.1.min(r.warm_pf.1);
         let _ = writeln!(
             md,
-            "| {} | {} | {} ({}) | {} ({}) | {} | {} | {} / {} / {} | {} | {} | {} | {} | {:.2} | {} / {} | {} / {} | {} | {:.2} | {:.3} |",
+            "| {} | {} | {} ({}) | {} ({}) | {} | {} | {} / {} / {} | {} / {} / {} | {} | {} | {} | {} | {:.2} | {} / {} | {} / {} | {} | {:.2} | {:.3} |",
             r.name, r.q, r.rod_nodes, r.paper.rod_nodes, r.vertices, r.paper.rod_nodes + r.paper.membrane_nodes, r.dofs,
-            ms(r.build), r.cold.iterations, ms(r.cold.seconds), r.cold.stable, ms(per_it),
+            ms(r.build), r.cold.iterations, ms(r.cold.seconds), r.cold.stable,
+            r.direct.iterations, ms(r.direct.seconds), r.direct.stable, ms(per_it),
             ms(r.kern.0), ms(r.kern.1), ms(r.kern.2), per_it / r.kern.1,
             r.warm_pf.0, ms(r.warm_pf.1), r.warm_s.0, ms(r.warm_s.1), r.paper.statics_ms,
             1e3 * r.cold.seconds / r.paper.statics_ms, 1e3 * best_warm / r.paper.statics_ms
@@ -632,16 +646,18 @@ fn goals(t1: &[Table1Row], acc: &[(String, Vec<AccRow>)], _sc: &[ScaleRow]) -> S
         let _ = writeln!(s, "| warm statics at Car size ≤ 75 ms | {} ms (push-forward {} ms / {} it, x+SΔp {} ms / {} it) | {} |", ms(warm), ms(car.warm_pf.1), car.warm_pf.0, ms(car.warm_s.1), car.warm_s.0, if warm <= 0.075 { "yes" } else { "no" });
         let _ = writeln!(
             s,
-            "| cold statics at Car size ≤ 746 ms | {} ms ({} iterations) | {} |",
+            "| cold statics at Car size ≤ 746 ms | {} ms ({} iterations incl. coarse levels; direct {} ms / {} it) | {} |",
             ms(car.cold.seconds),
             car.cold.iterations,
+            ms(car.direct.seconds),
+            car.direct.iterations,
             if car.cold.seconds <= 0.746 {
                 "yes"
             } else {
                 "no"
             }
         );
-        let per_it = car.cold.seconds / car.cold.iterations.max(1) as f64;
+        let per_it = car.direct.seconds / car.direct.iterations.max(1) as f64;
         let _ = writeln!(s, "| time per Newton iteration ≤ 2× one numeric factorization | {:.2}× ({} ms vs {} ms) | {} |", per_it / car.kern.1, ms(per_it), ms(car.kern.1), if per_it <= 2.0 * car.kern.1 { "yes" } else { "no" });
         let st = car.s_t.total + car.modes_t;
         let _ = writeln!(

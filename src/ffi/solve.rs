@@ -29,6 +29,12 @@ pub struct KpsSolveOptions {
     pub progress: KpsProgressFn,
     /// Passed unchanged to `progress`.
     pub user_data: *mut c_void,
+    /// A solve from the flat layout of a scene with at least this many vertices and no
+    /// anchors first solves the design at twice the edge lengths (recursively) and starts
+    /// from that shape; 0 = never. Iterations, budget and progress numbers include the coarse
+    /// levels. Default 4000 (Car size: about 2× faster cold; the result can be a different,
+    /// equally stable equilibrium than the direct solve's).
+    pub coarse_start_vertices: u32,
 }
 
 /// What a step or solve did. Written whenever the solver ran, also when it returns
@@ -69,7 +75,8 @@ fn status_of(e: &Error) -> KpsStatus {
     FfiError::from(e.clone()).status
 }
 
-/// Default options (tolerance 1e-9, 500 iterations, no callback).
+/// Default options (tolerance 1e-9, 500 iterations, no callback, coarse start from 4000
+/// vertices).
 #[no_mangle]
 pub extern "C" fn kps_solve_options_default(options: *mut KpsSolveOptions) -> KpsStatus {
     guard("kps_solve_options_default", || {
@@ -80,6 +87,7 @@ pub extern "C" fn kps_solve_options_default(options: *mut KpsSolveOptions) -> Kp
             max_iterations: d.max_iterations,
             progress: None,
             user_data: std::ptr::null_mut(),
+            coarse_start_vertices: d.coarse_start_vertices as u32,
         };
         Ok(())
     })
@@ -100,6 +108,7 @@ fn settings(o: &KpsSolveOptions) -> Result<NewtonSettings, FfiError> {
     Ok(NewtonSettings {
         tolerance: o.tolerance,
         max_iterations: o.max_iterations,
+        coarse_start_vertices: o.coarse_start_vertices as usize,
         ..Default::default()
     })
 }
@@ -128,6 +137,7 @@ pub extern "C" fn kps_scene_solve(
                     max_iterations: d.max_iterations,
                     progress: None,
                     user_data: std::ptr::null_mut(),
+                    coarse_start_vertices: d.coarse_start_vertices as u32,
                 }
             }
         };

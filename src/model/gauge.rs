@@ -63,22 +63,39 @@ pub fn anchors(d: &Design, s: &Sampling, layout: &[[f64; 2]]) -> Vec<(usize, [f6
     target.into_iter().collect()
 }
 
+/// How the gauge coordinates are chosen among the head vertices' coordinates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Pick {
+    /// First fit in coordinate order (the classical 3-2-1 of DESIGN.md §5): used at the flat
+    /// layout, where it gives every solve from flat its gauge.
+    FirstFit,
+    /// Pivoted: each pick the coordinate that the still-free modes move most. Used when the
+    /// gauge is re-picked at a deployed shape (remesh seeding), where first fit can hold a
+    /// rotation by a few per cent of its lever arm (see `gauge_dofs`).
+    Pivoted,
+}
+
 /// Every fixed DOF, sorted: all three coordinates of the anchored vertices (`anchors`, as
 /// returned by [`anchors`]) plus the gauge DOFs picked at positions `x`.
-pub fn fixed_dofs(m: &Model, x: &[[f64; 3]], anchors: &[(usize, [f64; 3])]) -> Vec<usize> {
+pub fn fixed_dofs(
+    m: &Model,
+    x: &[[f64; 3]],
+    anchors: &[(usize, [f64; 3])],
+    pick: Pick,
+) -> Vec<usize> {
     let anchored: Vec<usize> = anchors.iter().map(|a| a.0).collect();
     let mut fixed: Vec<usize> = anchored
         .iter()
         .flat_map(|&v| [3 * v, 3 * v + 1, 3 * v + 2])
         .collect();
-    fixed.extend(gauge_dofs(m, x, &anchored));
+    fixed.extend(gauge_dofs(m, x, &anchored, pick));
     fixed.sort_unstable();
     fixed.dedup();
     fixed
 }
 
 /// Gauge DOFs to fix at positions `x` (global DOF indices), given the anchored vertices.
-pub fn gauge_dofs(m: &Model, x: &[[f64; 3]], anchored: &[usize]) -> Vec<usize> {
+pub fn gauge_dofs(m: &Model, x: &[[f64; 3]], anchored: &[usize], pick: Pick) -> Vec<usize> {
     let nd = m.n_dofs();
     let mut fixed_v = vec![false; m.n_vertices];
     for &v in anchored {
@@ -90,56 +107,8 @@ pub fn gauge_dofs(m: &Model, x: &[[f64; 3]], anchored: &[usize]) -> Vec<usize> {
         if verts.is_empty() {
             continue;
         }
-        let centre = verts.iter().fold([0.0; 3], |a, &v| {
-            [a[0] + x[v][0], a[1] + x[v][1], a[2] + x[v][2]]
-        });
-        let centre = centre.map(|s| s / verts.len() as f64);
-        let scale = verts
-            .iter()
-            .map(|&v| {
-                (0..3)
-                    .map(|k| (x[v][k] - centre[k]).powi(2))
-                    .sum::<f64>()
-                    .sqrt()
-            })
-            .fold(1e-12, f64::max);
-        // Rigid modes as functions of a DOF: translation k → e_k on positions; rotation k →
-        // (e_k × (x − c)) / scale on positions, e_k·t on rod twists, e_k on junction ω.
-        let mode_row = |dof: usize| -> [f64; 6] {
-            let mut r = [0.0; 6];
-            if dof < 3 * m.n_vertices {
-                let (v, k) = (dof / 3, dof % 3);
-                r[k] = 1.0;
-                let p = [
-                    (x[v][0] - centre[0]) / scale,
-                    (x[v][1] - centre[1]) / scale,
-                    (x[v][2] - centre[2]) / scale,
-                ];
-                // (e_j × p)_k for j = 0..3
-                for j in 0..3 {
-                    let mut e = [0.0; 3];
-                    e[j] = 1.0;
-                    let cr = [
-                        e[1] * p[2] - e[2] * p[1],
-                        e[2] * p[0] - e[0] * p[2],
-                        e[0] * p[1] - e[1] * p[0],
-                    ];
-                    r[3 + j] = cr[k];
-                }
-            } else if dof < 3 * m.n_vertices + m.n_edges {
-                let e = dof - 3 * m.n_vertices;
-                let [a, b] = m.edge_v[e];
-                let t = [x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]];
-                let l = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
-                for j in 0..3 {
-                    r[3 + j] = t[j] / l;
-                }
-            } else {
-                let k = (dof - 3 * m.n_vertices - m.n_edges) % 3;
-                r[3 + k] = 1.0;
-            }
-            r
-        };
+        let modes = RigidModes::new(m, x, &verts);
+        let mode_row = |dof: usize| modes.row(dof);
         // Remaining rigid motion space: modes that keep anchored DOFs fixed. Compute a basis of
         // the null space of the anchored rows, by Gram-Schmidt on the 6-dim coefficient space.
         let mut basis: Vec<[f64; 6]> = Vec::new();
@@ -200,37 +169,139 @@ pub fn gauge_dofs(m: &Model, x: &[[f64; 3]], anchored: &[usize]) -> Vec<usize> {
                 cand.push(3 * m.n_vertices + e);
             }
         }
+        // Each candidate's mode row in the coordinates of the remaining basis. A DOF the
+        // remaining rigid modes do not move (to round-off) fixes nothing: without this test a
+        // round-off-sized projection normalizes into a spurious direction (a rod vertex next
+        // to a point anchor was picked for the rotation about the anchor, leaving it free).
+        let projected = |dof: usize| -> Option<[f64; 6]> {
+            let r = mode_row(dof);
+            let mut padded = [0.0; 6];
+            for (k, b) in basis.iter().enumerate() {
+                padded[k] = b.iter().zip(&r).map(|(p, q)| p * q).sum();
+            }
+            let rn = r.iter().map(|a| a * a).sum::<f64>().sqrt();
+            let pn = padded.iter().map(|a| a * a).sum::<f64>().sqrt();
+            (pn > 1e-9 * rn).then_some(padded)
+        };
         let mut picked_rows: Vec<[f64; 6]> = Vec::new();
         let mut picked = Vec::new();
+        // First the coordinates of the three chosen vertices, by pivoting: each pick is the
+        // coordinate that moves most under the modes still free (largest residual against the
+        // picks so far), so every mode is held with the longest lever available. A first-fit
+        // pick takes any coordinate with a residual above round-off and can hold a rotation
+        // by a few per cent of its lever arm: a near-singular Hessian whose almost-rigid mode
+        // Newton then creeps along (measured: 130 extra iterations on a seeded square frame).
+        let head: Vec<usize> = match pick {
+            Pick::Pivoted => cand.iter().copied().take(9).filter(|&d| d < nd).collect(),
+            Pick::FirstFit => Vec::new(),
+        };
+        while picked.len() < need {
+            let mut best: Option<(f64, usize, [f64; 6])> = None;
+            for &dof in &head {
+                if picked.contains(&dof) || out.contains(&dof) {
+                    continue;
+                }
+                let Some(mut v) = projected(dof) else {
+                    continue;
+                };
+                for _ in 0..2 {
+                    for r in &picked_rows {
+                        let d: f64 = r.iter().zip(&v).map(|(a, b)| a * b).sum();
+                        for k in 0..6 {
+                            v[k] -= d * r[k];
+                        }
+                    }
+                }
+                let n = v.iter().map(|a| a * a).sum::<f64>().sqrt();
+                if best.is_none_or(|b| n > b.0 * (1.0 + 1e-12)) {
+                    best = Some((n, dof, v));
+                }
+            }
+            match best {
+                Some((n, dof, v)) if n > 1e-6 => {
+                    picked_rows.push(v.map(|a| a / n));
+                    picked.push(dof);
+                }
+                _ => break,
+            }
+        }
+        // Then (a collinear or point-like head, a straight rod's spin) first fit over the rest.
         for dof in cand {
-            if picked.len() == need || out.contains(&dof) || dof >= nd {
+            if picked.len() == need || picked.contains(&dof) || out.contains(&dof) || dof >= nd {
                 continue;
             }
-            // Project the DOF's mode row onto the remaining basis (coefficients in basis coords).
-            let r = mode_row(dof);
-            let proj: Vec<f64> = basis
-                .iter()
-                .map(|b| b.iter().zip(&r).map(|(p, q)| p * q).sum())
-                .collect();
-            // A DOF the remaining rigid modes do not move (to round-off) fixes nothing: without
-            // this test a round-off-sized projection normalizes into a spurious direction (a
-            // rod vertex next to a point anchor was picked for the rotation about the anchor,
-            // leaving it free).
-            let rn = r.iter().map(|a| a * a).sum::<f64>().sqrt();
-            let pn = proj.iter().map(|a| a * a).sum::<f64>().sqrt();
-            if pn <= 1e-9 * rn {
-                continue;
-            }
-            let mut padded = [0.0; 6];
-            padded[..need].copy_from_slice(&proj);
-            if add_independent(&mut picked_rows, padded) {
-                picked.push(dof);
+            if let Some(padded) = projected(dof) {
+                if add_independent(&mut picked_rows, padded) {
+                    picked.push(dof);
+                }
             }
         }
         out.extend(picked);
     }
     out.sort_unstable();
     out
+}
+
+/// The rigid modes of one connected component as functions of a DOF: translation k → e_k on
+/// positions; rotation k → (e_k × (x − c)) / scale on positions (c = the component's
+/// centroid, scale = its largest distance from c), e_k·t on rod twists, e_k on junction ω.
+struct RigidModes<'a> {
+    m: &'a Model,
+    x: &'a [[f64; 3]],
+    centre: [f64; 3],
+    scale: f64,
+}
+
+impl<'a> RigidModes<'a> {
+    fn new(m: &'a Model, x: &'a [[f64; 3]], verts: &[usize]) -> Self {
+        let centre = verts.iter().fold([0.0; 3], |a, &v| {
+            [a[0] + x[v][0], a[1] + x[v][1], a[2] + x[v][2]]
+        });
+        let centre = centre.map(|s| s / verts.len().max(1) as f64);
+        let scale = verts
+            .iter()
+            .map(|&v| {
+                (0..3)
+                    .map(|k| (x[v][k] - centre[k]).powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .fold(1e-12, f64::max);
+        RigidModes {
+            m,
+            x,
+            centre,
+            scale,
+        }
+    }
+
+    /// How the six modes move `dof`.
+    fn row(&self, dof: usize) -> [f64; 6] {
+        let (m, x) = (self.m, self.x);
+        let mut r = [0.0; 6];
+        if dof < 3 * m.n_vertices {
+            let (v, k) = (dof / 3, dof % 3);
+            r[k] = 1.0;
+            let p = [0, 1, 2].map(|i| (x[v][i] - self.centre[i]) / self.scale);
+            // (e_j × p)_k for j = 0..3
+            let cross = [[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]];
+            for j in 0..3 {
+                r[3 + j] = cross[j][k];
+            }
+        } else if dof < 3 * m.n_vertices + m.n_edges {
+            let e = dof - 3 * m.n_vertices;
+            let [a, b] = m.edge_v[e];
+            let t = [0, 1, 2].map(|i| x[b][i] - x[a][i]);
+            let l = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+            for j in 0..3 {
+                r[3 + j] = t[j] / l;
+            }
+        } else {
+            let k = (dof - 3 * m.n_vertices - m.n_edges) % 3;
+            r[3 + k] = 1.0;
+        }
+        r
+    }
 }
 
 /// Gram-Schmidt: append `v` orthonormalized against `rows` if it is independent (relative
@@ -254,4 +325,83 @@ fn add_independent(rows: &mut Vec<[f64; 6]>, mut v: [f64; 6]) -> bool {
     }
     rows.push(v.map(|a| a / n));
     true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Matrix3, Rotation3, SMatrix, Vector3};
+
+    /// Smallest singular value of the modes' rows at `dofs`: how firmly the set holds the
+    /// weakest-held rigid mode (1/σ scales the gauge's near-singular Hessian direction).
+    fn hold(modes: &RigidModes, dofs: &[usize]) -> f64 {
+        let mut a = SMatrix::<f64, 6, 6>::zeros();
+        for (i, &d) in dofs.iter().enumerate() {
+            let r = modes.row(d);
+            for k in 0..6 {
+                a[(i, k)] = r[k];
+            }
+        }
+        a.singular_values().min()
+    }
+
+    /// The pivoted 3-2-1 pick holds every rigid mode nearly as firmly as the best 6 of the
+    /// head vertices' 9 coordinates (brute force over all 84 subsets), for the flat layout and
+    /// for generic rigid placements of it (a deployed or seeded shape is not axis-aligned: a
+    /// first-fit pick then held one rotation by a few per cent of its lever).
+    #[test]
+    fn gauge_holds_every_rigid_mode_firmly() {
+        let text = include_str!("../../designs/square-frame.json");
+        let mut d = crate::design::from_json(text).unwrap();
+        d.resolution.rod_edge = 16.0;
+        d.resolution.membrane_edge = 32.0;
+        let scene = crate::Scene::new(&d).unwrap();
+        let m = &scene.model;
+        let flat: Vec<[f64; 3]> = scene.layout.iter().map(|p| [p[0], p[1], 0.0]).collect();
+        let verts: Vec<usize> = (0..m.n_vertices).collect();
+        let mut worst_ratio: f64 = f64::INFINITY;
+        for (i, angle) in [0.0, 0.03, 0.4, 1.1, 2.5].into_iter().enumerate() {
+            let axis = Vector3::new(0.3 + i as f64, -0.5, 0.8).normalize();
+            let r: Matrix3<f64> =
+                *Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(axis), angle).matrix();
+            let x: Vec<[f64; 3]> = flat
+                .iter()
+                .map(|p| {
+                    let q = r * Vector3::new(p[0], p[1], p[2]) + Vector3::new(5.0, -7.0, 2.0);
+                    [q[0], q[1], q[2]]
+                })
+                .collect();
+            let picked = gauge_dofs(m, &x, &[], Pick::Pivoted);
+            assert_eq!(picked.len(), 6, "a free component needs 6 gauge DOFs");
+            let modes = RigidModes::new(m, &x, &verts);
+            let got = hold(&modes, &picked);
+            // The head: the picked DOFs' vertices (the pick uses three vertices' coordinates).
+            let mut head: Vec<usize> = picked.iter().map(|d| d / 3).collect();
+            head.dedup();
+            assert!(head.len() <= 3, "picked {picked:?}");
+            let coords: Vec<usize> = head
+                .iter()
+                .flat_map(|&v| [3 * v, 3 * v + 1, 3 * v + 2])
+                .collect();
+            let mut best: f64 = 0.0;
+            let n = coords.len();
+            for mask in 0u32..(1 << n) {
+                if mask.count_ones() == 6 {
+                    let set: Vec<usize> = (0..n)
+                        .filter(|b| mask >> b & 1 == 1)
+                        .map(|b| coords[b])
+                        .collect();
+                    best = best.max(hold(&modes, &set));
+                }
+            }
+            assert!(got > 0.0 && best > 0.0);
+            worst_ratio = worst_ratio.min(got / best);
+        }
+        // Greedy pivoting is within a modest factor of the best subset (measured 0.75); the
+        // first-fit pick it replaces reached 0.008 here.
+        assert!(
+            worst_ratio >= 0.3,
+            "weakest hold {worst_ratio:.3} of the best subset"
+        );
+    }
 }

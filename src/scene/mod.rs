@@ -116,7 +116,7 @@ impl Scene {
             .iter()
             .any(|(v, t)| (0..3).any(|k| t[k] != if k < 2 { layout[*v][k] } else { 0.0 }));
         let state = model.initial_state(&positions);
-        let fixed = gauge::fixed_dofs(&model, &positions, &anchors);
+        let fixed = gauge::fixed_dofs(&model, &positions, &anchors, gauge::Pick::FirstFit);
         Ok(Scene {
             design: design.clone(),
             sampling,
@@ -241,6 +241,44 @@ impl Scene {
             crate::design::Initial::Down => Branch::Down,
             _ => Branch::Up,
         };
+        let t0 = std::time::Instant::now();
+        let started_flat = self.positions.iter().all(|p| p[2] == 0.0);
+        let mut total = SolveReport::default();
+        let mut coarse_note = String::new();
+        let z_before = self.state.z.clone();
+        if started_flat
+            && settings.coarse_start_vertices > 0
+            && self.layout.len() >= settings.coarse_start_vertices
+            && settings.max_iterations >= 100
+        {
+            if let Some((mut rep, res, vertices)) = self.coarse_start(settings, progress) {
+                // A cancel ends the call with the scene untouched (still flat); any other
+                // coarse failure falls back to the solve from the flat layout.
+                if res
+                    .as_ref()
+                    .is_err_and(|e| e.kind == crate::error::ErrorKind::Cancelled)
+                {
+                    rep.seconds = t0.elapsed().as_secs_f64();
+                    rep.stable = false;
+                    rep.message = format!("coarse start: {}", rep.message);
+                    self.last_report = Some(rep.clone());
+                    return (rep, res);
+                }
+                coarse_note = format!(
+                    "coarse start {} ({} iterations on {vertices} vertices); ",
+                    if res.is_ok() && rep.stable {
+                        "seeded the solve"
+                    } else {
+                        "failed, solved from the flat layout"
+                    },
+                    rep.iterations
+                );
+                total.iterations = rep.iterations;
+                total.escapes = rep.escapes;
+                total.coarse_records = rep.history.len();
+                total.history = rep.history;
+            }
+        }
         if let Err(e) = self.ensure_solver(settings) {
             return (
                 SolveReport {
@@ -250,10 +288,6 @@ impl Scene {
                 Err(e),
             );
         }
-        let t0 = std::time::Instant::now();
-        let z_before = self.state.z.clone();
-        let started_flat = self.positions.iter().all(|p| p[2] == 0.0);
-        let mut total = SolveReport::default();
         let stages = self.anchor_stages();
         let mut result = Ok(());
         for (k, lambda) in stages.iter().enumerate() {
@@ -271,7 +305,11 @@ impl Scene {
             // One iteration budget for the whole call; callback numbers run on across stages.
             set.max_iterations = settings.max_iterations.saturating_sub(total.iterations);
             let offset = total.iterations;
-            let mut cb = |it: u32, r: f64, e: f64| progress(offset + it, r, e);
+            // After a coarse start the first fine iterate would repeat the coarse levels' last
+            // number: skip that call so the numbers stay 0, 1, 2, … (`iterations + 1` calls).
+            let skip = k == 0 && !coarse_note.is_empty();
+            let mut cb =
+                |it: u32, r: f64, e: f64| !(skip && it == 0) && progress(offset + it, r, e);
             let solver = self.solver.as_mut().expect("solver was just built");
             let (rep, res) = solver.solve(&self.model, &mut st, &set, branch, &mut cb);
             // The solver only hands back accepted iterates; keep them if finite, and keep a
@@ -307,6 +345,7 @@ impl Scene {
                 break;
             }
         }
+        total.message.insert_str(0, &coarse_note);
         if started_flat
             && result.is_ok()
             && total.stable
@@ -328,6 +367,42 @@ impl Scene {
             self.at_equilibrium = result.is_ok() && total.stable;
         }
         (total, result)
+    }
+
+    /// Solve the same design at twice the rod and fabric edge lengths (itself with a coarse
+    /// start while it is still large) and, when that converged stable, seed this flat scene
+    /// with its shape (`seed_from`). Why: the ≈ 200 Newton iterations that leave the flat
+    /// layout barely depend on the mesh (each is limited by how far the straight step can
+    /// turn the rods), so they are far cheaper on a coarse mesh; the seeded fine solve then
+    /// needs 15–50. Returns the coarse report, its result and vertex count; None when no
+    /// useful coarse scene exists (it fails to build, or is not at least 40 % smaller) or the
+    /// design has anchors.
+    fn coarse_start(
+        &mut self,
+        settings: &NewtonSettings,
+        progress: &mut dyn FnMut(u32, f64, f64) -> bool,
+    ) -> Option<(SolveReport, Result<()>, usize)> {
+        // Supports move by continuation stages, which a seeded start would have to resume.
+        if !self.anchors.is_empty() {
+            return None;
+        }
+        let mut d = self.design.clone();
+        d.resolution.rod_edge *= 2.0;
+        d.resolution.membrane_edge *= 2.0;
+        let mut coarse = Scene::new(&d).ok()?;
+        let vertices = coarse.layout.len();
+        if vertices as f64 > 0.6 * self.layout.len() as f64 {
+            return None;
+        }
+        // At most half the budget, so that a failed coarse start leaves the other half for the
+        // solve from the flat layout.
+        let mut set = settings.clone();
+        set.max_iterations = settings.max_iterations / 2;
+        let (rep, res) = coarse.solve(&set, progress);
+        if res.is_ok() && rep.stable {
+            self.seed_from(&coarse);
+        }
+        Some((rep, res, vertices))
     }
 
     /// Per vertex, the linear map F (3×2) of the push-forward predictor: the area-weighted
@@ -511,7 +586,12 @@ impl Scene {
                     .eq(self.anchors.iter().map(|a| a.0));
                 if !same_support {
                     // A region anchor now selects other vertices: the fixed set changes.
-                    self.fixed = gauge::fixed_dofs(&model, &model.positions(&state), &anchors);
+                    self.fixed = gauge::fixed_dofs(
+                        &model,
+                        &model.positions(&state),
+                        &anchors,
+                        gauge::Pick::Pivoted,
+                    );
                     self.solver = None;
                 }
                 self.design = d.clone();

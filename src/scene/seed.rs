@@ -88,7 +88,12 @@ impl Scene {
         } else {
             old.anchor_progress
         };
-        self.fixed = gauge::fixed_dofs(&self.model, &self.positions, &self.anchors);
+        self.fixed = gauge::fixed_dofs(
+            &self.model,
+            &self.positions,
+            &self.anchors,
+            gauge::Pick::Pivoted,
+        );
         self.solver = None;
         self.at_equilibrium = false;
     }

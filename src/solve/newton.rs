@@ -46,6 +46,14 @@ pub struct NewtonSettings {
     pub escape_fraction: f64,
     /// Inverse-iteration sweeps for the negative-curvature direction. Default 60.
     pub inverse_iterations: usize,
+    /// A solve from the flat layout of a scene with at least this many vertices, no anchors
+    /// and an iteration budget of at least 100 starts from the solution at twice the edge
+    /// lengths (recursively, each level with at most half the remaining budget;
+    /// `Scene::solve`, 0 = never). Iterations,
+    /// history, budget and progress numbers include the coarse levels. Default 4000: measured
+    /// at Car size 22.9 → ≈ 12 s cold; below a few thousand vertices the coarse meshes of the
+    /// bundled designs sometimes land on another branch or stall (two-disks at 1000).
+    pub coarse_start_vertices: usize,
     /// faer parallelism. Default `Par::Seq` (~2× faster than rayon on 2 cores).
     pub par: Par,
 }
@@ -61,6 +69,7 @@ impl Default for NewtonSettings {
             escape_residual: f64::INFINITY,
             escape_fraction: 0.05,
             inverse_iterations: 60,
+            coarse_start_vertices: 4000,
             par: Par::Seq,
         }
     }
@@ -97,6 +106,9 @@ pub struct SolveReport {
     pub iteration_limit: bool,
     /// One record per iterate visited (the last one is the final state).
     pub history: Vec<IterationRecord>,
+    /// Leading `history` records that belong to a coarse start's levels (other meshes: the
+    /// energy is not comparable across that boundary). 0 without a coarse start.
+    pub coarse_records: usize,
     /// Why it stopped, in words.
     pub message: String,
 }

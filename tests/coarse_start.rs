@@ -1,0 +1,115 @@
+//! The coarse start of a solve from the flat layout (NewtonSettings::coarse_start_vertices):
+//! the same equilibrium as the direct solve, progress numbering, cancel, and the opt-out.
+mod common;
+use kps::solve::newton::{no_progress, NewtonSettings};
+use kps::Scene;
+
+/// Settings with the coarse start from `vertices` (the default 4000 is above every bundled
+/// design; the square frame has ≈ 1 800 vertices, its coarse levels ≈ 500 and ≈ 150).
+fn with_coarse(vertices: usize) -> NewtonSettings {
+    NewtonSettings {
+        coarse_start_vertices: vertices,
+        ..Default::default()
+    }
+}
+
+fn flat_positions(s: &Scene) -> Vec<f64> {
+    s.positions.iter().flatten().copied().collect()
+}
+
+#[test]
+fn coarse_start_reaches_the_direct_solves_equilibrium() {
+    let d = common::load("square-frame");
+    let mut direct = Scene::new(&d).unwrap();
+    let (rd, res) = direct.solve(&with_coarse(0), &mut no_progress);
+    res.unwrap();
+    assert!(rd.stable && !rd.message.contains("coarse start"));
+
+    let mut coarse = Scene::new(&d).unwrap();
+    assert!(coarse.positions.len() >= 1000);
+    let mut calls: Vec<u32> = Vec::new();
+    let (rc, res) = coarse.solve(&with_coarse(1000), &mut |it, _, _| {
+        calls.push(it);
+        false
+    });
+    res.unwrap();
+    assert!(rc.stable, "{}", rc.message);
+    assert!(
+        rc.message.starts_with("coarse start seeded the solve"),
+        "{}",
+        rc.message
+    );
+    // Numbers run 0, 1, …, iterations across the levels (one call per iterate), and the
+    // history holds every level's iterates.
+    assert_eq!(calls, (0..=rc.iterations).collect::<Vec<u32>>());
+    assert_eq!(rc.history.len(), rc.iterations as usize + 2);
+    assert_eq!(rd.coarse_records, 0);
+    // Within each level the accepted iterates never increase the energy.
+    let (levels, last) = rc.history.split_at(rc.coarse_records);
+    for part in [levels, last] {
+        assert!(!part.is_empty());
+        for w in part.windows(2) {
+            assert!(w[1].energy <= w[0].energy * (1.0 + 1e-10), "{w:?}");
+        }
+    }
+
+    // Same equilibrium: energies to the solver tolerance, shapes after the rigid alignment
+    // (the two gauges differ) to 1e-6 of the diameter (residual 1e-9 with λ_min ≈ 6e-7 in
+    // DOF units bounds the distance between the two converged iterates well below that).
+    let rel = (rc.energy - rd.energy).abs() / rd.energy.abs();
+    assert!(rel < 1e-9, "energies {} vs {}", rc.energy, rd.energy);
+    let a = common::aligned(&flat_positions(&coarse), &flat_positions(&direct));
+    let b = flat_positions(&direct);
+    let dmax = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        dmax < 1e-6 * direct.diameter(),
+        "max distance {dmax:.3e} mm (diameter {:.1} mm)",
+        direct.diameter()
+    );
+    // Both land on the `initial: up` branch.
+    let zsum = |s: &Scene| s.positions.iter().map(|p| p[2]).sum::<f64>();
+    assert!(zsum(&coarse) > 0.0 && zsum(&direct) > 0.0);
+}
+
+#[test]
+fn cancel_during_the_coarse_levels_leaves_the_scene_flat() {
+    let d = common::load("square-frame");
+    let mut s = Scene::new(&d).unwrap();
+    let before = flat_positions(&s);
+    let mut n = 0;
+    let (rep, res) = s.solve(&with_coarse(1000), &mut |_, _, _| {
+        n += 1;
+        n >= 10
+    });
+    assert_eq!(res.unwrap_err().kind, kps::ErrorKind::Cancelled);
+    assert!(!rep.stable);
+    assert!(rep.message.contains("coarse start"), "{}", rep.message);
+    assert_eq!(
+        flat_positions(&s),
+        before,
+        "a cancelled coarse start moved the scene"
+    );
+    // The scene still solves afterwards (the same as a fresh one would).
+    let (rep, res) = s.solve(&with_coarse(1000), &mut no_progress);
+    res.unwrap();
+    assert!(rep.stable);
+}
+
+#[test]
+fn anchored_designs_and_scenes_below_the_threshold_solve_directly() {
+    // The elastica is anchored (its supports move by continuation stages).
+    let mut s = Scene::new(&common::load("elastica")).unwrap();
+    let (rep, res) = s.solve(&with_coarse(100), &mut no_progress);
+    res.unwrap();
+    assert!(!rep.message.contains("coarse start"), "{}", rep.message);
+    // disk-cross (≈ 1 400 vertices) is below the default threshold.
+    let mut s = Scene::new(&common::load("disk-cross")).unwrap();
+    assert!(s.positions.len() < NewtonSettings::default().coarse_start_vertices);
+    let (rep, res) = s.solve(&NewtonSettings::default(), &mut no_progress);
+    res.unwrap();
+    assert!(!rep.message.contains("coarse start"), "{}", rep.message);
+}
