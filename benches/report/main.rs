@@ -382,7 +382,7 @@ fn accuracy(md: &mut String, quick: bool) -> Vec<(String, Vec<AccRow>)> {
         all.push((name.to_string(), rows));
     }
     let _ = writeln!(md, "## Speed against error\n");
-    let _ = writeln!(md, "Each design solved cold (from the flat layout) at successively halved `rod_edge` and `membrane_edge`; the finest is the reference. Error = distance between the deformed surfaces sampled at the reference's layout vertices (barycentric in the coarse layout mesh), after the best rigid alignment (each resolution's 3-2-1 gauge differs), relative to the design diameter. Time = Newton time (mesh build listed separately). Convergence of the reference: the error ratio between successive levels (≈ 4 for second order) and the error of the second-finest level bound the reference's own error.\n");
+    let _ = writeln!(md, "Each design solved cold (from the flat layout) at successively halved `rod_edge` and `membrane_edge`; the finest is the reference. Error = distance between the deformed surfaces sampled at the reference's layout vertices (barycentric in the coarse layout mesh), after the best rigid alignment (each resolution's 3-2-1 gauge differs), relative to the design diameter. Time = Newton time (mesh build listed separately; levels of ≥ 4000 vertices use the default coarse start, their iterations include the coarse levels'). Convergence of the reference: the error ratio between successive levels (≈ 4 for second order) and the error of the second-finest level bound the reference's own error.\n");
     for (name, rows) in &all {
         let _ = writeln!(md, "### {name}\n");
         let _ = writeln!(md, "| rod_edge | membrane_edge | vertices | build ms | iterations | solve ms | stable | RMS error | max error | RMS ratio to next |");
@@ -480,7 +480,7 @@ fn scaling(md: &mut String, quick: bool) -> Vec<ScaleRow> {
         });
     }
     let _ = writeln!(md, "## Scaling\n");
-    let _ = writeln!(md, "Square frame, `rod_edge`/`membrane_edge` = 2/4 mm scaled by a common factor. Kernels at the flat layout (assembly; numeric factorization of the shifted Hessian; 1-RHS solve); mean time per iteration of the first 10 Newton iterations (they include regularization retries at the saddle); full cold solves up to 30k vertices. Peak RSS is the process high-water mark after each size (sizes ascending).\n");
+    let _ = writeln!(md, "Square frame, `rod_edge`/`membrane_edge` = 2/4 mm scaled by a common factor. Kernels at the flat layout (assembly; numeric factorization of the shifted Hessian; 1-RHS solve); mean time per iteration of the first 10 Newton iterations (they include regularization retries at the saddle); full cold solves up to 30k vertices (default settings: from 4000 vertices with the coarse start). Peak RSS is the process high-water mark after each size (sizes ascending).\n");
     let _ = writeln!(md, "| vertices | DOFs | build ms | assembly ms | factor ms | solve ms | ms per iteration (first 10) | full solve: it / s / stable | ms per iteration (full) | peak RSS MB |");
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
     for r in &rows {
