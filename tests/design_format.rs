@@ -447,3 +447,31 @@ fn sampling_matches_direct_spline_evaluation_at_knots() {
         }
     }
 }
+
+/// The fabric size limit (≈ 35 KB of solver memory per fabric vertex, so 400 000 vertices ≈ 14
+/// GB): the loader estimates the vertex count of the 100 × 100 mm base as half the layout
+/// box area over the area of an equilateral triangle of side `membrane_edge`, 10⁴ / (2 ·
+/// (√3/4) h²), and rejects the design up front above `MAX_FABRIC_VERTICES`, naming the field.
+#[test]
+fn fabric_size_limit_rejects_memory_exhausting_resolutions_up_front() {
+    assert_eq!(design::MAX_FABRIC_VERTICES, 400_000);
+    let estimate = |h: f64| 1e4 / (2.0 * 0.25 * 3f64.sqrt() * h * h);
+    // h = 0.17 mm: ≈ 399 500 estimated vertices (accepted); 0.169 mm: ≈ 404 000 (rejected).
+    let (ok_h, bad_h) = (0.17, 0.169);
+    assert!(estimate(ok_h) < 400_000.0 && estimate(bad_h) > 400_000.0);
+    let at = |h: f64| {
+        with(|v| {
+            v["resolution"] = serde_json::json!({"rod_edge": 4.0, "membrane_edge": h});
+        })
+    };
+    design::from_json(&at(ok_h)).unwrap();
+    expect_err(
+        &at(bad_h),
+        ErrorKind::InvalidDesign,
+        &[
+            "resolution.membrane_edge",
+            "fabric vertices",
+            "limit of 400000",
+        ],
+    );
+}

@@ -15,9 +15,8 @@ use std::path::PathBuf;
 use std::process::{Command, Output};
 use std::sync::OnceLock;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+mod common;
+use common::cdylib;
 
 /// Where the compiled harnesses go and the library they load.
 struct Setup {
@@ -35,35 +34,7 @@ struct Setup {
 fn setup() -> &'static Setup {
     static SETUP: OnceLock<Setup> = OnceLock::new();
     SETUP.get_or_init(|| {
-        let exe = std::env::current_exe().expect("current_exe");
-        let deps = exe
-            .parent()
-            .expect("test executable has a parent directory");
-        assert_eq!(
-            deps.file_name().and_then(|n| n.to_str()),
-            Some("deps"),
-            "expected the test executable {} to live in target/<profile>/deps",
-            exe.display()
-        );
-        let profile_dir = deps.parent().expect("deps has a parent").to_path_buf();
-        // Rebuild the cdylib (cargo test links the rlib and leaves libkps.so stale).
-        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-        let mut build = Command::new(&cargo);
-        build
-            .current_dir(root())
-            .args(["build", "--lib", "--quiet"]);
-        if profile_dir.file_name().and_then(|n| n.to_str()) == Some("release") {
-            build.arg("--release");
-        }
-        let status = build.status().expect("run cargo build --lib");
-        assert!(status.success(), "cargo build --lib failed");
-        let lib = profile_dir.join("libkps.so");
-        assert!(
-            lib.is_file(),
-            "the shared library {} does not exist; it is built by `cargo build --release` \
-             (crate-type cdylib) and should have been built for this test run",
-            lib.display()
-        );
+        let (profile_dir, lib) = cdylib::fresh_library();
         let profile = profile_dir
             .file_name()
             .unwrap()
@@ -87,20 +58,9 @@ fn setup() -> &'static Setup {
     })
 }
 
-/// Fail clearly when a required tool is not installed.
+/// Fail clearly when a compiler or python3 is not installed.
 fn require_tool(tool: &str, purpose: &str) {
-    match Command::new(tool).arg("--version").output() {
-        Ok(o) if o.status.success() => {}
-        Ok(o) => panic!(
-            "`{tool} --version` failed ({}): {tool} is required to {purpose}\n{}",
-            o.status,
-            String::from_utf8_lossy(&o.stderr)
-        ),
-        Err(e) => panic!(
-            "{tool} is not available ({e}); it is required to {purpose}. Install it (e.g. apt-get install \
-             gcc g++ python3) — this test does not skip"
-        ),
-    }
+    cdylib::require_tool(tool, purpose, "e.g. apt-get install gcc g++ python3");
 }
 
 fn show(cmd: &Command, o: &Output) -> String {
@@ -142,7 +102,7 @@ fn build_and_run_c_env(
 ) {
     require_tool(compiler, &format!("compile ffi_tests/{source}"));
     let s = setup();
-    let root = root();
+    let root = common::root();
     let exe = s.out_dir.join(name);
     let _ = std::fs::remove_file(&exe);
     let mut cc = Command::new(compiler);
@@ -286,7 +246,7 @@ fn c_sensitivity_harness_gxx_cxx17() {
 fn python_ctypes_harness() {
     require_tool("python3", "run ffi_tests/test_ctypes.py");
     let s = setup();
-    let root = root();
+    let root = common::root();
     let mut py = Command::new("python3");
     py.arg(root.join("ffi_tests/test_ctypes.py"))
         .arg(&s.lib)
@@ -308,7 +268,7 @@ fn python_ctypes_harness() {
 fn inverse_edit_example_runs() {
     require_tool("gcc", "compile examples_c/inverse_edit.c");
     let s = setup();
-    let root = root();
+    let root = common::root();
     let exe = s.out_dir.join("inverse_edit_example");
     let mut cc = Command::new("gcc");
     cc.current_dir(&root)
@@ -348,7 +308,7 @@ fn inverse_edit_example_runs() {
 fn modes_example_writes_obj_files_and_a_png_strip() {
     require_tool("gcc", "compile examples_c/modes.c");
     let s = setup();
-    let root = root();
+    let root = common::root();
     let exe = s.out_dir.join("modes_example");
     let mut cc = Command::new("gcc");
     cc.current_dir(&root)

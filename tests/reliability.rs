@@ -32,9 +32,8 @@ use std::process::{Command, Output};
 use std::sync::OnceLock;
 use std::time::Instant;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+mod common;
+use common::cdylib;
 
 struct Setup {
     /// Private copy of the library: `libkps.so` and `libkps.so.MAJOR`.
@@ -46,33 +45,7 @@ struct Setup {
 fn setup() -> &'static Setup {
     static SETUP: OnceLock<Setup> = OnceLock::new();
     SETUP.get_or_init(|| {
-        let exe = std::env::current_exe().expect("current_exe");
-        let deps = exe
-            .parent()
-            .expect("test executable has a parent directory");
-        assert_eq!(
-            deps.file_name().and_then(|n| n.to_str()),
-            Some("deps"),
-            "expected the test executable {} to live in target/<profile>/deps",
-            exe.display()
-        );
-        let profile_dir = deps.parent().expect("deps has a parent").to_path_buf();
-        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-        let mut build = Command::new(&cargo);
-        build
-            .current_dir(root())
-            .args(["build", "--lib", "--quiet"]);
-        if profile_dir.file_name().and_then(|n| n.to_str()) == Some("release") {
-            build.arg("--release");
-        }
-        let status = build.status().expect("run cargo build --lib");
-        assert!(status.success(), "cargo build --lib failed");
-        let lib = profile_dir.join("libkps.so");
-        assert!(
-            lib.is_file(),
-            "the shared library {} does not exist after cargo build --lib",
-            lib.display()
-        );
+        let (profile_dir, lib) = cdylib::fresh_library();
         let profile = profile_dir
             .file_name()
             .unwrap()
@@ -104,20 +77,7 @@ fn setup() -> &'static Setup {
     })
 }
 
-fn require_tool(tool: &str, purpose: &str, install: &str) {
-    match Command::new(tool).arg("--version").output() {
-        Ok(o) if o.status.success() => {}
-        Ok(o) => panic!(
-            "`{tool} --version` failed ({}): {tool} is required to {purpose}\n{}",
-            o.status,
-            String::from_utf8_lossy(&o.stderr)
-        ),
-        Err(e) => panic!(
-            "{tool} is not available ({e}); it is required to {purpose}. Install it ({install}; .ci/run does) — \
-             this test does not skip"
-        ),
-    }
-}
+use cdylib::require_tool;
 
 /// The last `max` bytes of a text, on a char boundary.
 fn tail(s: &str, max: usize) -> &str {
@@ -180,7 +140,7 @@ enum Build {
 fn compile(source: &str, name: &str, build: Build) -> PathBuf {
     require_tool("gcc", &format!("compile {source}"), "apt-get install gcc");
     let s = setup();
-    let root = root();
+    let root = common::root();
     let exe = s.out_dir.join(name);
     // Built under a private name and renamed into place: a concurrent run of this test in the
     // same tree never sees a half-written executable.
@@ -288,7 +248,7 @@ fn assert_sanitized(exe: &Path) {
 /// suppressions file, if there is one).
 fn sanitized_cmd(exe: &Path) -> Command {
     let mut cmd = Command::new(exe);
-    let supp = root().join("ffi_tests/reliability/lsan.supp");
+    let supp = common::root().join("ffi_tests/reliability/lsan.supp");
     if supp.is_file() {
         cmd.env(
             "LSAN_OPTIONS",
@@ -384,7 +344,7 @@ fn sanitizers_catch_planted_bugs() {
 fn asan_ubsan_test_api() {
     let exe = compile("ffi_tests/test_api.c", "test_api_asan", Build::Sanitized);
     let mut cmd = sanitized_cmd(&exe);
-    cmd.arg(root());
+    cmd.arg(common::root());
     let o = run_ok(cmd, "test_api under ASan + UBSan + LSan");
     assert_summary("test_api (ASan)", &o, " checks, 0 failures");
 }
@@ -397,7 +357,7 @@ fn asan_ubsan_test_solve() {
         Build::Sanitized,
     );
     let mut cmd = sanitized_cmd(&exe);
-    cmd.arg(root());
+    cmd.arg(common::root());
     let o = run_ok(cmd, "test_solve under ASan + UBSan + LSan");
     assert_summary("test_solve (ASan)", &o, " checks, 0 failures");
 }
@@ -414,7 +374,7 @@ fn asan_ubsan_test_sensitivity_and_inverse() {
     ] {
         let exe = compile(src, name, Build::Sanitized);
         let mut cmd = sanitized_cmd(&exe);
-        cmd.arg(root()).env("KPS_QUICK", "1");
+        cmd.arg(common::root()).env("KPS_QUICK", "1");
         let o = run_ok(cmd, &format!("{src} under ASan + UBSan + LSan"));
         assert_summary(name, &o, " checks, 0 failures");
     }
@@ -440,7 +400,7 @@ fn valgrind_test_api() {
     );
     let exe = compile("ffi_tests/test_api.c", "test_api_plain", Build::Plain);
     let mut cmd = valgrind_cmd(&exe);
-    cmd.arg(root());
+    cmd.arg(common::root());
     let o = run_ok(cmd, "test_api under valgrind memcheck");
     assert_summary("test_api (valgrind)", &o, " checks, 0 failures");
     let err = stderr_of(&o);
@@ -471,7 +431,7 @@ fn valgrind_fuzzers() {
     ] {
         let exe = compile(src, name, Build::Plain);
         let mut cmd = valgrind_cmd(&exe);
-        cmd.arg(root())
+        cmd.arg(common::root())
             .arg(&dir)
             .env("KPS_FUZZ_SECONDS", secs)
             .env("KPS_FUZZ_TIME_SCALE", "40")
@@ -501,7 +461,7 @@ fn valgrind_fuzzers() {
 fn fuzz(src: &str, name: &str, default_secs: &str) {
     let exe = compile(src, name, Build::Sanitized);
     let mut cmd = sanitized_cmd(&exe);
-    cmd.arg(root()).arg(work_dir());
+    cmd.arg(common::root()).arg(work_dir());
     let secs = std::env::var("KPS_FUZZ_SECONDS").unwrap_or_else(|_| default_secs.to_string());
     cmd.env("KPS_FUZZ_SECONDS", &secs);
     for var in ["KPS_FUZZ_SEED", "KPS_STRICT", "KPS_FUZZ_LOAD_LIMIT"] {
@@ -546,7 +506,7 @@ fn concurrency_pthreads() {
         Build::Sanitized,
     );
     let mut cmd = sanitized_cmd(&exe);
-    cmd.arg(root());
+    cmd.arg(common::root());
     let o = run_ok(cmd, "test_threads (pthreads, ASan + UBSan)");
     assert_summary("test_threads", &o, " checks, 0 failures");
 }
@@ -559,7 +519,7 @@ fn state_safety() {
         Build::Sanitized,
     );
     let mut cmd = sanitized_cmd(&exe);
-    cmd.arg(root());
+    cmd.arg(common::root());
     if let Ok(v) = std::env::var("KPS_STRICT") {
         cmd.env("KPS_STRICT", v);
     }
@@ -588,7 +548,7 @@ fn determinism_across_processes() {
     };
     // 1: plain, solving twice in the process
     let mut a = Command::new(&plain);
-    a.arg(root())
+    a.arg(common::root())
         .arg("disk-cross.json")
         .arg("twice")
         .current_dir(&setup().out_dir);
@@ -596,7 +556,7 @@ fn determinism_across_processes() {
     assert!(stdout_of(&oa).contains("in-process repeat: identical"));
     // 2: plain, another process with a different environment, heap perturbation and stack offset
     let mut b = Command::new(&plain);
-    b.arg(root())
+    b.arg(common::root())
         .arg("disk-cross.json")
         .current_dir(&setup().out_dir)
         .env("MALLOC_PERTURB_", "165")
@@ -605,7 +565,7 @@ fn determinism_across_processes() {
     let ob = run_ok(b, "solve_hash run 2 (separate process, perturbed heap)");
     // 3: ASan build (different allocator and memory layout)
     let mut c = sanitized_cmd(&asan);
-    c.arg(root()).arg("disk-cross.json");
+    c.arg(common::root()).arg("disk-cross.json");
     let oc = run_ok(c, "solve_hash run 3 (separate process, ASan allocator)");
     let (la, lb, lc) = (line(&oa), line(&ob), line(&oc));
     println!("run 1: {la}\nrun 2: {lb}\nrun 3: {lc}");

@@ -207,7 +207,12 @@ fn check_crossings(lines: &[Vec<PVert>]) -> Result<()> {
 /// Documented size limits: designs whose resolution would exceed them are rejected up front,
 /// before any sampling or meshing work.
 pub const MAX_ROD_VERTICES: usize = 200_000;
-pub const MAX_FABRIC_VERTICES: usize = 2_000_000;
+/// Why 400 000: a scene's peak memory is ≈ 35 KB per fabric vertex (bench/REPORT.md scaling:
+/// 3.6 GB at 105 k vertices, the sparse Cholesky factor dominating), so the limit keeps a
+/// solve at ≈ 14 GB, inside a 24 GB machine; one factorization there takes ≈ 25 s
+/// (V^1.5 from 3.3 s at 105 k). The previous 2 000 000 admitted designs that would exhaust
+/// memory in the first factorization.
+pub const MAX_FABRIC_VERTICES: usize = 400_000;
 
 fn check_size(d: &Design) -> Result<()> {
     let q = &d.control_points;

@@ -17,7 +17,8 @@ use spade::{AngleLimit, RefinementParameters, Triangulation};
 pub struct MeshSettings {
     /// Minimum-angle target of the refinement, degrees. Default 25.
     pub min_angle_deg: f64,
-    /// Refinement vertex cap; hitting it is an error, never a silent stop. Default 2 000 000.
+    /// Refinement vertex cap; hitting it is an error, never a silent stop. Default
+    /// `MAX_FABRIC_VERTICES` (400 000; the design check only estimates the count).
     pub max_vertices: usize,
 }
 
@@ -25,7 +26,7 @@ impl Default for MeshSettings {
     fn default() -> Self {
         MeshSettings {
             min_angle_deg: 25.0,
-            max_vertices: 2_000_000,
+            max_vertices: crate::design::MAX_FABRIC_VERTICES,
         }
     }
 }

@@ -18,6 +18,12 @@ mod seed;
 /// diameter.
 pub const ANCHOR_STAGE: f64 = 0.05;
 
+/// Residual below which the solve seeded by a coarse start looks for negative-curvature
+/// escapes (`NewtonSettings::escape_residual`). Why: the seeded shape is deformed, not a
+/// symmetric saddle; its first indefinite iterations come from interpolation kinks that the
+/// regularized step removes, and the inverse iteration costs 16–33 solves each.
+const SEEDED_ESCAPE_RESIDUAL: f64 = 1e-4;
+
 /// A same-topology edit whose moved mesh has a triangle angle below this (degrees) remeshes.
 pub const MIN_ANGLE_DEG: f64 = 5.0;
 
@@ -245,6 +251,7 @@ impl Scene {
         let started_flat = self.positions.iter().all(|p| p[2] == 0.0);
         let mut total = SolveReport::default();
         let mut coarse_note = String::new();
+        let mut seeded = false;
         let z_before = self.state.z.clone();
         if started_flat
             && settings.coarse_start_vertices > 0
@@ -264,9 +271,10 @@ impl Scene {
                     self.last_report = Some(rep.clone());
                     return (rep, res);
                 }
+                seeded = res.is_ok() && rep.stable;
                 coarse_note = format!(
                     "coarse start {} ({} iterations on {vertices} vertices); ",
-                    if res.is_ok() && rep.stable {
+                    if seeded {
                         "seeded the solve"
                     } else {
                         "failed, solved from the flat layout"
@@ -299,6 +307,9 @@ impl Scene {
                 self.state.clone()
             };
             let mut set = settings.clone();
+            if seeded {
+                set.escape_residual = set.escape_residual.min(SEEDED_ESCAPE_RESIDUAL);
+            }
             if !last {
                 set.tolerance = settings.tolerance.max(1e-6);
             }
@@ -394,11 +405,10 @@ impl Scene {
         if vertices as f64 > 0.6 * self.layout.len() as f64 {
             return None;
         }
-        // At most half the budget, so that a failed coarse start leaves the other half for the
-        // solve from the flat layout.
-        let mut set = settings.clone();
-        set.max_iterations = settings.max_iterations / 2;
-        let (rep, res) = coarse.solve(&set, progress);
+        // The whole budget: the coarse levels need about as many iterations as a direct solve
+        // (≈ 180–540 from flat, nearly independent of the mesh); what they leave goes to
+        // this level (≈ 15–50 iterations from the seed, or a solve from flat if they failed).
+        let (rep, res) = coarse.solve(settings, progress);
         if res.is_ok() && rep.stable {
             self.seed_from(&coarse);
         }

@@ -48,8 +48,8 @@ pub struct NewtonSettings {
     pub inverse_iterations: usize,
     /// A solve from the flat layout of a scene with at least this many vertices, no anchors
     /// and an iteration budget of at least 100 starts from the solution at twice the edge
-    /// lengths (recursively, each level with at most half the remaining budget;
-    /// `Scene::solve`, 0 = never). Iterations,
+    /// lengths (recursively; `Scene::solve`, 0 = never). The call's budget is shared: the
+    /// coarse levels may use all of it, this level gets what they leave. Iterations,
     /// history, budget and progress numbers include the coarse levels. Default 4000: measured
     /// at Car size 22.9 → ≈ 12 s cold; below a few thousand vertices the coarse meshes of the
     /// bundled designs sometimes land on another branch or stall (two-disks at 1000).
