@@ -258,7 +258,9 @@ impl Scene {
             && self.layout.len() >= settings.coarse_start_vertices
             && settings.max_iterations >= 100
         {
-            if let Some((mut rep, res, vertices)) = self.coarse_start(settings, progress) {
+            if let Some((mut rep, res, vertices, seeded_now)) =
+                self.coarse_start(settings, progress)
+            {
                 // A cancel ends the call with the scene untouched (still flat); any other
                 // coarse failure falls back to the solve from the flat layout.
                 if res
@@ -271,11 +273,13 @@ impl Scene {
                     self.last_report = Some(rep.clone());
                     return (rep, res);
                 }
-                seeded = res.is_ok() && rep.stable;
+                seeded = seeded_now;
                 coarse_note = format!(
                     "coarse start {} ({} iterations on {vertices} vertices); ",
                     if seeded {
                         "seeded the solve"
+                    } else if res.is_ok() && rep.stable {
+                        "stayed flat, solved from the flat layout"
                     } else {
                         "failed, solved from the flat layout"
                     },
@@ -385,14 +389,15 @@ impl Scene {
     /// with its shape (`seed_from`). Why: the ≈ 200 Newton iterations that leave the flat
     /// layout barely depend on the mesh (each is limited by how far the straight step can
     /// turn the rods), so they are far cheaper on a coarse mesh; the seeded fine solve then
-    /// needs 15–50. Returns the coarse report, its result and vertex count; None when no
+    /// needs 15–50. Returns the coarse report, its result, its vertex count and whether this
+    /// scene was seeded (not when the coarse result is flat or failed); None when no
     /// useful coarse scene exists (it fails to build, or is not at least 40 % smaller) or the
     /// design has anchors.
     fn coarse_start(
         &mut self,
         settings: &NewtonSettings,
         progress: &mut dyn FnMut(u32, f64, f64) -> bool,
-    ) -> Option<(SolveReport, Result<()>, usize)> {
+    ) -> Option<(SolveReport, Result<()>, usize, bool)> {
         // Supports move by continuation stages, which a seeded start would have to resume.
         if !self.anchors.is_empty() {
             return None;
@@ -409,10 +414,8 @@ impl Scene {
         // (≈ 180–540 from flat, nearly independent of the mesh); what they leave goes to
         // this level (≈ 15–50 iterations from the seed, or a solve from flat if they failed).
         let (rep, res) = coarse.solve(settings, progress);
-        if res.is_ok() && rep.stable {
-            self.seed_from(&coarse);
-        }
-        Some((rep, res, vertices))
+        let seeded = res.is_ok() && rep.stable && self.seed_from(&coarse);
+        Some((rep, res, vertices, seeded))
     }
 
     /// Per vertex, the linear map F (3×2) of the push-forward predictor: the area-weighted

@@ -22,9 +22,10 @@ impl Scene {
     /// mesh). Nothing happens when `old` is still flat (the flat start and its branch rule
     /// stay in charge) or when the new layout is mostly outside the old one (a different
     /// design rather than an edit: fewer than `MIN_COVERED` of its vertices covered).
-    pub(crate) fn seed_from(&mut self, old: &Scene) {
+    /// Returns whether it seeded.
+    pub(crate) fn seed_from(&mut self, old: &Scene) -> bool {
         if old.positions.iter().all(|p| p[2] == 0.0) {
-            return;
+            return false;
         }
         let maps = old.deformation_maps();
         let tris = old.triangles();
@@ -44,7 +45,7 @@ impl Scene {
             })
             .count();
         if (covered as f64) < MIN_COVERED * n as f64 {
-            return;
+            return false;
         }
         let mut x = vec![[0.0; 3]; n];
         let mut f: Vec<Option<Matrix3x2<f64>>> = vec![None; n];
@@ -96,6 +97,7 @@ impl Scene {
         );
         self.solver = None;
         self.at_equilibrium = false;
+        true
     }
 }
 
