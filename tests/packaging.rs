@@ -24,12 +24,11 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
 
+mod common;
+use common::root;
+
 const VERSION: &str = env!("CARGO_PKG_VERSION");
 const MAJOR: &str = env!("CARGO_PKG_VERSION_MAJOR");
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 fn design() -> PathBuf {
     root().join("designs").join("disk-cross.json")
@@ -109,24 +108,12 @@ fn stdout(o: &Output) -> String {
 
 /// A required tool: missing is a failure with a clear message, never a skip.
 fn require(tool: &str, purpose: &str) {
-    let arg = "--version";
-    match Command::new(tool).arg(arg).output() {
-        Ok(o) if o.status.success() => {}
-        Ok(o) => panic!(
-            "`{tool} {arg}` failed ({}): {tool} is required to {purpose}\n{}",
-            o.status,
-            String::from_utf8_lossy(&o.stderr)
-        ),
-        Err(e) => panic!(
-            "{tool} is not installed ({e}); it is required to {purpose}. Install it (Debian: apt-get install \
-             {}) — .ci/run does this on CI; this test does not skip",
-            match tool {
-                "pkg-config" => "pkgconf",
-                "g++" => "g++",
-                other => other,
-            }
-        ),
-    }
+    let package = if tool == "pkg-config" {
+        "pkgconf"
+    } else {
+        tool
+    };
+    common::cdylib::require_tool(tool, purpose, &format!("Debian: apt-get install {package}"));
 }
 
 /// Remove scratch directories of earlier runs whose process is gone.
