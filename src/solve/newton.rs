@@ -127,6 +127,8 @@ pub struct Solver {
     mu: f64,
     /// Last negative-curvature direction (warm start of the inverse iteration).
     last_dir: Vec<f64>,
+    /// Last smallest-eigenvalue vector at a converged state (warm start of the estimate).
+    last_min_vec: Vec<f64>,
 }
 
 /// Progress callback: (iteration, residual, energy) → true to cancel.
@@ -164,6 +166,7 @@ impl Solver {
             diameter,
             mu: 0.0,
             last_dir: Vec::new(),
+            last_min_vec: Vec::new(),
         })
     }
 
@@ -622,7 +625,11 @@ impl Solver {
         (lambda, v)
     }
 
-    /// Smallest eigenvalue of the (positive definite, factored) Hessian by inverse power iteration.
+    /// Smallest eigenvalue of the (positive definite, factored) Hessian by inverse power
+    /// iteration, started from the previous call's vector (the soft mode changes little
+    /// between the converged states of an edit session) and stopped when the estimate moves
+    /// by less than 1e-4 of itself (at most `sweeps`). Why: 30 fixed sweeps (≈ 7 ms each at
+    /// Car size) were a third of a warm 3-iteration re-solve.
     fn min_eigenvalue_pd(&mut self, sweeps: usize) -> f64 {
         let nf = self.free_dofs.len();
         if nf == 0 {
@@ -631,18 +638,32 @@ impl Solver {
         let mut v: Vec<f64> = (0..nf)
             .map(|i| 1.0 + 0.25 * ((i as f64) * 0.7548776662).sin())
             .collect();
+        if self.last_min_vec.len() == nf {
+            // Mostly the previous mode, plus a little of every component.
+            for (a, p) in v.iter_mut().zip(&self.last_min_vec) {
+                *a = 1e-3 * *a / (nf as f64).sqrt() + p;
+            }
+        }
         let mut lambda = f64::NAN;
-        for _ in 0..sweeps {
+        let mut w = vec![0.0; nf];
+        for k in 0..sweeps {
             let n = v.iter().map(|a| a * a).sum::<f64>().sqrt();
             v.iter_mut().for_each(|a| *a /= n);
-            let mut w = v.clone();
+            w.copy_from_slice(&v);
             if self.chol.solve_vec(&mut w).is_err() {
                 break;
             }
             let vw: f64 = v.iter().zip(&w).map(|(a, b)| a * b).sum();
-            lambda = 1.0 / vw;
-            v = w;
+            let next = 1.0 / vw;
+            std::mem::swap(&mut v, &mut w);
+            let settled = k >= 2 && (next - lambda).abs() <= 1e-4 * next.abs();
+            lambda = next;
+            if settled {
+                break;
+            }
         }
+        let n = v.iter().map(|a| a * a).sum::<f64>().sqrt();
+        self.last_min_vec = v.iter().map(|a| a / n).collect();
         lambda
     }
 }
