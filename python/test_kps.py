@@ -476,6 +476,17 @@ class SolveTest(Base):
         self.assertTrue(all(math.isfinite(c) for p in xyz for c in p))
         self.assertGreater(max(zs) - min(zs), 5.0)  # it buckled out of the plane
 
+    def test_coarse_start_option(self):
+        # disk-cross (about 1 400 vertices) is below the default threshold; from 1000 vertices
+        # it first solves at twice the edge lengths and lands on the same equilibrium.
+        with kps.Scene.from_file(DISK) as s:
+            r = s.solve(coarse_start_vertices=1000)
+            self.assertTrue(r.stable)
+            self.assertLessEqual(abs(r.energy - self.report.energy), 1e-8 * abs(self.report.energy))
+        with kps.Scene.from_file(DISK) as s:
+            e = self.assertKpsError(Status.ERROR_INVALID_ARGUMENT, s.solve, coarse_start_vertices=-1)
+            self.assertIn("coarse_start_vertices", e.message)
+
     def test_resolve_is_a_no_op(self):
         before = rows(self.scene.positions())
         r = self.scene.solve()
