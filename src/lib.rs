@@ -8,6 +8,7 @@
 // Index loops over parallel per-vertex arrays read clearer than zipped iterators here.
 #![allow(clippy::needless_range_loop)]
 
+pub mod align;
 pub mod design;
 pub mod error;
 pub mod export;

@@ -3,7 +3,7 @@
 //! layout mesh), after the best rigid alignment (Kabsch), since each resolution's 3-2-1 gauge
 //! picks different vertices.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 
 pub struct Solution {
     pub layout: Vec<[f64; 2]>,
@@ -121,19 +121,9 @@ pub fn shape_error(coarse: &Solution, reference: &Solution, diameter: f64) -> (f
         .iter()
         .map(|q| Vector3::new(q[0], q[1], q[2]))
         .collect();
-    let ca = a.iter().sum::<Vector3<f64>>() / n as f64;
-    let cb = bvec.iter().sum::<Vector3<f64>>() / n as f64;
-    let mut h = Matrix3::zeros();
-    for i in 0..n {
-        h += (a[i] - ca) * (bvec[i] - cb).transpose();
-    }
-    let svd = h.svd(true, true);
-    let (u, vt) = (svd.u.unwrap(), svd.v_t.unwrap());
-    let mut d = Matrix3::identity();
-    if (vt.transpose() * u.transpose()).determinant() < 0.0 {
-        d[(2, 2)] = -1.0;
-    }
-    let r = vt.transpose() * d * u.transpose();
+    let flat = |v: &[Vector3<f64>]| v.iter().flat_map(|p| [p.x, p.y, p.z]).collect::<Vec<f64>>();
+    let (r, ca, cb) = kps::align::kabsch(&flat(&a), &flat(&bvec));
+    let (ca, cb) = (Vector3::from(ca), Vector3::from(cb));
     let (mut s2, mut mx) = (0.0, 0.0f64);
     for i in 0..n {
         let e = (r * (a[i] - ca) + cb - bvec[i]).norm();
