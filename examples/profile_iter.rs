@@ -38,6 +38,22 @@ fn main() {
         m.energy_trial(&s.state, &s.state.z);
     }
     let t_e = t.elapsed() / n;
+    let t = std::time::Instant::now();
+    for _ in 0..n {
+        m.assemble(&s.state, &mut g, &mut gabs, None);
+    }
+    let t_g = t.elapsed() / n;
+    let t = std::time::Instant::now();
+    for _ in 0..n {
+        m.step_limits(&s.state, &s.state.z);
+    }
+    let t_l = t.elapsed() / n;
+    let t = std::time::Instant::now();
+    for _ in 0..n {
+        m.accept(&s.state, &s.state.z);
+    }
+    let t_a = t.elapsed() / n;
+    println!("grad-only {:?} step_limits {:?} accept {:?}", t_g, t_l, t_a);
     // make it PD for timing: add diag
     let vals = asm.mat.val_mut();
     for i in 0..k {

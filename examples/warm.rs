@@ -7,9 +7,23 @@ fn main() {
         .unwrap_or(0);
     let d = kps::design::from_json(&std::fs::read_to_string(&path).unwrap()).unwrap();
     let mut s = kps::Scene::new(&d).unwrap();
-    let set = kps::solve::newton::NewtonSettings::default();
+    let set = kps::solve::newton::NewtonSettings {
+        max_iterations: 1000,
+        ..Default::default()
+    };
     let (r, _) = s.solve(&set, &mut kps::solve::newton::no_progress);
-    println!("cold {} iterations {:.1} ms", r.iterations, r.seconds * 1e3);
+    println!(
+        "cold {} iterations {:.1} ms lmin {:.3e} E {:.6}",
+        r.iterations,
+        r.seconds * 1e3,
+        r.min_eigenvalue,
+        r.energy
+    );
+    if std::env::var("KPS_S").is_ok() {
+        let t = std::time::Instant::now();
+        s.sensitivity().unwrap();
+        println!("S {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
+    }
     let mut p = d.parameters();
     p[2 * cp] += 1.0;
     let d2 = d.with_parameters(&p).unwrap();
@@ -23,8 +37,8 @@ fn main() {
     );
     for (i, h) in r.history.iter().enumerate() {
         println!(
-            "  {i}: res {:.3e} E {:.12e} alpha {:.2e}",
-            h.residual, h.energy, h.alpha
+            "  {i}: res {:.3e} E {:.12e} alpha {:.2e} mu {:.1e}",
+            h.residual, h.energy, h.alpha, h.regularization
         );
     }
 }

@@ -729,8 +729,7 @@ static void test_edits(struct solved *b) {
         print_info("after", &info1);
     }
     /* the next solve starts warm from the current equilibrium carried along by the first-order
-       push-forward of the rest change: positions move by about the 1 mm edit (F is near a
-       rotation times the 1.3 pre-stretch), never by much more */
+       prediction of the edit: positions move by about the 1 mm edit, never by much more */
     pos1 = positions(b->scene, NULL);
     if (CHECK(pos1 != NULL)) {
         double moved = max_abs_diff(pos1, b->xyz, 3 * b->V);

@@ -129,7 +129,7 @@ struct Table1Row {
     /// Cold solve without the coarse start (every iteration on this mesh).
     direct: SolveReport,
     kern: (f64, f64, f64),
-    warm_pf: (u32, f64, bool),
+    warm_fo: (u32, f64, bool),
     warm_s: (u32, f64, bool),
     s_t: kps::sensitivity::SensitivityTimings,
     modes_t: f64,
@@ -233,7 +233,7 @@ fn table1(md: &mut String, quick: bool) -> Vec<Table1Row> {
         let mut p1 = p0.clone();
         p1[0] += 1.0;
         s.use_sensitivity_predictor = false;
-        let warm_pf = warm_edit(&mut s, &d, &p1);
+        let warm_fo = warm_edit(&mut s, &d, &p1);
         let _ = warm_edit(&mut s, &d, &p0);
         let s_t = s.sensitivity().map(|x| x.timings).unwrap_or_default();
         let t = Instant::now();
@@ -252,7 +252,7 @@ fn table1(md: &mut String, quick: bool) -> Vec<Table1Row> {
             cold,
             direct,
             kern,
-            warm_pf,
+            warm_fo,
             warm_s,
             s_t,
             modes_t,
@@ -261,15 +261,15 @@ fn table1(md: &mut String, quick: bool) -> Vec<Table1Row> {
         });
     }
     let _ = writeln!(md, "## Table 1 sizes\n");
-    let _ = writeln!(md, "Procedural designs (bench/designs/*.json): a wavy outer loop, an inner loop and radial spokes (every spoke end a T junction), Q control points as in the paper; `rod_edge` and `membrane_edge` tuned by bisection to the paper's rod-node and membrane-node counts (the paper's membrane nodes read as fabric vertices not on rods, so the target is rod + membrane nodes in total: with all vertices counted, a conforming 25° mesh of these networks needs ≥ 3× the rod nodes). Cold = from the flat layout with the default settings (a scene of ≥ 4000 vertices first solves the design at twice the edge lengths, recursively, and starts from that shape; iterations include the coarse levels'); direct = from the flat layout without that coarse start (the per-iteration time and its ratio to one factorization use this solve, whose iterations are all on the row's mesh); warm = control point 0 moved by 1 mm (set_design + solve), with the push-forward predictor and with the first-order predictor x + SΔp. Kernels at the equilibrium: Hessian assembly, one numeric factorization, one 1-RHS solve (medians of 5).\n");
-    let _ = writeln!(md, "| design | Q | rod nodes (paper) | vertices (paper rod + membr.) | DOFs | build ms | cold: it / ms / stable | direct cold: it / ms / stable | ms per it | assembly ms | factor ms | solve ms | it ÷ factor | warm push-fwd: it / ms | warm x+SΔp: it / ms | paper statics ms | cold ÷ paper | warm ÷ paper |");
+    let _ = writeln!(md, "Procedural designs (bench/designs/*.json): a wavy outer loop, an inner loop and radial spokes (every spoke end a T junction), Q control points as in the paper; `rod_edge` and `membrane_edge` tuned by bisection to the paper's rod-node and membrane-node counts (the paper's membrane nodes read as fabric vertices not on rods, so the target is rod + membrane nodes in total: with all vertices counted, a conforming 25° mesh of these networks needs ≥ 3× the rod nodes). Cold = from the flat layout with the default settings (a scene of ≥ 4000 vertices first solves the design at twice the edge lengths, recursively, and starts from that shape; iterations include the coarse levels'); direct = from the flat layout without that coarse start (the per-iteration time and its ratio to one factorization use this solve, whose iterations are all on the row's mesh); warm = control point 0 moved by 1 mm (set_design + solve), with the default warm start without S (one solve with the previous equilibrium's factorization on the central difference of the edited and the mirrored design's gradients, ≈ x + SΔp to second order) and with x + SΔp (S cached). Kernels at the equilibrium: Hessian assembly, one numeric factorization, one 1-RHS solve (medians of 5).\n");
+    let _ = writeln!(md, "| design | Q | rod nodes (paper) | vertices (paper rod + membr.) | DOFs | build ms | cold: it / ms / stable | direct cold: it / ms / stable | ms per it | assembly ms | factor ms | solve ms | it ÷ factor | warm first-order step: it / ms | warm x+SΔp: it / ms | paper statics ms | cold ÷ paper | warm ÷ paper |");
     let _ = writeln!(
         md,
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for r in &rows {
         let per_it = r.direct.seconds / r.direct.iterations.max(1) as f64;
-        let best_warm = r.warm_s.1.min(r.warm_pf.1);
+        let best_warm = r.warm_s.1.min(r.warm_fo.1);
         let _ = writeln!(
             md,
             "| {} | {} | {} ({}) | {} ({}) | {} | {} | {} / {} / {} | {} / {} / {} | {} | {} | {} | {} | {:.2} | {} / {} | {} / {} | {} | {:.2} | {:.3} |",
@@ -277,7 +277,7 @@ fn table1(md: &mut String, quick: bool) -> Vec<Table1Row> {
             ms(r.build), r.cold.iterations, ms(r.cold.seconds), r.cold.stable,
             r.direct.iterations, ms(r.direct.seconds), r.direct.stable, ms(per_it),
             ms(r.kern.0), ms(r.kern.1), ms(r.kern.2), per_it / r.kern.1,
-            r.warm_pf.0, ms(r.warm_pf.1), r.warm_s.0, ms(r.warm_s.1), r.paper.statics_ms,
+            r.warm_fo.0, ms(r.warm_fo.1), r.warm_s.0, ms(r.warm_s.1), r.paper.statics_ms,
             1e3 * r.cold.seconds / r.paper.statics_ms, 1e3 * best_warm / r.paper.statics_ms
         );
     }
@@ -642,8 +642,8 @@ fn main() {
 fn goals(t1: &[Table1Row], acc: &[(String, Vec<AccRow>)], _sc: &[ScaleRow]) -> String {
     let mut s = String::from("## Goals\n\n| goal | measured | met |\n|---|---|---|\n");
     if let Some(car) = t1.iter().find(|r| r.name == "car") {
-        let warm = car.warm_s.1.min(car.warm_pf.1);
-        let _ = writeln!(s, "| warm statics at Car size ≤ 75 ms | {} ms (push-forward {} ms / {} it, x+SΔp {} ms / {} it) | {} |", ms(warm), ms(car.warm_pf.1), car.warm_pf.0, ms(car.warm_s.1), car.warm_s.0, if warm <= 0.075 { "yes" } else { "no" });
+        let warm = car.warm_s.1.min(car.warm_fo.1);
+        let _ = writeln!(s, "| warm statics at Car size ≤ 75 ms | {} ms (first-order step {} ms / {} it, x+SΔp {} ms / {} it) | {} |", ms(warm), ms(car.warm_fo.1), car.warm_fo.0, ms(car.warm_s.1), car.warm_s.0, if warm <= 0.075 { "yes" } else { "no" });
         let _ = writeln!(
             s,
             "| cold statics at Car size ≤ 746 ms | {} ms ({} iterations incl. coarse levels; direct {} ms / {} it) | {} |",

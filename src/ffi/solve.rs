@@ -207,9 +207,10 @@ pub extern "C" fn kps_scene_step(
 /// Forward edit: give the scene a new design (the design handle is copied). With the same
 /// topology (control-point count, rods, splits, fabric presence and holes, resolution,
 /// anchors) the mesh is kept, the rest state follows the new parameters, and the current
-/// equilibrium is carried along by a first-order push-forward of the rest change (so
-/// positions move at once) as the warm start of the next solve; otherwise the scene is
-/// rebuilt (new mesh, flat start). On error the scene is unchanged.
+/// equilibrium is carried along by a first-order prediction of the edit (so positions move
+/// at once: x + SΔp when S is cached, else one solve with the equilibrium's factorization,
+/// else a push-forward of the rest change) as the warm start of the next solve; otherwise the
+/// scene is rebuilt and seeded from the current shape. On error the scene is unchanged.
 #[no_mangle]
 pub extern "C" fn kps_scene_set_design(
     scene: *mut KpsScene,

@@ -242,6 +242,71 @@ pub fn gauge_dofs(m: &Model, x: &[[f64; 3]], anchored: &[usize], pick: Pick) -> 
     out
 }
 
+/// The (linearized) rigid motion of each anchor-free component that moves its gauge DOFs by
+/// `shift` (pairs of DOF and displacement): the least-squares combination c of the six modes
+/// with Σ (row(dof)·c − shift)² minimal, applied to every DOF of the component (positions,
+/// twists, junction rotations). Returned as a DOF-space displacement (zero on components with
+/// anchors or without shifts). Why: a warm start whose gauge coordinates follow a moved
+/// layout while their neighbours stay put strains the stiff rods there (Car, control point 0
+/// moved 1 mm: energy 153 → 8 529 N·mm at the start); moving the whole component rigidly
+/// instead costs nothing.
+pub fn rigid_follow(
+    m: &Model,
+    x: &[[f64; 3]],
+    anchored: &[usize],
+    shift: &[(usize, f64)],
+) -> Vec<f64> {
+    let nd = m.n_dofs();
+    let mut out = vec![0.0; nd];
+    let nv = m.n_vertices;
+    let comp_of = |dof: usize| -> usize {
+        if dof < 3 * nv {
+            m.component[dof / 3]
+        } else if dof < 3 * nv + m.n_edges {
+            m.component[m.edge_v[dof - 3 * nv][0]]
+        } else {
+            let j = (dof - 3 * nv - m.n_edges) / 3;
+            m.attachments
+                .iter()
+                .find(|a| a.junction == j)
+                .map_or(usize::MAX, |a| m.component[a.xa])
+        }
+    };
+    let mut has_anchor = vec![false; m.n_components];
+    for &v in anchored {
+        has_anchor[m.component[v]] = true;
+    }
+    for c in 0..m.n_components {
+        let mine: Vec<&(usize, f64)> = shift.iter().filter(|(d, _)| comp_of(*d) == c).collect();
+        if has_anchor[c] || mine.iter().all(|(_, s)| *s == 0.0) {
+            continue;
+        }
+        let verts: Vec<usize> = (0..nv).filter(|&v| m.component[v] == c).collect();
+        let modes = RigidModes::new(m, x, &verts);
+        let mut ata = nalgebra::Matrix6::<f64>::zeros();
+        let mut atb = nalgebra::Vector6::<f64>::zeros();
+        for &&(d, sh) in &mine {
+            let r = nalgebra::Vector6::from(modes.row(d));
+            ata += r * r.transpose();
+            atb += r * sh;
+        }
+        // Least squares by SVD: with fewer than six gauge DOFs (a straight rod) the
+        // unconstrained modes get no motion.
+        let Ok(coef) = ata
+            .svd(true, true)
+            .solve(&atb, 1e-12 * ata.norm().max(1e-300))
+        else {
+            continue;
+        };
+        for (dof, o) in out.iter_mut().enumerate() {
+            if comp_of(dof) == c {
+                *o = nalgebra::Vector6::from(modes.row(dof)).dot(&coef);
+            }
+        }
+    }
+    out
+}
+
 /// The rigid modes of one connected component as functions of a DOF: translation k → e_k on
 /// positions; rotation k → (e_k × (x − c)) / scale on positions (c = the component's
 /// centroid, scale = its largest distance from c), e_k·t on rod twists, e_k on junction ω.
@@ -343,6 +408,38 @@ mod tests {
             }
         }
         a.singular_values().min()
+    }
+
+    /// `rigid_follow` given the gauge DOFs' displacements under a known small rigid motion
+    /// returns that motion on every DOF (positions, twists, junction rotations): the gauge
+    /// determines the rigid motion, so the least-squares fit is exact.
+    #[test]
+    fn rigid_follow_reproduces_a_rigid_motion_from_the_gauge_dofs() {
+        let text = include_str!("../../designs/disk-cross.json");
+        let scene = crate::Scene::new(&crate::design::from_json(text).unwrap()).unwrap();
+        let m = &scene.model;
+        let x: Vec<[f64; 3]> = scene.layout.iter().map(|p| [p[0], p[1], 0.0]).collect();
+        let verts: Vec<usize> = (0..m.n_vertices).collect();
+        let modes = RigidModes::new(m, &x, &verts);
+        let c = [0.3, -0.2, 0.1, 2e-3, -1e-3, 4e-3];
+        let motion = |dof: usize| {
+            modes
+                .row(dof)
+                .iter()
+                .zip(&c)
+                .map(|(a, b)| a * b)
+                .sum::<f64>()
+        };
+        let gauge = gauge_dofs(m, &x, &[], Pick::FirstFit);
+        let shift: Vec<(usize, f64)> = gauge.iter().map(|&d| (d, motion(d))).collect();
+        let out = rigid_follow(m, &x, &[], &shift);
+        let err = (0..m.n_dofs())
+            .map(|d| (out[d] - motion(d)).abs())
+            .fold(0.0, f64::max);
+        // Round-off of a 6×6 solve with rows of O(1): 1e-12 on O(0.3) displacements.
+        assert!(err < 1e-12, "max deviation {err:e}");
+        // An anchored component is left alone.
+        assert!(rigid_follow(m, &x, &[0], &shift).iter().all(|&v| v == 0.0));
     }
 
     /// The pivoted 3-2-1 pick holds every rigid mode nearly as firmly as the best 6 of the

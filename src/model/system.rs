@@ -829,10 +829,10 @@ impl Model {
         for h in &self.hinges {
             let x = [v3(z, h.v[0]), v3(z, h.v[1]), v3(z, h.v[2]), v3(z, h.v[3])];
             energy += hinge::energy(&x[0], &x[1], &x[2], &x[3], &h.rest, self.hinge_k);
-            let dofs: Vec<usize> =
-                h.v.iter()
-                    .flat_map(|&v| [3 * v, 3 * v + 1, 3 * v + 2])
-                    .collect();
+            let mut dofs = [0usize; 12];
+            for (k, &v) in h.v.iter().enumerate() {
+                dofs[3 * k..3 * k + 3].copy_from_slice(&[3 * v, 3 * v + 1, 3 * v + 2]);
+            }
             scatter(
                 &dofs,
                 hinge::gradient(&x[0], &x[1], &x[2], &x[3], &h.rest, self.hinge_k).as_slice(),

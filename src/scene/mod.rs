@@ -72,7 +72,7 @@ pub struct Scene {
     /// Storage of the last dropped S (S itself, the right-hand-side block).
     sensitivity_buffers: Option<(faer::Mat<f64>, faer::Mat<f64>)>,
     /// Use z + S Δp as the warm start of same-topology edits when S is cached (default true;
-    /// the benchmark switches it off to measure the push-forward alone).
+    /// the benchmark switches it off to measure the warm start without S).
     pub use_sensitivity_predictor: bool,
 }
 
@@ -369,6 +369,11 @@ impl Scene {
         {
             self.state = self.model.mirror(&self.state);
             self.positions = self.model.positions(&self.state);
+            // The factorization at hand is the unmirrored state's: refactor, so the next
+            // edit's first-order warm start has the previous equilibrium's Hessian.
+            if let Some(s) = self.solver.as_mut() {
+                s.factor_at(&self.model, &self.state);
+            }
             total
                 .message
                 .push_str(" (mirrored through the layout plane to the `initial` branch)");
@@ -492,8 +497,22 @@ impl Scene {
     }
 
     /// Warm start for a same-topology edit to `d` (rest layout `layout`): the first-order
-    /// predictor z + S Δp when S is cached (DESIGN.md §5/§6), else the push-forward.
-    fn predict(&self, d: &Design, layout: &[[f64; 2]]) -> Vec<f64> {
+    /// predictor z + S Δp when S is cached (DESIGN.md §5/§6); else, when the solver holds the
+    /// factorization of the current equilibrium, the current DOFs, flagged for the
+    /// first-order step `Solver::first_order_step` once the edited model exists; else (an
+    /// unsolved or failed scene) the push-forward.
+    fn predict(&self, d: &Design, layout: &[[f64; 2]]) -> (Vec<f64>, bool) {
+        let factored = self
+            .solver
+            .as_ref()
+            .is_some_and(|s| s.factored_at(&self.state.z));
+        if factored && !(self.sensitivity.is_some() && self.use_sensitivity_predictor) {
+            return (self.state.z.clone(), true);
+        }
+        (self.predict_without_factor(d, layout), false)
+    }
+
+    fn predict_without_factor(&self, d: &Design, layout: &[[f64; 2]]) -> Vec<f64> {
         match &self.sensitivity {
             Some(s) if self.use_sensitivity_predictor => {
                 let dp: Vec<f64> = d
@@ -552,51 +571,35 @@ impl Scene {
                 let triangles = self.triangles().to_vec();
                 let (wn, wb) = rod_widths(d, &self.sampling);
                 let model = Model::new(d, &self.network, &layout, &triangles, &wn, &wb)?;
-                // Push-forward predictor: move each vertex by its rest-layout change mapped
-                // through the local deformation (F of the incident fabric triangles, or the rod
-                // tangent rotation), so the warm start carries the edit into the 3D shape
-                // instead of straining stiff rods against an unchanged shape.
-                let mut z_pred = self.predict(d, &layout);
+                // The warm start carries the edit into the 3D shape (`predict`) instead of
+                // straining stiff rods against an unchanged shape.
+                let (z_pred, first_order) = self.predict(d, &layout);
                 let anchors = gauge::anchors(d, &self.sampling, &layout);
                 let has_offsets = anchors
                     .iter()
                     .any(|(v, t)| (0..3).any(|k| t[k] != if k < 2 { layout[*v][k] } else { 0.0 }));
-                // Fixed x/y gauge coordinates follow the layout (the gauge rule of a cold solve
-                // and of S, see `sensitivity`); anchored vertices follow their (possibly moved)
-                // targets at the current continuation progress. Set before `accept`, so the
-                // rod frames are transported to these positions.
-                for &dof in &self.fixed {
-                    let (v, k) = (dof / 3, dof % 3);
-                    if dof < 3 * self.layout.len() {
-                        let shift = if k < 2 {
-                            layout[v][k] - self.layout[v][k]
-                        } else {
-                            0.0
-                        };
-                        z_pred[dof] = self.state.z[dof] + shift;
-                    } else {
-                        z_pred[dof] = self.state.z[dof]; // a twist gauge DOF stays put
-                    }
-                }
-                for (v, t) in &anchors {
-                    for k in 0..3 {
-                        let base = if k < 2 { layout[*v][k] } else { 0.0 };
-                        z_pred[3 * v + k] = base + self.anchor_progress * (t[k] - base);
-                    }
-                }
-                let mut state = self.model.accept(&self.state, &z_pred);
-                state.att = model
-                    .attachments
-                    .iter()
-                    .enumerate()
-                    .map(|(i, a)| {
-                        state.att[i].with_body_frame(&a.att, &model.attach_y(&state.z, a))
-                    })
-                    .collect();
+                let mut state = self.warm_state(&model, &layout, &anchors, z_pred);
                 let same_support = anchors
                     .iter()
                     .map(|a| a.0)
                     .eq(self.anchors.iter().map(|a| a.0));
+                if first_order && same_support {
+                    // Gradients of the edited and of the mirrored design and one solve with
+                    // the previous equilibrium's factorization: z₀ + S Δp + O(Δp³) at
+                    // ≈ 60 ms at Car size (S itself: 0.7 s). Measured there, control point 0
+                    // moved by 1 mm: 3 Newton iterations after it, 5 after the one-sided
+                    // step, 20 after the push-forward.
+                    let mirrored = self.mirrored_edit(d);
+                    let minus = mirrored.as_ref().map(|(m, s)| (m, s));
+                    let solver = self.solver.as_mut().expect("factored_at needs a solver");
+                    if let Some(z1) = solver.first_order_step(&model, &state, minus) {
+                        let (rot, inc) = model.step_limits(&state, &z1);
+                        let lim = NewtonSettings::default();
+                        if rot <= lim.max_tangent_rotation && inc <= lim.max_twist_increment {
+                            state = model.accept(&state, &z1);
+                        }
+                    }
+                }
                 if !same_support {
                     // A region anchor now selects other vertices: the fixed set changes.
                     self.fixed = gauge::fixed_dofs(
@@ -627,6 +630,85 @@ impl Scene {
         fresh.seed_from(self);
         *self = fresh;
         Ok(false)
+    }
+
+    /// The state of an edited `model` (rest layout `layout`, anchors `anchors`) at the
+    /// predicted DOFs `z_pred`: fixed x/y gauge coordinates follow the layout (the gauge rule
+    /// of a cold solve and of S, see `sensitivity`), the predictor's other DOFs moved rigidly
+    /// with them (a kink at the gauge vertices would strain stiff rods); anchored vertices
+    /// follow their (possibly moved) targets at the current continuation progress; rod frames
+    /// transported from the current state, junction attachments re-based on the model's.
+    fn warm_state(
+        &self,
+        model: &Model,
+        layout: &[[f64; 2]],
+        anchors: &[(usize, [f64; 3])],
+        mut z_pred: Vec<f64>,
+    ) -> State {
+        let anchored: Vec<usize> = anchors.iter().map(|a| a.0).collect();
+        let want: Vec<(usize, f64)> = self
+            .fixed
+            .iter()
+            .map(|&dof| {
+                let (v, k) = (dof / 3, dof % 3);
+                let shift = if dof < 3 * self.layout.len() && k < 2 {
+                    layout[v][k] - self.layout[v][k]
+                } else {
+                    0.0 // z and twist gauge DOFs stay put
+                };
+                (dof, self.state.z[dof] + shift)
+            })
+            .collect();
+        let shift: Vec<(usize, f64)> = want.iter().map(|&(d, w)| (d, w - z_pred[d])).collect();
+        let x_pred: Vec<[f64; 3]> = (0..model.n_vertices)
+            .map(|v| [z_pred[3 * v], z_pred[3 * v + 1], z_pred[3 * v + 2]])
+            .collect();
+        let rigid = gauge::rigid_follow(model, &x_pred, &anchored, &shift);
+        for (z, r) in z_pred.iter_mut().zip(&rigid) {
+            *z += r;
+        }
+        for &(dof, w) in &want {
+            z_pred[dof] = w;
+        }
+        for (v, t) in anchors {
+            for k in 0..3 {
+                let base = if k < 2 { layout[*v][k] } else { 0.0 };
+                z_pred[3 * v + k] = base + self.anchor_progress * (t[k] - base);
+            }
+        }
+        let mut state = self.model.accept(&self.state, &z_pred);
+        state.att = model
+            .attachments
+            .iter()
+            .enumerate()
+            .map(|(i, a)| state.att[i].with_body_frame(&a.att, &model.attach_y(&state.z, a)))
+            .collect();
+        state
+    }
+
+    /// For the central-difference first-order step: the design mirrored through the current
+    /// one (parameters 2p − p_new), its model and its warm state at the current DOFs. None
+    /// when `d` differs from the current design in more than the parameters, or the mirrored
+    /// design is invalid or would not keep the mesh.
+    fn mirrored_edit(&mut self, d: &Design) -> Option<(Model, State)> {
+        let p0 = self.design.parameters();
+        // (with_parameters stores widths per point: compare like with like)
+        if d.with_parameters(&p0).ok()? != self.design.with_parameters(&p0).ok()? {
+            return None;
+        }
+        let pm: Vec<f64> = p0
+            .iter()
+            .zip(d.parameters())
+            .map(|(a, b)| 2.0 * a - b)
+            .collect();
+        let dm = self.design.with_parameters(&pm).ok()?;
+        let layout = self.warm_layout(&dm).ok()??;
+        let triangles = self.triangles().to_vec();
+        let (wn, wb) = rod_widths(&dm, &self.sampling);
+        let model = Model::new(&dm, &self.network, &layout, &triangles, &wn, &wb).ok()?;
+        let anchors = gauge::anchors(&dm, &self.sampling, &layout);
+        let state = self.warm_state(&model, &layout, &anchors, self.state.z.clone());
+        Some((model, state))
     }
 
     /// The internal force at DOFs `z` for design `d` (same topology, rest state and widths of

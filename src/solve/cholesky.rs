@@ -47,6 +47,11 @@ impl SparseCholesky {
         })
     }
 
+    /// Whether the last numeric factorization succeeded (solves are possible).
+    pub fn is_factored(&self) -> bool {
+        self.factored
+    }
+
     pub fn dim(&self) -> usize {
         self.symbolic.nrows()
     }

@@ -129,6 +129,9 @@ pub struct Solver {
     last_dir: Vec<f64>,
     /// Last smallest-eigenvalue vector at a converged state (warm start of the estimate).
     last_min_vec: Vec<f64>,
+    /// The DOFs at which `chol` holds the unregularized, positive definite Hessian (a
+    /// converged solve's final state, or `factor_at`); None once it holds anything else.
+    factored_z: Option<Vec<f64>>,
 }
 
 /// Progress callback: (iteration, residual, energy) → true to cancel.
@@ -167,6 +170,7 @@ impl Solver {
             mu: 0.0,
             last_dir: Vec::new(),
             last_min_vec: Vec::new(),
+            factored_z: None,
         })
     }
 
@@ -174,12 +178,54 @@ impl Solver {
     /// positive definite (then `solve_free` solves with it).
     pub fn factor_at(&mut self, model: &Model, st: &State) -> bool {
         model.assemble(st, &mut self.g, &mut self.gabs, Some(&mut self.asm));
-        self.chol.factorize(&self.asm.mat)
+        let pd = self.chol.factorize(&self.asm.mat);
+        self.factored_z = pd.then(|| st.z.clone());
+        pd
+    }
+
+    /// Whether the factorization at hand is the positive definite Hessian at exactly `z`.
+    pub fn factored_at(&self, z: &[f64]) -> bool {
+        self.factored_z.as_deref() == Some(z)
+    }
+
+    /// The first-order warm start after an edit: z − H₀⁻¹ g over the free DOFs, H₀ the
+    /// factorization at hand (the previous equilibrium's, see `factored_at`) and g the
+    /// gradient of `model` (the edited design) at `st` — or, given the mirrored design's
+    /// (parameters 2p₀ − p) model and state, the central difference ½(g₊ − g₋). Starting at
+    /// the previous equilibrium z₀, g₊ = ∂g/∂p Δp + O(Δp²) and ½(g₊ − g₋) = ∂g/∂p Δp + O(Δp³),
+    /// so the step is z₀ + S Δp to first order (one-sided) or to second order (central), for
+    /// one or two gradients and one solve instead of S. The one-sided step's second-order
+    /// error was 50× that of z₀ + S Δp on disk-cross. None without a factorization.
+    pub fn first_order_step(
+        &mut self,
+        model: &Model,
+        st: &State,
+        minus: Option<(&Model, &State)>,
+    ) -> Option<Vec<f64>> {
+        if !self.chol.is_factored() {
+            return None;
+        }
+        model.assemble(st, &mut self.g, &mut self.gabs, None);
+        if let Some((m, s)) = minus {
+            let mut gm = vec![0.0; self.g.len()];
+            m.assemble(s, &mut gm, &mut self.gabs, None);
+            for (a, b) in self.g.iter_mut().zip(&gm) {
+                *a = 0.5 * (*a - b);
+            }
+        }
+        let mut step = vec![0.0; self.free_dofs.len()];
+        self.newton_direction(&mut step);
+        let mut z = st.z.clone();
+        for (i, &d) in self.free_dofs.iter().enumerate() {
+            z[d] += step[i];
+        }
+        z.iter().all(|v| v.is_finite()).then_some(z)
     }
 
     /// Numeric factorization of the Hessian assembled last (no assembly; benchmarks time the two
     /// separately). True when positive definite.
     pub fn refactor(&mut self) -> bool {
+        self.factored_z = None;
         self.chol.factorize(&self.asm.mat)
     }
 
@@ -240,10 +286,12 @@ impl Solver {
                     "cancelled by the progress callback",
                 ));
             }
+            self.factored_z = None;
             let pd = self.chol.factorize(&self.asm.mat);
             if pd && res <= set.tolerance {
                 rep.stable = true;
                 rep.min_eigenvalue = self.min_eigenvalue_pd(30);
+                self.factored_z = Some(st.z.clone());
                 rep.message = format!(
                     "converged: residual {res:.3e} ≤ {:.1e}, Hessian positive definite (stable)",
                     set.tolerance
