@@ -27,7 +27,9 @@ fn main() {
     let mut p = d.parameters();
     p[2 * cp] += 1.0;
     let d2 = d.with_parameters(&p).unwrap();
+    let t = std::time::Instant::now();
     s.set_design(&d2).unwrap();
+    println!("set_design {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
     let (r, res) = s.solve(&set, &mut kps::solve::newton::no_progress);
     println!(
         "warm {:?} {} iterations {:.1} ms",

@@ -214,7 +214,36 @@ pub fn dihedral_gradient(
     x2: &Vector3<f64>,
     x3: &Vector3<f64>,
 ) -> SVector<f64, 12> {
-    theta_derivatives(x0, x1, x2, x3).0
+    // The gradient half of `theta_derivatives`, same arithmetic (bit-identical), without the
+    // two 9×9 wing Hessians: a gradient-only assembly needs no second derivatives.
+    let mut g = SVector::<f64, 12>::zeros();
+    for (idx, (p0, p1, p2)) in [([0, 1, 2], (x0, x1, x2)), ([1, 0, 3], (x1, x0, x3))] {
+        let wg = wing_gradient(p0, p1, p2);
+        for a in 0..3 {
+            for i in 0..3 {
+                g[3 * idx[a] + i] += wg[3 * a + i];
+            }
+        }
+    }
+    g
+}
+
+/// The gradient part of [`wing`] (same expressions).
+#[inline]
+fn wing_gradient(p0: &Vector3<f64>, p1: &Vector3<f64>, p2: &Vector3<f64>) -> SVector<f64, 9> {
+    let e = p1 - p0;
+    let d = p2 - p0;
+    let l2 = e.norm_squared();
+    let l = l2.sqrt();
+    let n = e.cross(&d);
+    let m = n.norm_squared();
+    let w = n * (l / m);
+    let alpha = d.dot(&e) / l2;
+    let mut g = SVector::<f64, 9>::zeros();
+    g.fixed_rows_mut::<3>(0).copy_from(&(-(1.0 - alpha) * w));
+    g.fixed_rows_mut::<3>(3).copy_from(&(-alpha * w));
+    g.fixed_rows_mut::<3>(6).copy_from(&w);
+    g
 }
 
 /// Exact Hessian of θ (symmetrized), the derivative of [`dihedral_gradient`]; it has no
@@ -268,10 +297,28 @@ pub fn hessian(
     rest: &HingeRest,
     k: f64,
 ) -> SMatrix<f64, 12, 12> {
+    energy_gradient_hessian(x0, x1, x2, x3, rest, k).2
+}
+
+/// [`energy`], [`gradient`] and [`hessian`] at once (θ and its derivatives computed once;
+/// bit-identical to the three calls). Why: the assembly called the three separately and
+/// evaluated the wing Hessians twice per hinge (the hinges were ⅓ of a Car-size assembly).
+pub fn energy_gradient_hessian(
+    x0: &Vector3<f64>,
+    x1: &Vector3<f64>,
+    x2: &Vector3<f64>,
+    x3: &Vector3<f64>,
+    rest: &HingeRest,
+    k: f64,
+) -> (f64, SVector<f64, 12>, SMatrix<f64, 12, 12>) {
     let th = dihedral_angle(x0, x1, x2, x3);
     let (g, h) = theta_derivatives(x0, x1, x2, x3);
+    let c = k * CYLINDER_CONSTANT * rest.weight();
+    let energy = c * th * th;
+    let grad = (2.0 * c * th) * g;
     let hs = 0.5 * (h + h.transpose());
-    (2.0 * k * CYLINDER_CONSTANT * rest.weight()) * (g * g.transpose() + th * hs)
+    let hess = (2.0 * k * CYLINDER_CONSTANT * rest.weight()) * (g * g.transpose() + th * hs);
+    (energy, grad, hess)
 }
 
 /// `∂(signed area of (p0,p1,p2))/∂p_a = ½ perp(p_{a+1} − p_{a+2})`, perp(d) = (d_y, −d_x).

@@ -742,14 +742,17 @@ impl Model {
                 };
                 let hinge_eval = |h: &HingeEl, l: &mut [f64]| {
                     let x = [v3(z, h.v[0]), v3(z, h.v[1]), v3(z, h.v[2]), v3(z, h.v[3])];
-                    let k = self.hinge_k;
-                    l[0] = hinge::energy(&x[0], &x[1], &x[2], &x[3], &h.rest, k);
-                    l[1..13].copy_from_slice(
-                        hinge::gradient(&x[0], &x[1], &x[2], &x[3], &h.rest, k).as_slice(),
+                    let (e, ge, he) = hinge::energy_gradient_hessian(
+                        &x[0],
+                        &x[1],
+                        &x[2],
+                        &x[3],
+                        &h.rest,
+                        self.hinge_k,
                     );
-                    l[13..HINGE_LOCAL].copy_from_slice(
-                        hinge::hessian(&x[0], &x[1], &x[2], &x[3], &h.rest, k).as_slice(),
-                    );
+                    l[0] = e;
+                    l[1..13].copy_from_slice(ge.as_slice());
+                    l[13..HINGE_LOCAL].copy_from_slice(he.as_slice());
                 };
                 // Blocks of PARALLEL_BLOCK elements bound the scratch (≈ 20 MB), whatever
                 // the mesh size.
@@ -828,22 +831,24 @@ impl Model {
         }
         for h in &self.hinges {
             let x = [v3(z, h.v[0]), v3(z, h.v[1]), v3(z, h.v[2]), v3(z, h.v[3])];
-            energy += hinge::energy(&x[0], &x[1], &x[2], &x[3], &h.rest, self.hinge_k);
             let mut dofs = [0usize; 12];
             for (k, &v) in h.v.iter().enumerate() {
                 dofs[3 * k..3 * k + 3].copy_from_slice(&[3 * v, 3 * v + 1, 3 * v + 2]);
             }
-            scatter(
-                &dofs,
-                hinge::gradient(&x[0], &x[1], &x[2], &x[3], &h.rest, self.hinge_k).as_slice(),
-                g,
-                gabs,
-            );
+            let k = self.hinge_k;
             if let Some(asm) = asm.as_deref_mut() {
-                asm.add(
-                    el,
-                    12,
-                    hinge::hessian(&x[0], &x[1], &x[2], &x[3], &h.rest, self.hinge_k).as_slice(),
+                let (e, ge, he) =
+                    hinge::energy_gradient_hessian(&x[0], &x[1], &x[2], &x[3], &h.rest, k);
+                energy += e;
+                scatter(&dofs, ge.as_slice(), g, gabs);
+                asm.add(el, 12, he.as_slice());
+            } else {
+                energy += hinge::energy(&x[0], &x[1], &x[2], &x[3], &h.rest, k);
+                scatter(
+                    &dofs,
+                    hinge::gradient(&x[0], &x[1], &x[2], &x[3], &h.rest, k).as_slice(),
+                    g,
+                    gabs,
                 );
             }
             el += 1;

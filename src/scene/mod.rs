@@ -676,14 +676,20 @@ impl Scene {
                 z_pred[3 * v + k] = base + self.anchor_progress * (t[k] - base);
             }
         }
-        let mut state = self.model.accept(&self.state, &z_pred);
-        state.att = model
+        self.transported_state(model, &z_pred)
+    }
+
+    /// The current state moved to DOFs `z` (rod frames transported) for an edited `model` of
+    /// the same topology (junction attachments re-based on the model's rest attachments).
+    fn transported_state(&self, model: &Model, z: &[f64]) -> State {
+        let mut st = self.model.accept(&self.state, z);
+        st.att = model
             .attachments
             .iter()
             .enumerate()
-            .map(|(i, a)| state.att[i].with_body_frame(&a.att, &model.attach_y(&state.z, a)))
+            .map(|(i, a)| st.att[i].with_body_frame(&a.att, &model.attach_y(&st.z, a)))
             .collect();
-        state
+        st
     }
 
     /// For the central-difference first-order step: the design mirrored through the current
@@ -724,13 +730,7 @@ impl Scene {
         let (wn, wb) = rod_widths(d, &self.sampling);
         let tris = self.triangles().to_vec();
         let model = Model::new(d, &self.network, &layout, &tris, &wn, &wb)?;
-        let mut st = self.model.accept(&self.state, z);
-        st.att = model
-            .attachments
-            .iter()
-            .enumerate()
-            .map(|(i, a)| st.att[i].with_body_frame(&a.att, &model.attach_y(&st.z, a)))
-            .collect();
+        let st = self.transported_state(&model, z);
         self.ensure_solver_default()?;
         let nd = model.n_dofs();
         let (mut g, mut gabs) = (vec![0.0; nd], vec![0.0; nd]);
