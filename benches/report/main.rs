@@ -282,7 +282,7 @@ fn table1(md: &mut String, quick: bool) -> Vec<Table1Row> {
         );
     }
     let _ = writeln!(md, "\n### Sensitivity and modes at Table 1 sizes\n");
-    let _ = writeln!(md, "S = dx/dp with 4Q columns: rest Jacobian (harmonic multi-RHS, once per topology), ∂g/∂p assembly, factorization, the multi-RHS solve; modes = projection + SVD of S P for k = 8 (S cached). Goals: S + modes ≤ 1 s at Car size; ≤ 1.5× the multi-RHS solve alone.\n");
+    let _ = writeln!(md, "S = dx/dp with 4Q columns: rest Jacobian (harmonic multi-RHS, once per topology), ∂g/∂p assembly, factorization (≈ 0 when S follows a converged solve, whose factorization is reused, as here), the multi-RHS solve; modes = projection + SVD of S P for k = 8 (S cached). Goals: S + modes ≤ 1 s at Car size; ≤ 1.5× the multi-RHS solve alone.\n");
     let _ = writeln!(md, "| design | columns | rest Jacobian ms | ∂g/∂p ms | factor ms | multi-RHS solve ms | S total ms | modes ms | (S + modes) ÷ solve |");
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
     for r in &rows {

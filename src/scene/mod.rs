@@ -610,6 +610,9 @@ impl Scene {
                     );
                     self.solver = None;
                 }
+                if let Some(s) = self.solver.as_mut() {
+                    s.forget_factored_state(); // it is the old model's
+                }
                 self.design = d.clone();
                 self.layout = layout;
                 self.model = model;

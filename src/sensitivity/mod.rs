@@ -143,7 +143,7 @@ pub fn compute(scene: &mut Scene) -> Result<Sensitivity> {
 
     let t2 = Instant::now();
     let solver = scene.solver.as_mut().expect("solver was just built");
-    if !solver.factor_at(&scene.model, &scene.state) {
+    if !solver.ensure_factored_at(&scene.model, &scene.state) {
         return Err(Error::numerical(
             "the equilibrium's Hessian is not positive definite: S is undefined at an unstable state",
         ));

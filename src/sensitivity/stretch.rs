@@ -69,7 +69,7 @@ pub fn stretch_derivative(scene: &mut Scene) -> Result<Vec<f64>> {
     );
     scene.ensure_solver_default()?;
     let solver = scene.solver.as_mut().expect("solver was just built");
-    if !solver.factor_at(&scene.model, &scene.state) {
+    if !solver.ensure_factored_at(&scene.model, &scene.state) {
         return Err(Error::numerical(
             "the equilibrium's Hessian is not positive definite: dz/ds is undefined",
         ));

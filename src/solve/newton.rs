@@ -188,6 +188,18 @@ impl Solver {
         self.factored_z.as_deref() == Some(z)
     }
 
+    /// `factor_at` unless the factorization at hand already is the one at `st` (a converged
+    /// solve leaves it): S, dz/ds and the stretch compensation right after a solve need no
+    /// second factorization (≈ 50–80 ms at Car size).
+    pub fn ensure_factored_at(&mut self, model: &Model, st: &State) -> bool {
+        self.factored_at(&st.z) || self.factor_at(model, st)
+    }
+
+    /// The model changed (an edit): the factorization at hand belongs to the old one.
+    pub fn forget_factored_state(&mut self) {
+        self.factored_z = None;
+    }
+
     /// The first-order warm start after an edit: z − H₀⁻¹ g over the free DOFs, H₀ the
     /// factorization at hand (the previous equilibrium's, see `factored_at`) and g the
     /// gradient of `model` (the edited design) at `st` — or, given the mirrored design's
