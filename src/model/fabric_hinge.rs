@@ -125,19 +125,17 @@ fn wing(
     p1: &Vector3<f64>,
     p2: &Vector3<f64>,
 ) -> (SVector<f64, 9>, SMatrix<f64, 9, 9>) {
-    let e = p1 - p0;
-    let d = p2 - p0;
-    let l2 = e.norm_squared();
-    let l = l2.sqrt();
-    let n = e.cross(&d);
-    let m = n.norm_squared();
-    let w = n * (l / m);
-    let alpha = d.dot(&e) / l2;
-
-    let mut g = SVector::<f64, 9>::zeros();
-    g.fixed_rows_mut::<3>(0).copy_from(&(-(1.0 - alpha) * w));
-    g.fixed_rows_mut::<3>(3).copy_from(&(-alpha * w));
-    g.fixed_rows_mut::<3>(6).copy_from(&w);
+    let WingGeometry {
+        e,
+        d,
+        l2,
+        l,
+        n,
+        m,
+        w,
+        alpha,
+        g,
+    } = wing_geometry(p0, p1, p2);
 
     // ∂w/∂p_b = n ⊗ ∇_b l / m + (l/m)(I − 2 n nᵀ/m) ∂n/∂p_b
     let eh = e / l;
@@ -228,9 +226,27 @@ pub fn dihedral_gradient(
     g
 }
 
-/// The gradient part of [`wing`] (same expressions).
+/// The gradient part of [`wing`].
 #[inline]
 fn wing_gradient(p0: &Vector3<f64>, p1: &Vector3<f64>, p2: &Vector3<f64>) -> SVector<f64, 9> {
+    wing_geometry(p0, p1, p2).g
+}
+
+/// One wing's quantities (see [`wing`]) and its gradient g.
+struct WingGeometry {
+    e: Vector3<f64>,
+    d: Vector3<f64>,
+    l2: f64,
+    l: f64,
+    n: Vector3<f64>,
+    m: f64,
+    w: Vector3<f64>,
+    alpha: f64,
+    g: SVector<f64, 9>,
+}
+
+#[inline]
+fn wing_geometry(p0: &Vector3<f64>, p1: &Vector3<f64>, p2: &Vector3<f64>) -> WingGeometry {
     let e = p1 - p0;
     let d = p2 - p0;
     let l2 = e.norm_squared();
@@ -243,7 +259,17 @@ fn wing_gradient(p0: &Vector3<f64>, p1: &Vector3<f64>, p2: &Vector3<f64>) -> SVe
     g.fixed_rows_mut::<3>(0).copy_from(&(-(1.0 - alpha) * w));
     g.fixed_rows_mut::<3>(3).copy_from(&(-alpha * w));
     g.fixed_rows_mut::<3>(6).copy_from(&w);
-    g
+    WingGeometry {
+        e,
+        d,
+        l2,
+        l,
+        n,
+        m,
+        w,
+        alpha,
+        g,
+    }
 }
 
 /// Exact Hessian of θ (symmetrized), the derivative of [`dihedral_gradient`]; it has no
