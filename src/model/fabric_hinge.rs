@@ -343,7 +343,7 @@ pub fn energy_gradient_hessian(
     let energy = c * th * th;
     let grad = (2.0 * c * th) * g;
     let hs = 0.5 * (h + h.transpose());
-    let hess = (2.0 * k * CYLINDER_CONSTANT * rest.weight()) * (g * g.transpose() + th * hs);
+    let hess = (2.0 * c) * (g * g.transpose() + th * hs);
     (energy, grad, hess)
 }
 

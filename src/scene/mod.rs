@@ -757,6 +757,10 @@ impl Scene {
                 "restore: the state does not belong to this scene's mesh",
             ));
         }
+        // The state is replaced below: no first-order prediction for set_design to compute.
+        if let Some(s) = self.solver.as_mut() {
+            s.forget_factored_state();
+        }
         self.set_design(d)?;
         self.state = st;
         self.positions = self.model.positions(&self.state);
