@@ -9,6 +9,11 @@ fn main() {
     let mut s = kps::Scene::new(&d).unwrap();
     let set = kps::solve::newton::NewtonSettings {
         max_iterations: n,
+        coarse_start_vertices: if std::env::var("KPS_DIRECT").is_ok() {
+            0
+        } else {
+            4000
+        },
         ..Default::default()
     };
     let t = std::time::Instant::now();
@@ -20,10 +25,19 @@ fn main() {
         }
     }
     println!("positions hash {hash:016x}, energy {:.17e}", r.energy);
-    for (i, h) in r.history.iter().enumerate().take(0) {
+    for (i, h) in r
+        .history
+        .iter()
+        .enumerate()
+        .take(if std::env::var("KPS_HIST").is_ok() {
+            usize::MAX
+        } else {
+            0
+        })
+    {
         println!(
-            "  {i}: res {:.3e} alpha {:.2e} mu {:.1e} escape {}",
-            h.residual, h.alpha, h.regularization, h.escape
+            "  {i}: res {:.3e} E {:.10e} alpha {:.2e} mu {:.1e} escape {} proj {}",
+            h.residual, h.energy, h.alpha, h.regularization, h.escape, h.projected
         );
     }
     println!(

@@ -135,20 +135,21 @@ fn split_pins() {
     run("split-pins");
 }
 
-/// When it converges, the junction really turned beyond 90°: rod 1's tangent at the junction
-/// makes more than 90° with its layout direction (ŷ).
+/// The junction really turned beyond 90°: rod 1's tangent at the junction makes more than
+/// 90° with its layout direction (ŷ). The rods end unstressed (energy ≈ 1e-26), which only the
+/// solver's round-off floor recognizes as converged (the dimensionless residual stays ≈ 0.9
+/// there: every force in it is round-off).
 #[test]
 fn junction_rotation_beyond_90_degrees() {
     let s = run("junction-rotation-120deg");
-    if s.at_equilibrium {
-        let vs = s.rod_vertices(1).unwrap();
-        let mid = vs.len() / 2;
-        let (a, b) = (s.positions[vs[mid - 1]], s.positions[vs[mid + 1]]);
-        let t = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-        let n = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
-        let angle = (t[1] / n).clamp(-1.0, 1.0).acos().to_degrees();
-        assert!(angle > 90.0, "junction turned only {angle:.1}°");
-    }
+    assert!(s.at_equilibrium);
+    let vs = s.rod_vertices(1).unwrap();
+    let mid = vs.len() / 2;
+    let (a, b) = (s.positions[vs[mid - 1]], s.positions[vs[mid + 1]]);
+    let t = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+    let n = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+    let angle = (t[1] / n).clamp(-1.0, 1.0).acos().to_degrees();
+    assert!(angle > 90.0, "junction turned only {angle:.1}°");
 }
 
 #[test]
@@ -160,4 +161,53 @@ fn fine_mesh_of_50k_vertices() {
 #[test]
 fn multi_part_composite() {
     run("multi-part-composite");
+}
+
+/// The thin-rod frame's regularized steps used to crawl at μ ≈ 0.03–0.1 (500 iterations at
+/// energy 11.5 without converging; the projected candidate step gets it out). The result is
+/// checked independently of the solver's verdict: perturbed by up to 1e-3 mm (far above
+/// round-off), it re-solves to the same state. The basin is small — slack fabric has many
+/// nearly degenerate minima: perturbed by 0.05 mm, the re-solve found another one 3.4 mm away
+/// with 0.05 % less energy.
+#[test]
+fn slack_fabric_fig2_reaches_a_stable_minimum() {
+    let mut s = run("slack-fabric-fig2");
+    assert!(s.at_equilibrium);
+    let z0 = s.state.z.clone();
+    let e0 = s.last_report.as_ref().unwrap().energy;
+    for v in 0..s.model.n_vertices {
+        for k in 0..3 {
+            let d = s.model.pos(v) + k;
+            if s.fixed.contains(&d) {
+                continue;
+            }
+            s.state.z[d] += 1e-3 * ((3 * v + k) as f64 * 0.754877).sin();
+        }
+    }
+    let state = s.state.clone();
+    s.state = s.model.accept(&state, &state.z);
+    let (rep, res) = s.solve(&NewtonSettings::default(), &mut no_progress);
+    assert!(res.is_ok() && rep.stable, "re-solve: {}", rep.message);
+    let dmax = (0..s.model.n_vertices)
+        .map(|v| {
+            let p = s.model.pos(v);
+            (0..3)
+                .map(|k| (s.state.z[p + k] - z0[p + k]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .fold(0.0, f64::max);
+    // Both solves stop at residual ≤ 1e-9 (measured: 5 iterations, 7e-10 mm apart, energies
+    // equal to 1e-15); 1e-6 mm is 1e-8 of the 120 mm frame — a different minimum or a
+    // saddle would be far off.
+    eprintln!(
+        "re-solve: {} iterations, moved {dmax:.3e} mm, energy {} vs {e0}",
+        rep.iterations, rep.energy
+    );
+    assert!(dmax < 1e-6, "re-solve moved {dmax:.3e} mm");
+    assert!(
+        (rep.energy - e0).abs() <= 1e-12 * e0,
+        "{} vs {e0}",
+        rep.energy
+    );
 }

@@ -551,6 +551,12 @@ impl Model {
         out
     }
 
+    /// Whether the projected Newton step suits this model (`NewtonSettings::projected_step_mu`):
+    /// not for soap films, whose area energy is indefinite by nature.
+    pub fn suits_psd_projection(&self) -> bool {
+        !matches!(self.fabric, Fabric::Tension { .. })
+    }
+
     /// Energy at a trial point z, with rod frames transported from the base `st` (E_k of the
     /// DER sheet §1.6: the function a line search must use). Non-finite for invalid states.
     pub fn energy_trial(&self, st: &State, z: &[f64]) -> f64 {

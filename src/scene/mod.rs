@@ -63,6 +63,12 @@ pub struct Scene {
     pub anchor_progress: f64,
     /// `state` is the result of a converged solve with a positive definite Hessian.
     pub at_equilibrium: bool,
+    /// `state` descends from the flat layout through the solver's own iterations only (no
+    /// converged solve, warm start, restore or coarse seed since). Only such a cold solve
+    /// may take projected Newton steps (`NewtonSettings::projected_step_mu`): they pick the
+    /// lower-energy candidate and can leave the basin a warm start was put in, which a
+    /// branch-tracking solve (an edit, an SQP trial) must not do.
+    pub from_flat: bool,
     /// ∂x̄/∂q, constant per topology (built on first use).
     rest_jacobian: Option<RestJacobian>,
     /// Block pattern of ∂g/∂x̄ (per topology, built on first use).
@@ -139,6 +145,7 @@ impl Scene {
             last_report: None,
             anchor_progress: if has_offsets { 0.0 } else { 1.0 },
             at_equilibrium: false,
+            from_flat: true,
             rest_jacobian: None,
             rest_force_pattern: None,
             sensitivity: None,
@@ -311,6 +318,9 @@ impl Scene {
                 self.state.clone()
             };
             let mut set = settings.clone();
+            if !self.from_flat {
+                set.projected_step_mu = f64::INFINITY;
+            }
             if seeded {
                 set.escape_residual = set.escape_residual.min(SEEDED_ESCAPE_RESIDUAL);
             }
@@ -385,6 +395,9 @@ impl Scene {
         }
         if self.state.z != z_before || result.is_ok() {
             self.at_equilibrium = result.is_ok() && total.stable;
+        }
+        if result.is_ok() {
+            self.from_flat = false;
         }
         (total, result)
     }
@@ -618,6 +631,7 @@ impl Scene {
                 self.model = model;
                 self.state = state;
                 self.positions = self.model.positions(&self.state);
+                self.from_flat = self.positions.iter().all(|p| p[2] == 0.0);
                 self.anchors = anchors;
                 self.at_equilibrium = false;
                 self.drop_sensitivity();
@@ -764,6 +778,7 @@ impl Scene {
         self.set_design(d)?;
         self.state = st;
         self.positions = self.model.positions(&self.state);
+        self.from_flat = false;
         self.at_equilibrium = stable;
         self.drop_sensitivity();
         Ok(())

@@ -84,6 +84,7 @@ impl Scene {
         }
         self.state = self.model.accept(&self.state, &z);
         self.positions = self.model.positions(&self.state);
+        self.from_flat = false;
         self.anchor_progress = if self.anchors.is_empty() {
             1.0
         } else {

@@ -2,4 +2,5 @@
 
 pub mod cholesky;
 pub mod newton;
+pub mod psd;
 pub mod sparse;

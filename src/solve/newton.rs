@@ -54,6 +54,20 @@ pub struct NewtonSettings {
     /// at Car size 22.9 → ≈ 12 s cold; below a few thousand vertices the coarse meshes of the
     /// bundled designs sometimes land on another branch or stall (two-disks at 1000).
     pub coarse_start_vertices: usize,
+    /// Regularization level (μ of H + μD, D = |diag H|) from which an indefinite iteration
+    /// also tries the projected Newton step (element Hessians projected onto the PSD cone,
+    /// `super::psd`); the lower energy of the two line searches wins. Why: a μ that large
+    /// adds to every rod vertex μ times its stretch stiffness and freezes the soft bending
+    /// modes, so the regularized step crawls (the Fig. 2 square frame with thin rods went 500
+    /// iterations at μ ≈ 0.03–0.1 without converging; with the projected candidate it
+    /// converges in 223). Below it the projected candidate is not computed (an extra assembly
+    /// with element eigen-decompositions and a factorization). Not used for soap films
+    /// (`tension` fabric), whose area energy is indefinite by nature: the catenoid stalled
+    /// with it. `Scene::solve` uses it only in cold solves (`Scene::from_flat`): the lower-
+    /// energy candidate can leave the basin a warm start was put in (an SQP trial solve of
+    /// tests/inverse.rs then found another branch). Default 1e-3 (none of the Table 1
+    /// designs' iterations reach it); ∞ = never.
+    pub projected_step_mu: f64,
     /// faer parallelism. Default `Par::Seq` (~2× faster than rayon on 2 cores).
     pub par: Par,
 }
@@ -70,6 +84,7 @@ impl Default for NewtonSettings {
             escape_fraction: 0.05,
             inverse_iterations: 60,
             coarse_start_vertices: 4000,
+            projected_step_mu: 1e-3,
             par: Par::Seq,
         }
     }
@@ -86,6 +101,8 @@ pub struct IterationRecord {
     pub regularization: f64,
     /// The step was the negative-curvature (saddle escape) step.
     pub escape: bool,
+    /// The step was the projected Newton step (`NewtonSettings::projected_step_mu`).
+    pub projected: bool,
 }
 
 /// What a solve did.
@@ -246,6 +263,29 @@ impl Solver {
         self.chol.solve_in_place(b)
     }
 
+    /// Round-off level of the gradient: ε · |diag H_ff| · max|x|. Forces k·(xᵢ − xⱼ) computed
+    /// from coordinates of size |x| carry errors ≈ ε·k·|x|, so no iterate resolves |g| below
+    /// this. The dimensionless residual cannot see it in an unstressed state (a rod-only
+    /// network carried back to its rest shape: energy 1e-26, every element force and hence
+    /// the residual's denominator round-off, residual ≈ 0.8 forever); there |g| ≤ floor counts
+    /// as converged. Measured at converged stressed states it sits below the tolerance's
+    /// threshold (Car: floor 4.6e-8 N vs |g| 1.1e-7 N at residual 2e-10), so it never ends
+    /// those solves earlier. Uses the matrix assembled last (this iterate's).
+    fn roundoff_floor(&self, model: &Model, st: &State) -> f64 {
+        let vals = self.asm.mat.val();
+        let dn = self
+            .asm
+            .diag
+            .iter()
+            .map(|&p| vals[p] * vals[p])
+            .sum::<f64>()
+            .sqrt();
+        let xmax = st.z[..3 * model.n_vertices]
+            .iter()
+            .fold(0.0, |m: f64, v| m.max(v.abs()));
+        f64::EPSILON * dn * xmax
+    }
+
     fn residual(&self) -> (f64, f64) {
         let (mut a, mut b) = (0.0, 0.0);
         for &d in &self.free_dofs {
@@ -274,12 +314,15 @@ impl Solver {
         let nf = self.free_dofs.len();
         let mut step = vec![0.0; nf];
         let mut curv = vec![0.0; nf];
+        let mut pstep = vec![0.0; nf];
         let mut trial = st.z.clone();
+        let mut trial_p = st.z.clone();
+        let projection_suits = model.suits_psd_projection();
         // μ persists across calls so that n single steps equal one n-iteration solve.
         let mut mu = self.mu;
         let result = loop {
             let energy = model.assemble(st, &mut self.g, &mut self.gabs, Some(&mut self.asm));
-            let (res, _gnorm) = self.residual();
+            let (res, gnorm) = self.residual();
             rep.residual = res;
             rep.energy = energy;
             rep.history.push(IterationRecord {
@@ -300,14 +343,24 @@ impl Solver {
             }
             self.factored_z = None;
             let pd = self.chol.factorize(&self.asm.mat);
-            if pd && res <= set.tolerance {
+            let at_roundoff = pd && res > set.tolerance && gnorm <= self.roundoff_floor(model, st);
+            if pd && (res <= set.tolerance || at_roundoff) {
                 rep.stable = true;
                 rep.min_eigenvalue = self.min_eigenvalue_pd(30);
                 self.factored_z = Some(st.z.clone());
-                rep.message = format!(
-                    "converged: residual {res:.3e} ≤ {:.1e}, Hessian positive definite (stable)",
-                    set.tolerance
-                );
+                rep.message = if at_roundoff {
+                    format!(
+                        "converged at round-off: |g| = {gnorm:.3e} ≤ ε·|diag H|·max|x| = {:.3e} \
+                         (an unstressed state, where the residual's force scale is round-off \
+                         too), Hessian positive definite (stable)",
+                        self.roundoff_floor(model, st)
+                    )
+                } else {
+                    format!(
+                        "converged: residual {res:.3e} ≤ {:.1e}, Hessian positive definite (stable)",
+                        set.tolerance
+                    )
+                };
                 break Ok(());
             }
             if rep.iterations >= set.max_iterations {
@@ -436,6 +489,10 @@ impl Solver {
                     }
                 }
             }
+            let projected = !pd
+                && mu >= set.projected_step_mu
+                && projection_suits
+                && self.projected_direction(model, st, &mut pstep);
             // Line searches on E_k: x + α p (Armijo), and, when negative curvature was found,
             // x + α d (sufficient decrease on the curvature term ½α²dᵀHd). The lower energy
             // wins: near a saddle the regularized step only creeps along g·d, while the
@@ -445,6 +502,28 @@ impl Solver {
                 model, st, energy, &step, slope, false, 0.0, pd, set, &mut trial,
             );
             let mut chosen = newton.map(|(a, e)| (a, e, false));
+            let mut took_projected = false;
+            if projected {
+                let pslope: f64 = (0..nf).map(|i| self.g[self.free_dofs[i]] * pstep[i]).sum();
+                if let Some((a, e)) = self.line_search(
+                    model,
+                    st,
+                    energy,
+                    &pstep,
+                    pslope,
+                    false,
+                    0.0,
+                    false,
+                    set,
+                    &mut trial_p,
+                ) {
+                    if chosen.map(|c| e < c.1).unwrap_or(true) {
+                        trial.copy_from_slice(&trial_p);
+                        chosen = Some((a, e, false));
+                        took_projected = true;
+                    }
+                }
+            }
             if escape {
                 let mut trial2 = st.z.clone();
                 if let Some((a2, e2)) = self.line_search(
@@ -462,6 +541,7 @@ impl Solver {
                     if chosen.map(|c| e2 < c.1).unwrap_or(true) {
                         trial.copy_from_slice(&trial2);
                         chosen = Some((a2, e2, true));
+                        took_projected = false;
                     }
                 }
             }
@@ -479,6 +559,7 @@ impl Solver {
                 h.alpha = alpha;
                 h.regularization = if pd { 0.0 } else { mu };
                 h.escape = escape;
+                h.projected = took_projected;
             }
             *st = model.accept(st, &trial);
         };
@@ -541,6 +622,35 @@ impl Solver {
             alpha *= 0.5;
         }
         None
+    }
+
+    /// The projected Newton step −P⁻¹g at `st` into `step`, P the sum of the element
+    /// Hessians projected onto the PSD cone (`NewtonSettings::projected_step_mu`). P is only
+    /// semidefinite (zero curvature where every element is flat along a direction), so a
+    /// vanishing diagonal shift is grown from 1e-10·|diag P| until it factors. Overwrites the
+    /// assembled matrix and the factorization; false if no shift up to |diag P| factors.
+    fn projected_direction(&mut self, model: &Model, st: &State, step: &mut [f64]) -> bool {
+        let nf = self.free_dofs.len();
+        self.asm.project_psd = true;
+        model.assemble(st, &mut self.g, &mut self.gabs, Some(&mut self.asm));
+        self.asm.project_psd = false;
+        let diag: Vec<f64> = (0..nf)
+            .map(|i| self.asm.mat.val()[self.asm.diag[i]].abs())
+            .collect();
+        let mut shift = 0.0;
+        while !self.chol.factorize(&self.asm.mat) {
+            let next = if shift == 0.0 { 1e-10 } else { 10.0 * shift };
+            if next > 1.0 {
+                return false;
+            }
+            let vals = self.asm.mat.val_mut();
+            for (i, d) in diag.iter().enumerate() {
+                vals[self.asm.diag[i]] += (next - shift) * d.max(1e-300);
+            }
+            shift = next;
+        }
+        self.newton_direction(step);
+        step.iter().all(|v| v.is_finite())
     }
 
     /// step = −H⁻¹ g over free DOFs with the current factorization.

@@ -19,6 +19,10 @@ pub struct Assembler {
     /// Scratch of per-element local results for the parallel element evaluation (kept so
     /// that an assembly allocates nothing after the first).
     pub scratch: Vec<f64>,
+    /// Scatter the PSD projection of each element Hessian instead of the Hessian itself
+    /// (`super::psd`; the Newton solver's projected step). Off by default.
+    pub project_psd: bool,
+    psd_buf: Vec<f64>,
 }
 
 impl Assembler {
@@ -88,6 +92,8 @@ impl Assembler {
             entries,
             start,
             scratch: Vec::new(),
+            project_psd: false,
+            psd_buf: Vec::new(),
         }
     }
 
@@ -96,10 +102,24 @@ impl Assembler {
     }
 
     /// Scatter-add the local Hessian of element `e` (k×k, column-major slice as nalgebra
-    /// stores it; `k` is implied by the element's scatter list and kept for call-site clarity).
+    /// stores it; `k` is implied by the element's scatter list and kept for call-site clarity),
+    /// or its PSD projection when `project_psd` is set.
     #[inline]
     pub fn add(&mut self, e: usize, k: usize, local: &[f64]) {
         debug_assert!(local.len() >= k * k);
+        if self.project_psd {
+            let mut buf = std::mem::take(&mut self.psd_buf);
+            buf.resize(k * k, 0.0);
+            super::psd::project_psd(k, local, &mut buf);
+            self.scatter(e, &buf);
+            self.psd_buf = buf;
+        } else {
+            self.scatter(e, local);
+        }
+    }
+
+    #[inline]
+    fn scatter(&mut self, e: usize, local: &[f64]) {
         let vals = self.mat.val_mut();
         for &(p, l) in &self.entries[self.start[e]..self.start[e + 1]] {
             vals[p as usize] += local[l as usize];

@@ -172,7 +172,7 @@ pub fn cases() -> Vec<Case> {
             "rod-only cross, free ends carried 120° around the other rod",
             twisted_cross(),
             500,
-            StableOrNotConverged,
+            Stable,
         ),
         c(
             "fine-mesh-50k",
@@ -182,6 +182,13 @@ pub fn cases() -> Vec<Case> {
             }),
             6,
             StableOrNotConverged,
+        ),
+        c(
+            "slack-fabric-fig2",
+            "the paper's Fig. 2 square frame with thin rods (0.2 × 0.4 mm): the fabric goes slack",
+            bundled("square-frame-fig2"),
+            1000,
+            Stable,
         ),
         c(
             "multi-part-composite",
