@@ -14,6 +14,10 @@ fn main() {
         } else {
             4000
         },
+        projected_step_mu: std::env::var("KPS_PMU")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(1e-2),
         ..Default::default()
     };
     let t = std::time::Instant::now();

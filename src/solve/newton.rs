@@ -60,13 +60,14 @@ pub struct NewtonSettings {
     /// adds to every rod vertex μ times its stretch stiffness and freezes the soft bending
     /// modes, so the regularized step crawls (the Fig. 2 square frame with thin rods went 500
     /// iterations at μ ≈ 0.03–0.1 without converging; with the projected candidate it
-    /// converges in 223). Below it the projected candidate is not computed (an extra assembly
-    /// with element eigen-decompositions and a factorization). Not used for soap films
-    /// (`tension` fabric), whose area energy is indefinite by nature: the catenoid stalled
-    /// with it. `Scene::solve` uses it only in cold solves (`Scene::from_flat`): the lower-
-    /// energy candidate can leave the basin a warm start was put in (an SQP trial solve of
-    /// tests/inverse.rs then found another branch). Default 1e-3 (none of the Table 1
-    /// designs' iterations reach it); ∞ = never.
+    /// converges in 362; the elastica takes 71 iterations instead of 357). Below it the
+    /// projected candidate is not computed (an extra assembly with element eigen-
+    /// decompositions and a factorization). Not used for soap films (`tension` fabric), whose
+    /// area energy is indefinite by nature: the catenoid stalled with it. `Scene::solve` uses
+    /// it only in cold solves (`Scene::from_flat`): the lower-energy candidate can leave the
+    /// basin a warm start was put in (an SQP trial solve of tests/inverse.rs then found another
+    /// branch). Default 1e-2: with 1e-3 Car's coarse levels (μ = 1e-3 early on) took 389
+    /// iterations instead of 274; at 1e-2 no Table 1 solve changes. ∞ = never.
     pub projected_step_mu: f64,
     /// faer parallelism. Default `Par::Seq` (~2× faster than rayon on 2 cores).
     pub par: Par,
@@ -84,7 +85,7 @@ impl Default for NewtonSettings {
             escape_fraction: 0.05,
             inverse_iterations: 60,
             coarse_start_vertices: 4000,
-            projected_step_mu: 1e-3,
+            projected_step_mu: 1e-2,
             par: Par::Seq,
         }
     }
