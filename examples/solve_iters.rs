@@ -12,7 +12,10 @@ fn main() {
         coarse_start_vertices: if std::env::var("KPS_DIRECT").is_ok() {
             0
         } else {
-            4000
+            std::env::var("KPS_COARSE")
+                .ok()
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(4000)
         },
         projected_step_mu: std::env::var("KPS_PMU")
             .ok()

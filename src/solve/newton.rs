@@ -269,9 +269,12 @@ impl Solver {
     /// this. The dimensionless residual cannot see it in an unstressed state (a rod-only
     /// network carried back to its rest shape: energy 1e-26, every element force and hence
     /// the residual's denominator round-off, residual ≈ 0.8 forever); there |g| ≤ floor counts
-    /// as converged. Measured at converged stressed states it sits below the tolerance's
-    /// threshold (Car: floor 4.6e-8 N vs |g| 1.1e-7 N at residual 2e-10), so it never ends
-    /// those solves earlier. Uses the matrix assembled last (this iterate's).
+    /// as converged. At the default tolerance it sits below the tolerance's threshold at
+    /// stressed states (Car: floor 4.6e-8 N vs |g| 1.1e-7 N at residual 2e-10), so it does not
+    /// end those solves earlier; a tighter tolerance can ask for less than round-off allows,
+    /// and then the floor ends the solve: the SQP trial solves (tolerance 1e-11) end there
+    /// (butterfly: |g| ≈ 6e-9 N ≤ floor 3.6e-8 N after 2–11 iterations; Car's used to run into
+    /// their 100-iteration cap). Uses the matrix assembled last (this iterate's).
     fn roundoff_floor(&self, model: &Model, st: &State) -> f64 {
         let vals = self.asm.mat.val();
         let dn = self
@@ -352,8 +355,8 @@ impl Solver {
                 rep.message = if at_roundoff {
                     format!(
                         "converged at round-off: |g| = {gnorm:.3e} ≤ ε·|diag H|·max|x| = {:.3e} \
-                         (an unstressed state, where the residual's force scale is round-off \
-                         too), Hessian positive definite (stable)",
+                         (the gradient cannot be resolved further; residual {res:.3e}), \
+                         Hessian positive definite (stable)",
                         self.roundoff_floor(model, st)
                     )
                 } else {
