@@ -141,7 +141,7 @@ struct hammer {
     atomic_int stop;
     atomic_long ok; /* read by the solving thread */
     long busy, other, calls, torn, snaps_seen;
-    int max_snapshot;
+    atomic_int max_snapshot; /* read by the solving thread while it waits for the final state */
     char bad[512];
 };
 
@@ -152,7 +152,6 @@ static void *hammer_main(void *arg) {
     double *xy = (double *)xmalloc((2 * V + 1) * sizeof(double));
     uint32_t *idx = (uint32_t *)xmalloc(3 * 4 * V * sizeof(uint32_t));
     unsigned k = 0;
-    h->max_snapshot = -1;
     while (!atomic_load(&h->stop)) {
         KpsSceneInfo info;
         KpsStatus st;
@@ -186,11 +185,12 @@ static void *hammer_main(void *arg) {
                         snprintf(h->bad, sizeof h->bad,
                                  "kps_scene_positions returned KPS_OK with positions that match no state of the serial "
                                  "run (a torn or intermediate state)");
-                } else if (s > h->max_snapshot) {
-                    h->max_snapshot = s;
-                } else if (s < h->max_snapshot) {
+                } else if (s > atomic_load(&h->max_snapshot)) {
+                    atomic_store(&h->max_snapshot, s);
+                } else if (s < atomic_load(&h->max_snapshot)) {
                     if (!h->torn++)
-                        snprintf(h->bad, sizeof h->bad, "positions went back from chunk %d to chunk %d", h->max_snapshot, s);
+                        snprintf(h->bad, sizeof h->bad, "positions went back from chunk %d to chunk %d",
+                                 atomic_load(&h->max_snapshot), s);
                 }
             } else if (which == 3 && info.vertices != V) {
                 if (!h->torn++) snprintf(h->bad, sizeof h->bad, "kps_scene_info reported %lu vertices", (unsigned long)info.vertices);
@@ -259,6 +259,7 @@ static void test_shared(void) {
     h.ref = &ref;
     atomic_init(&h.stop, 0);
     atomic_init(&h.ok, 0);
+    atomic_init(&h.max_snapshot, -1);
     CHECK(pthread_create(&ht, NULL, hammer_main, &h) == 0);
     t0 = now_seconds();
     for (k = 1; k < ref.n + 2; k++) {
@@ -284,22 +285,24 @@ static void test_shared(void) {
         if (st == KPS_OK) break;
     }
     {
-        /* let the other thread read the final state at least once (up to 2 s) */
-        long before = atomic_load(&h.ok);
+        /* let the other thread read the final state at least once (up to 10 s). Waiting for a
+           few more KPS_OK calls was not enough: they can all be non-position queries (CI saw
+           "latest snapshot of chunk 9" under ASan on a loaded machine). */
         double t1 = now_seconds();
-        while (atomic_load(&h.ok) < before + 3 && now_seconds() - t1 < 2.0) sched_yield();
+        while (atomic_load(&h.max_snapshot) < (int)ref.n - 1 && now_seconds() - t1 < 10.0) sched_yield();
     }
     atomic_store(&h.stop, 1);
     pthread_join(ht, NULL);
     printf("    shared scene: %lu chunks in %.2f s; solve got KPS_ERROR_BUSY %ld times (retried); the other thread made "
            "%ld calls: %ld KPS_OK, %ld KPS_ERROR_BUSY, %ld other; %ld position snapshots, the latest of chunk %d\n",
            (unsigned long)chunks, now_seconds() - t0, solve_busy, h.calls, (long)atomic_load(&h.ok), h.busy, h.other,
-           h.snaps_seen, h.max_snapshot);
+           h.snaps_seen, atomic_load(&h.max_snapshot));
     CHECKF(h.other == 0 && h.torn == 0, "%s", h.bad);
     CHECKF(atomic_load(&h.ok) > 0 && h.busy > 0, "the hammering thread saw %ld KPS_OK and %ld KPS_ERROR_BUSY (both expected)",
            (long)atomic_load(&h.ok), h.busy);
-    CHECKF(h.max_snapshot == (int)ref.n - 1, "the hammering thread's latest snapshot is of chunk %d, the final state is chunk %lu",
-           h.max_snapshot, (unsigned long)(ref.n - 1));
+    CHECKF(atomic_load(&h.max_snapshot) == (int)ref.n - 1,
+           "the hammering thread's latest snapshot is of chunk %d, the final state is chunk %lu", atomic_load(&h.max_snapshot),
+           (unsigned long)(ref.n - 1));
     CHECKF(chunks == ref.n - 1, "the shared scene took %lu chunks, the serial run %lu", (unsigned long)chunks,
            (unsigned long)(ref.n - 1));
     {
