@@ -154,6 +154,11 @@ impl Scene {
         })
     }
 
+    /// The state is the flat layout (every vertex at z = 0).
+    pub fn is_flat(&self) -> bool {
+        self.positions.iter().all(|p| p[2] == 0.0)
+    }
+
     /// Design diameter (bounding-box diagonal of the layout), mm.
     pub fn diameter(&self) -> f64 {
         let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
@@ -255,7 +260,7 @@ impl Scene {
             _ => Branch::Up,
         };
         let t0 = std::time::Instant::now();
-        let started_flat = self.positions.iter().all(|p| p[2] == 0.0);
+        let started_flat = self.is_flat();
         let mut total = SolveReport::default();
         let mut coarse_note = String::new();
         let mut seeded = false;
@@ -631,7 +636,7 @@ impl Scene {
                 self.model = model;
                 self.state = state;
                 self.positions = self.model.positions(&self.state);
-                self.from_flat = self.positions.iter().all(|p| p[2] == 0.0);
+                self.from_flat = self.is_flat();
                 self.anchors = anchors;
                 self.at_equilibrium = false;
                 self.drop_sensitivity();

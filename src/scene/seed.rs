@@ -24,7 +24,7 @@ impl Scene {
     /// design rather than an edit: fewer than `MIN_COVERED` of its vertices covered).
     /// Returns whether it seeded.
     pub(crate) fn seed_from(&mut self, old: &Scene) -> bool {
-        if old.positions.iter().all(|p| p[2] == 0.0) {
+        if old.is_flat() {
             return false;
         }
         let maps = old.deformation_maps();

@@ -347,7 +347,12 @@ impl Solver {
             }
             self.factored_z = None;
             let pd = self.chol.factorize(&self.asm.mat);
-            let at_roundoff = pd && res > set.tolerance && gnorm <= self.roundoff_floor(model, st);
+            let floor = if pd && res > set.tolerance {
+                self.roundoff_floor(model, st)
+            } else {
+                0.0
+            };
+            let at_roundoff = floor > 0.0 && gnorm <= floor;
             if pd && (res <= set.tolerance || at_roundoff) {
                 rep.stable = true;
                 rep.min_eigenvalue = self.min_eigenvalue_pd(30);
@@ -357,7 +362,7 @@ impl Solver {
                         "converged at round-off: |g| = {gnorm:.3e} ≤ ε·|diag H|·max|x| = {:.3e} \
                          (the gradient cannot be resolved further; residual {res:.3e}), \
                          Hessian positive definite (stable)",
-                        self.roundoff_floor(model, st)
+                        floor
                     )
                 } else {
                     format!(
