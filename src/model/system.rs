@@ -151,6 +151,18 @@ impl Model {
         3 * self.n_vertices + self.n_edges + 3 * self.n_junctions
     }
 
+    /// The node owning each DOF — vertex v (its 3 positions), then edge e (its twist), then
+    /// junction j (its rotation vector) — and the node count: the graph the fill-reducing
+    /// ordering works on (a third of the DOFs, with far fewer adjacencies).
+    pub fn dof_nodes(&self) -> (usize, Vec<usize>) {
+        let (nv, ne) = (self.n_vertices, self.n_edges);
+        let mut node = Vec::with_capacity(self.n_dofs());
+        node.extend((0..3 * nv).map(|d| d / 3));
+        node.extend((0..ne).map(|e| nv + e));
+        node.extend((0..3 * self.n_junctions).map(|k| nv + ne + k / 3));
+        (nv + ne + self.n_junctions, node)
+    }
+
     /// Build every term the scene has. `layout`: rest layout of all vertices (rods at their
     /// printed length; the fabric rest is layout / s); `wn`, `wb`: rod-vertex widths.
     pub fn new(

@@ -11,8 +11,6 @@ use faer::MatMut;
 
 /// Per topology: block pattern and per-element block positions.
 pub struct RestForcePattern {
-    /// First DOF and DOF count of each owner node.
-    owner_dofs: Vec<(usize, usize)>,
     /// Owner of each DOF and its rank within the owner.
     dof_owner: Vec<(usize, usize)>,
     /// Blocks of owner o: `blockptr[o]..blockptr[o + 1]` into `block_vertex` / `block_offset`.
@@ -113,7 +111,6 @@ impl RestForcePattern {
             }
         }
         RestForcePattern {
-            owner_dofs,
             dof_owner,
             blockptr,
             block_vertex,
@@ -123,8 +120,11 @@ impl RestForcePattern {
         }
     }
 
-    /// out[rows[d], 2i + c] += Σ_u A[d, 2u + c] w[u·Q + i] (column by column: each pass over
-    /// the blocks reads the values sequentially and writes one output column).
+    /// out[rows[d], 2i + c] += Σ_u A[d, 2u + c] w[u·Q + i], in tiles of `TILE` consecutive
+    /// output rows: a row-major tile accumulates each row's blocks against contiguous rows of
+    /// w, then goes into the column-major `out` column by column (contiguous runs). Why: a
+    /// pass per output column (2Q passes over the blocks, scattered writes) was ≈ 90 ms at
+    /// Car size.
     fn multiply(
         &self,
         values: &[f64],
@@ -133,21 +133,43 @@ impl RestForcePattern {
         rows: &[Option<usize>],
         mut out: MatMut<'_, f64>,
     ) {
-        for i in 0..nq {
-            for c in 0..2 {
-                let mut col = out.as_mut().col_mut(2 * i + c);
-                for (o, &(first, n)) in self.owner_dofs.iter().enumerate() {
-                    for b in self.blockptr[o]..self.blockptr[o + 1] {
-                        let wu = w[self.block_vertex[b] * nq + i];
-                        if wu == 0.0 {
-                            continue;
-                        }
-                        let off = self.block_offset[b] + c;
-                        for r in 0..n {
-                            if let Some(row) = rows[first + r] {
-                                col[row] += values[off + 2 * r] * wu;
-                            }
-                        }
+        const TILE: usize = 32;
+        let nr = out.nrows();
+        let mut row_dof = vec![usize::MAX; nr];
+        for (d, r) in rows.iter().enumerate() {
+            if let Some(r) = *r {
+                row_dof[r] = d;
+            }
+        }
+        // Tile layout: [row t][coordinate c][control point i].
+        let width = 2 * nq;
+        let mut tile = vec![0.0; TILE * width];
+        for r0 in (0..nr).step_by(TILE) {
+            let nt = TILE.min(nr - r0);
+            tile[..nt * width].iter_mut().for_each(|x| *x = 0.0);
+            for t in 0..nt {
+                let d = row_dof[r0 + t];
+                if d == usize::MAX {
+                    continue;
+                }
+                let (o, rank) = self.dof_owner[d];
+                let acc = &mut tile[t * width..(t + 1) * width];
+                let (ax, ay) = acc.split_at_mut(nq);
+                for b in self.blockptr[o]..self.blockptr[o + 1] {
+                    let off = self.block_offset[b] + 2 * rank;
+                    let (vx, vy) = (values[off], values[off + 1]);
+                    let wu = &w[self.block_vertex[b] * nq..(self.block_vertex[b] + 1) * nq];
+                    for ((x, y), &wi) in ax.iter_mut().zip(ay.iter_mut()).zip(wu) {
+                        *x += vx * wi;
+                        *y += vy * wi;
+                    }
+                }
+            }
+            for i in 0..nq {
+                for c in 0..2 {
+                    let col = out.as_mut().col_mut(2 * i + c).subrows_mut(r0, nt);
+                    for (t, o) in col.iter_mut().enumerate() {
+                        *o += tile[t * width + c * nq + i];
                     }
                 }
             }

@@ -5,10 +5,11 @@
 use crate::error::{Error, Result};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::{LltParams, LltRegularization};
+use faer::sparse::linalg::amd;
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, LltRef, SymbolicCholesky, SymmetricOrdering,
 };
-use faer::sparse::{SparseColMat, SymbolicSparseColMatRef};
+use faer::sparse::{SparseColMat, SymbolicSparseColMat, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side, Spec};
 
 /// A symmetric positive-definite factorization with a fixed pattern (lower triangle used).
@@ -23,15 +24,50 @@ pub struct SparseCholesky {
 }
 
 impl SparseCholesky {
-    /// Symbolic analysis of the pattern (lower triangle stored, `Side::Lower`).
+    /// Symbolic analysis of the pattern (lower triangle stored, `Side::Lower`) with an AMD
+    /// fill-reducing ordering.
     pub fn analyze(pattern: SymbolicSparseColMatRef<'_, usize>, par: Par) -> Result<Self> {
-        let symbolic = factorize_symbolic_cholesky(
-            pattern,
-            Side::Lower,
-            SymmetricOrdering::Amd,
-            Default::default(),
-        )
-        .map_err(|e| Error::numerical(format!("symbolic Cholesky failed: {e:?}")))?;
+        Self::analyze_with(pattern, par, SymmetricOrdering::Amd)
+    }
+
+    /// Symbolic analysis of a pattern that is already in a fill-reducing order (numbered by
+    /// `fill_reducing_order`): no ordering, so a numeric factorization reads the matrix as
+    /// it is instead of first copying it into the permuted order (faer's
+    /// `permute_self_adjoint_to_unsorted`, ≈ 6 % of a cold solve in perf).
+    pub fn analyze_ordered(pattern: SymbolicSparseColMatRef<'_, usize>, par: Par) -> Result<Self> {
+        // Without an ordering faer's symbolic analysis reads the pattern as the upper
+        // triangle whatever `side` says (the ordered path converts to upper while permuting),
+        // so it gets the transpose of our lower triangle. The numeric factorization takes the
+        // lower triangle directly.
+        let n = pattern.ncols();
+        let (cp, ri) = (pattern.col_ptr(), pattern.row_idx());
+        let mut colptr = vec![0usize; n + 1];
+        for &r in ri {
+            colptr[r + 1] += 1;
+        }
+        for c in 0..n {
+            colptr[c + 1] += colptr[c];
+        }
+        let mut next = colptr.clone();
+        let mut rowidx = vec![0usize; ri.len()];
+        for c in 0..n {
+            for &r in &ri[cp[c]..cp[c + 1]] {
+                rowidx[next[r]] = c;
+                next[r] += 1;
+            }
+        }
+        let upper = SymbolicSparseColMat::new_checked(n, n, colptr, None, rowidx);
+        Self::analyze_with(upper.as_ref(), par, SymmetricOrdering::Identity)
+    }
+
+    fn analyze_with(
+        pattern: SymbolicSparseColMatRef<'_, usize>,
+        par: Par,
+        ordering: SymmetricOrdering<'_, usize>,
+    ) -> Result<Self> {
+        let symbolic =
+            factorize_symbolic_cholesky(pattern, Side::Lower, ordering, Default::default())
+                .map_err(|e| Error::numerical(format!("symbolic Cholesky failed: {e:?}")))?;
         let factor_mem = MemBuffer::new(
             symbolic.factorize_numeric_llt_scratch::<f64>(par, Spec::<LltParams, f64>::default()),
         );
@@ -45,6 +81,11 @@ impl SparseCholesky {
             par,
             factored: false,
         })
+    }
+
+    /// Number of stored values of the factor L (its fill).
+    pub fn factor_len(&self) -> usize {
+        self.symbolic.len_val()
     }
 
     /// Whether the last numeric factorization succeeded (solves are possible).
@@ -108,5 +149,90 @@ impl SparseCholesky {
         let n = b.len();
         let m = faer::MatMut::from_column_major_slice_mut(b, n, 1);
         self.solve_in_place(m)
+    }
+}
+
+/// The AMD fill-reducing order of a symmetric pattern (lower triangle stored): `order[k]` is
+/// the index that goes to position k. Numbering the unknowns this way and analyzing with
+/// `SparseCholesky::analyze_ordered` gives the factor of `analyze` without a permutation.
+pub fn fill_reducing_order(pattern: SymbolicSparseColMatRef<'_, usize>) -> Result<Vec<usize>> {
+    let n = pattern.ncols();
+    let nnz = pattern.row_idx().len();
+    let (mut fwd, mut inv) = (vec![0usize; n], vec![0usize; n]);
+    let mut mem = MemBuffer::new(amd::order_maybe_unsorted_scratch::<usize>(n, nnz));
+    amd::order_maybe_unsorted(
+        &mut fwd,
+        &mut inv,
+        pattern,
+        amd::Control::default(),
+        MemStack::new(&mut mem),
+    )
+    .map_err(|e| Error::numerical(format!("AMD ordering failed: {e:?}")))?;
+    Ok(fwd)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solve::sparse::Assembler;
+
+    /// 5-point Laplacian + identity on an n × n grid, one 2-DOF "element" per grid edge, in
+    /// the natural (row-by-row) numbering `number[v]`.
+    fn grid(n: usize, number: &[usize]) -> Assembler {
+        let mut els = Vec::new();
+        for r in 0..n {
+            for c in 0..n {
+                if c + 1 < n {
+                    els.push(vec![r * n + c, r * n + c + 1]);
+                }
+                if r + 1 < n {
+                    els.push(vec![r * n + c, (r + 1) * n + c]);
+                }
+            }
+        }
+        let free: Vec<Option<usize>> = number.iter().map(|&k| Some(k)).collect();
+        let mut a = Assembler::new(&free, n * n, &els);
+        a.zero();
+        // Edge element [[1.25, -1], [-1, 1.25]] (the 0.25 makes it positive definite).
+        let h = [1.25, -1.0, -1.0, 1.25];
+        for e in 0..els.len() {
+            a.add(e, 2, &h);
+        }
+        a
+    }
+
+    #[test]
+    fn renumbering_in_the_fill_reducing_order_gives_the_amd_factor() {
+        let n = 24;
+        let natural: Vec<usize> = (0..n * n).collect();
+        let a0 = grid(n, &natural);
+        let amd = SparseCholesky::analyze(a0.mat.symbolic(), Par::Seq).unwrap();
+        let order = fill_reducing_order(a0.mat.symbolic()).unwrap();
+        // Vertex order[k] gets number k.
+        let mut number = vec![0; n * n];
+        for (k, &v) in order.iter().enumerate() {
+            number[v] = k;
+        }
+        let a1 = grid(n, &number);
+        let ordered = SparseCholesky::analyze_ordered(a1.mat.symbolic(), Par::Seq).unwrap();
+        let identity = SparseCholesky::analyze_ordered(a0.mat.symbolic(), Par::Seq).unwrap();
+        // Same fill as AMD's own permuted factorization, and far below the natural order's
+        // banded fill (which would show a wrong direction of the permutation).
+        assert_eq!(ordered.factor_len(), amd.factor_len());
+        assert!(2 * amd.factor_len() < identity.factor_len());
+        // Both factorizations solve the same system: x = A⁻¹ b with b(v) = 1 + v mod 5.
+        let (mut c0, mut c1) = (amd, ordered);
+        assert!(c0.factorize(&a0.mat) && c1.factorize(&a1.mat));
+        let b = |v: usize| 1.0 + (v % 5) as f64;
+        let mut x0: Vec<f64> = (0..n * n).map(b).collect();
+        let mut x1 = vec![0.0; n * n];
+        for v in 0..n * n {
+            x1[number[v]] = b(v);
+        }
+        c0.solve_vec(&mut x0).unwrap();
+        c1.solve_vec(&mut x1).unwrap();
+        for v in 0..n * n {
+            assert!((x0[v] - x1[number[v]]).abs() <= 1e-12 * x0[v].abs().max(1.0));
+        }
     }
 }

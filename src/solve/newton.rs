@@ -7,8 +7,8 @@
 //! Converged = dimensionless residual ≤ tolerance AND the gauge-fixed Hessian factors
 //! without regularization (stable). Anything else is reported as what it is.
 
-use super::cholesky::SparseCholesky;
-use super::sparse::Assembler;
+use super::cholesky::{fill_reducing_order, SparseCholesky};
+use super::sparse::{expand_node_pattern, node_pattern, Assembler};
 use crate::error::{Error, ErrorKind, Result};
 use crate::model::system::{Model, State};
 use faer::Par;
@@ -133,8 +133,13 @@ pub struct SolveReport {
 
 /// Per-topology solver data: free-DOF map, assembly pattern, symbolic factorization, buffers.
 pub struct Solver {
+    /// Free index of each DOF (None: fixed). Free indices follow the fill-reducing order.
     pub free: Vec<Option<usize>>,
+    /// DOF of each free index.
     pub free_dofs: Vec<usize>,
+    /// Rank of each free index's DOF among the free DOFs in DOF order (numbering-independent
+    /// start vectors of the inverse iterations).
+    natural: Vec<usize>,
     pub asm: Assembler,
     chol: SparseCholesky,
     g: Vec<f64>,
@@ -168,17 +173,34 @@ impl Solver {
         for &f in fixed {
             is_fixed[f] = true;
         }
-        let mut free_dofs = Vec::with_capacity(nd);
+        // Number the free DOFs in the fill-reducing (AMD) order, so that the assembled Hessian
+        // is already in the order the factorization wants: no permuted copy of it per
+        // factorization. The DOF pattern for the ordering comes from the node graph
+        // (vertices, twists, junctions), which is cheaper to collect than every element's DOF
+        // pairs. `natural` keeps each free DOF's rank in DOF order.
+        let elements = model.element_dofs();
+        let (n_nodes, node) = model.dof_nodes();
+        let mut natural_dofs = Vec::with_capacity(nd);
         for d in 0..nd {
             if !is_fixed[d] {
-                free[d] = Some(free_dofs.len());
-                free_dofs.push(d);
+                free[d] = Some(natural_dofs.len());
+                natural_dofs.push(d);
             }
         }
-        let asm = Assembler::new(&free, free_dofs.len(), &model.element_dofs());
-        let chol = SparseCholesky::analyze(asm.mat.symbolic(), par)?;
+        let nf = natural_dofs.len();
+        let nodes = node_pattern(n_nodes, &node, &elements);
+        let order =
+            fill_reducing_order(expand_node_pattern(nodes.as_ref(), &node, &free, nf).as_ref())?;
+        let free_dofs: Vec<usize> = order.iter().map(|&k| natural_dofs[k]).collect();
+        let natural = order;
+        for (i, &d) in free_dofs.iter().enumerate() {
+            free[d] = Some(i);
+        }
+        let asm = Assembler::new(&free, free_dofs.len(), &elements);
+        let chol = SparseCholesky::analyze_ordered(asm.mat.symbolic(), par)?;
         Ok(Solver {
             free,
+            natural,
             free_dofs,
             asm,
             chol,
@@ -190,6 +212,11 @@ impl Solver {
             last_min_vec: Vec::new(),
             factored_z: None,
         })
+    }
+
+    /// Stored values of the Cholesky factor (its fill, for reports).
+    pub fn factor_len(&self) -> usize {
+        self.chol.factor_len()
     }
 
     /// Assemble the Hessian at `st` and factorize it without regularization; true when it is
@@ -662,6 +689,15 @@ impl Solver {
         step.iter().all(|v| v.is_finite())
     }
 
+    /// Deterministic all-non-zero start vector of inverse iteration, a function of each free
+    /// DOF's rank in DOF order (so independent of the free-index numbering).
+    fn start_vector(&self) -> Vec<f64> {
+        self.natural
+            .iter()
+            .map(|&k| 1.0 + 0.25 * ((k as f64) * 0.7548776662).sin())
+            .collect()
+    }
+
     /// step = −H⁻¹ g over free DOFs with the current factorization.
     fn newton_direction(&mut self, step: &mut [f64]) {
         for (i, &d) in self.free_dofs.iter().enumerate() {
@@ -685,9 +721,7 @@ impl Solver {
         let nf = self.free_dofs.len();
         // Start from the previous direction (the mode changes little between iterations) plus
         // a deterministic all-non-zero vector so that no component is missing.
-        let mut v: Vec<f64> = (0..nf)
-            .map(|i| 1.0 + 0.25 * ((i as f64) * 0.7548776662).sin())
-            .collect();
+        let mut v = self.start_vector();
         if self.last_dir.len() == nf {
             let scale = 1e3 / (nf as f64).sqrt();
             for (a, d) in v.iter_mut().zip(&self.last_dir) {
@@ -785,10 +819,7 @@ impl Solver {
 
     /// Smallest eigenpair (free-DOF vector) of the last factored matrix, by inverse iteration.
     pub fn min_eigenpair(&mut self, sweeps: usize) -> (f64, Vec<f64>) {
-        let nf = self.free_dofs.len();
-        let mut v: Vec<f64> = (0..nf)
-            .map(|i| 1.0 + 0.25 * ((i as f64) * 0.7548776662).sin())
-            .collect();
+        let mut v = self.start_vector();
         let mut lambda = f64::NAN;
         for _ in 0..sweeps {
             let n = v.iter().map(|a| a * a).sum::<f64>().sqrt();
@@ -814,9 +845,7 @@ impl Solver {
         if nf == 0 {
             return f64::NAN;
         }
-        let mut v: Vec<f64> = (0..nf)
-            .map(|i| 1.0 + 0.25 * ((i as f64) * 0.7548776662).sin())
-            .collect();
+        let mut v = self.start_vector();
         if self.last_min_vec.len() == nf {
             // Mostly the previous mode, plus a little of every component.
             for (a, p) in v.iter_mut().zip(&self.last_min_vec) {

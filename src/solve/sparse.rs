@@ -144,6 +144,79 @@ impl Assembler {
     }
 }
 
+/// Lower-triangular pattern (diagonal included) of the graph whose nodes are `node[d]` of the
+/// DOFs (0..n_nodes), two nodes adjacent when an element's DOF list touches both.
+pub fn node_pattern(
+    n_nodes: usize,
+    node: &[usize],
+    elements: &[Vec<usize>],
+) -> SymbolicSparseColMat<usize> {
+    let mut pairs: Vec<(usize, usize)> = (0..n_nodes).map(|i| (i, i)).collect(); // (col, row)
+    let mut local = Vec::new();
+    for dofs in elements {
+        local.clear();
+        local.extend(dofs.iter().map(|&d| node[d]));
+        local.sort_unstable();
+        local.dedup();
+        for (k, &a) in local.iter().enumerate() {
+            for &b in &local[k + 1..] {
+                pairs.push((a, b));
+            }
+        }
+    }
+    pairs.sort_unstable();
+    pairs.dedup();
+    let mut colptr = vec![0usize; n_nodes + 1];
+    for &(c, _) in &pairs {
+        colptr[c + 1] += 1;
+    }
+    for c in 0..n_nodes {
+        colptr[c + 1] += colptr[c];
+    }
+    let rowidx = pairs.iter().map(|p| p.1).collect();
+    SymbolicSparseColMat::new_checked(n_nodes, n_nodes, colptr, None, rowidx)
+}
+
+/// The DOF-level lower pattern of a node pattern (`node_pattern`): node pair (a, b) becomes
+/// the block of all pairs of their DOFs; `index[d]` numbers DOF d (None: left out, e.g.
+/// fixed), n of them. Cheaper than collecting every element's DOF pairs.
+pub fn expand_node_pattern(
+    nodes: faer::sparse::SymbolicSparseColMatRef<'_, usize>,
+    node: &[usize],
+    index: &[Option<usize>],
+    n: usize,
+) -> SymbolicSparseColMat<usize> {
+    let n_nodes = nodes.ncols();
+    let mut dofs_of: Vec<Vec<usize>> = vec![Vec::new(); n_nodes];
+    for (d, &i) in index.iter().enumerate() {
+        if let Some(i) = i {
+            dofs_of[node[d]].push(i);
+        }
+    }
+    let (cp, ri) = (nodes.col_ptr(), nodes.row_idx());
+    let mut pairs: Vec<(usize, usize)> = Vec::new(); // (col, row), row ≥ col
+    for a in 0..n_nodes {
+        for &b in &ri[cp[a]..cp[a + 1]] {
+            for &i in &dofs_of[a] {
+                for &j in &dofs_of[b] {
+                    pairs.push((i.min(j), i.max(j)));
+                }
+            }
+        }
+    }
+    pairs.sort_unstable();
+    pairs.dedup();
+    let mut colptr = vec![0usize; n + 1];
+    for &(c, _) in &pairs {
+        colptr[c + 1] += 1;
+    }
+    for c in 0..n {
+        colptr[c + 1] += colptr[c];
+    }
+    let rowidx = pairs.iter().map(|p| p.1).collect();
+    SymbolicSparseColMat::new_checked(n, n, colptr, None, rowidx)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
