@@ -261,6 +261,10 @@ impl Scene {
         };
         let t0 = std::time::Instant::now();
         let started_flat = self.is_flat();
+        // A solve resumed after a cancel or an iteration limit still descends from the flat
+        // layout: it gets the same end-of-solve branch rule as one uninterrupted solve (n
+        // single steps equal one n-iteration solve, also when the end state is mirrored).
+        let descends_from_flat = started_flat || self.from_flat;
         let mut total = SolveReport::default();
         let mut coarse_note = String::new();
         let mut seeded = false;
@@ -376,7 +380,7 @@ impl Scene {
             }
         }
         total.message.insert_str(0, &coarse_note);
-        if started_flat
+        if descends_from_flat
             && result.is_ok()
             && total.stable
             && self.mirror_symmetric()

@@ -21,6 +21,11 @@ pub enum Branch {
     Down,
 }
 
+/// Relative Ritz residual ‖Op y − θy‖_D ≤ tol·θ at which the escape direction's Lanczos
+/// process stops (`Solver::negative_curvature`). 1e-2 took the catenoid 63 iterations, 1e-3
+/// 40; Table 1 cold solves changed by −11 … +22 % in iterations either way (chaotically).
+const ESCAPE_RITZ_TOLERANCE: f64 = 1e-3;
+
 /// Newton settings with documented defaults.
 #[derive(Clone, Debug)]
 pub struct NewtonSettings {
@@ -36,15 +41,17 @@ pub struct NewtonSettings {
     pub max_twist_increment: f64,
     /// Residual below which an indefinite Hessian also computes the negative-curvature escape
     /// direction (the point may be a saddle, not just far from equilibrium). Default ∞: every
-    /// indefinite iteration computes it (16–33 triangular solves of inverse iteration at Car
-    /// size). Measured with 1e-4: Car's first 40 iterations drop from 238 to 158 ms each, but
+    /// indefinite iteration computes it (3–14 solves of the Lanczos process at Car size; the
+    /// measurement that follows was with the former inverse iteration's 16–33). Measured
+    /// with 1e-4: Car's first 40 iterations drop from 238 to 158 ms each, but
     /// the catenoid and the elastica then stall (their continuation needs escapes at larger
     /// residuals), so the cheaper gate is not the default.
     pub escape_residual: f64,
     /// Escape step: largest vertex displacement of the first trial, as a fraction of the
     /// design diameter. Default 0.05.
     pub escape_fraction: f64,
-    /// Inverse-iteration sweeps for the negative-curvature direction. Default 60.
+    /// Largest number of Lanczos steps (one solve each) for the negative-curvature
+    /// direction. Default 60.
     pub inverse_iterations: usize,
     /// A solve from the flat layout of a scene with at least this many vertices, no anchors
     /// and an iteration budget of at least 100 starts from the solution at twice the edge
@@ -138,7 +145,7 @@ pub struct Solver {
     /// DOF of each free index.
     pub free_dofs: Vec<usize>,
     /// Rank of each free index's DOF among the free DOFs in DOF order (numbering-independent
-    /// start vectors of the inverse iterations).
+    /// start vectors of the eigensolvers).
     natural: Vec<usize>,
     pub asm: Assembler,
     chol: SparseCholesky,
@@ -148,8 +155,10 @@ pub struct Solver {
     pub diameter: f64,
     /// Current regularization level (adapted across iterations and calls).
     mu: f64,
-    /// Last negative-curvature direction (warm start of the inverse iteration).
+    /// Last negative-curvature direction (warm start of the next escape's Lanczos process).
     last_dir: Vec<f64>,
+    /// Krylov basis storage of that Lanczos process (kept: no allocation per iteration).
+    lanczos_basis: Vec<Vec<f64>>,
     /// Last smallest-eigenvalue vector at a converged state (warm start of the estimate).
     last_min_vec: Vec<f64>,
     /// The DOFs at which `chol` holds the unregularized, positive definite Hessian (a
@@ -209,6 +218,7 @@ impl Solver {
             diameter,
             mu: 0.0,
             last_dir: Vec::new(),
+            lanczos_basis: Vec::new(),
             last_min_vec: Vec::new(),
             factored_z: None,
         })
@@ -689,7 +699,7 @@ impl Solver {
         step.iter().all(|v| v.is_finite())
     }
 
-    /// Deterministic all-non-zero start vector of inverse iteration, a function of each free
+    /// Deterministic all-non-zero start vector of the eigensolvers, a function of each free
     /// DOF's rank in DOF order (so independent of the free-index numbering).
     fn start_vector(&self) -> Vec<f64> {
         self.natural
@@ -708,10 +718,11 @@ impl Solver {
     }
 
     /// Most negative eigenpair of the generalized problem H v = λ D v (D = the regularization
-    /// scaling, which makes positions, twists and rotations commensurable) by inverse
-    /// iteration v ← (H + μD)⁻¹ D v with the regularized factorization; μ sits just above
-    /// −λ_min, so the iteration contracts fast. Returns the direction (unit D-norm) and its
-    /// Rayleigh quotient vᵀHv / vᵀDv with the unregularized values.
+    /// scaling, which makes positions, twists and rotations commensurable) as the largest
+    /// eigenpair of (H + μD)⁻¹ D (Lanczos, `super::lanczos`) with the regularized
+    /// factorization; μ sits just above −λ_min, so that eigenvalue is well separated. At most
+    /// `sweeps` steps. Returns the direction (unit D-norm) and its Rayleigh quotient
+    /// vᵀHv / vᵀDv with the unregularized values.
     fn negative_curvature(
         &mut self,
         unreg: &[f64],
@@ -735,25 +746,33 @@ impl Solver {
                 .sum::<f64>()
                 .sqrt()
         };
-        let n0 = dnorm(&v);
-        v.iter_mut().for_each(|a| *a /= n0);
-        // Stop when the growth factor 1/(λ + μ) settles (relative change < 1e-4, ≥ 4 sweeps).
-        let mut growth_prev = 0.0;
-        for k in 0..sweeps {
-            for (a, d) in v.iter_mut().zip(dscale) {
-                *a *= d;
+        // Lanczos on the shift-and-invert operator (H + μD)⁻¹D (self-adjoint in the D inner
+        // product), to a Ritz residual of 1e-3 of its value. Why not power iteration (as
+        // before): with clustered negative eigenvalues it needed up to `sweeps` (60)
+        // solves for a direction Lanczos finds in ≈ 3–14 (Car's first 40 iterations: 336
+        // sweeps vs 128 steps), and it stopped at directions up to 4 % off where it had not
+        // converged; the catenoid then took 327 iterations instead of 40.
+        let chol = &mut self.chol;
+        let mut apply = |x: &[f64], out: &mut [f64]| {
+            for ((o, a), d) in out.iter_mut().zip(x).zip(dscale) {
+                *o = a * d;
             }
-            let _ = self.chol.solve_vec(&mut v);
-            let n = dnorm(&v);
-            if !(n > 0.0 && n.is_finite()) {
-                break;
-            }
-            v.iter_mut().for_each(|a| *a /= n);
-            if k >= 3 && (n - growth_prev).abs() <= 1e-4 * n {
-                break;
-            }
-            growth_prev = n;
-        }
+            let _ = chol.solve_vec(out);
+        };
+        let ritz = super::lanczos::largest(
+            &mut apply,
+            dscale,
+            &v,
+            sweeps,
+            ESCAPE_RITZ_TOLERANCE,
+            &mut self.lanczos_basis,
+        );
+        let v = if ritz.vector.iter().all(|a| a.is_finite()) {
+            ritz.vector
+        } else {
+            let n0 = dnorm(&v);
+            v.iter().map(|a| a / n0).collect()
+        };
         self.last_dir.clone_from(&v);
         let reg: Vec<f64> = self.asm.mat.val().to_vec();
         self.asm.mat.val_mut().copy_from_slice(unreg);
