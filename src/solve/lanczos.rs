@@ -91,9 +91,7 @@ pub fn largest(
             break;
         }
         beta.push(b);
-        let (head, tail) = basis.split_at_mut(j + 1);
-        let _ = head;
-        for (q, x) in tail[0].iter_mut().zip(&w) {
+        for (q, x) in basis[j + 1].iter_mut().zip(&w) {
             *q = x / b;
         }
     }

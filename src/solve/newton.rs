@@ -51,7 +51,13 @@ pub struct NewtonSettings {
     /// design diameter. Default 0.05.
     pub escape_fraction: f64,
     /// Largest number of Lanczos steps (one solve each) for the negative-curvature
-    /// direction. Default 60.
+    /// direction. Default 20: where the most negative curvature stands out against the
+    /// regularization shift, escapes take 2–18 steps (catenoid, elastica, Table 1); the
+    /// longer runs (28–60 steps with a cap of 60) are at nearly singular Hessians just off
+    /// a minimum, where the curvature is tiny against the shift — Car's warm re-solve after a
+    /// 1 mm edit spent 51 steps (≈ 0.4 s) there on a direction the Newton step beat. With
+    /// 20: that re-solve 559 instead of 952 ms; catenoid, elastica and mask unchanged; the
+    /// Fig. 2 frame 364 instead of 359 iterations, in less time.
     pub inverse_iterations: usize,
     /// A solve from the flat layout of a scene with at least this many vertices, no anchors
     /// and an iteration budget of at least 100 starts from the solution at twice the edge
@@ -90,7 +96,7 @@ impl Default for NewtonSettings {
             max_twist_increment: std::f64::consts::FRAC_PI_2,
             escape_residual: f64::INFINITY,
             escape_fraction: 0.05,
-            inverse_iterations: 60,
+            inverse_iterations: 20,
             coarse_start_vertices: 4000,
             projected_step_mu: 1e-2,
             par: Par::Seq,
@@ -748,7 +754,7 @@ impl Solver {
         };
         // Lanczos on the shift-and-invert operator (H + μD)⁻¹D (self-adjoint in the D inner
         // product), to a Ritz residual of 1e-3 of its value. Why not power iteration (as
-        // before): with clustered negative eigenvalues it needed up to `sweeps` (60)
+        // before): with clustered negative eigenvalues it needed up to its cap of 60
         // solves for a direction Lanczos finds in ≈ 3–14 (Car's first 40 iterations: 336
         // sweeps vs 128 steps), and it stopped at directions up to 4 % off where it had not
         // converged; the catenoid then took 327 iterations instead of 40.
