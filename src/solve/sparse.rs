@@ -41,16 +41,7 @@ impl Assembler {
                 }
             }
         }
-        entries.sort_unstable();
-        entries.dedup();
-        let mut colptr = vec![0usize; n_free + 1];
-        for &(c, _) in &entries {
-            colptr[c + 1] += 1;
-        }
-        for c in 0..n_free {
-            colptr[c + 1] += colptr[c];
-        }
-        let rowidx: Vec<usize> = entries.iter().map(|e| e.1).collect();
+        let (colptr, rowidx) = csc_from_pairs(n_free, entries);
         let find = |c: usize, r: usize| -> usize {
             let s = &rowidx[colptr[c]..colptr[c + 1]];
             colptr[c] + s.binary_search(&r).expect("pattern entry")
@@ -144,6 +135,21 @@ impl Assembler {
     }
 }
 
+/// Column pointers and sorted row indices of an n × n pattern from (column, row) pairs
+/// (duplicates allowed).
+fn csc_from_pairs(n: usize, mut pairs: Vec<(usize, usize)>) -> (Vec<usize>, Vec<usize>) {
+    pairs.sort_unstable();
+    pairs.dedup();
+    let mut colptr = vec![0usize; n + 1];
+    for &(c, _) in &pairs {
+        colptr[c + 1] += 1;
+    }
+    for c in 0..n {
+        colptr[c + 1] += colptr[c];
+    }
+    (colptr, pairs.into_iter().map(|p| p.1).collect())
+}
+
 /// Lower-triangular pattern (diagonal included) of the graph whose nodes are `node[d]` of the
 /// DOFs (0..n_nodes), two nodes adjacent when an element's DOF list touches both.
 pub fn node_pattern(
@@ -164,16 +170,7 @@ pub fn node_pattern(
             }
         }
     }
-    pairs.sort_unstable();
-    pairs.dedup();
-    let mut colptr = vec![0usize; n_nodes + 1];
-    for &(c, _) in &pairs {
-        colptr[c + 1] += 1;
-    }
-    for c in 0..n_nodes {
-        colptr[c + 1] += colptr[c];
-    }
-    let rowidx = pairs.iter().map(|p| p.1).collect();
+    let (colptr, rowidx) = csc_from_pairs(n_nodes, pairs);
     SymbolicSparseColMat::new_checked(n_nodes, n_nodes, colptr, None, rowidx)
 }
 
@@ -204,16 +201,7 @@ pub fn expand_node_pattern(
             }
         }
     }
-    pairs.sort_unstable();
-    pairs.dedup();
-    let mut colptr = vec![0usize; n + 1];
-    for &(c, _) in &pairs {
-        colptr[c + 1] += 1;
-    }
-    for c in 0..n {
-        colptr[c + 1] += colptr[c];
-    }
-    let rowidx = pairs.iter().map(|p| p.1).collect();
+    let (colptr, rowidx) = csc_from_pairs(n, pairs);
     SymbolicSparseColMat::new_checked(n, n, colptr, None, rowidx)
 }
 
