@@ -102,6 +102,20 @@ fn assembly_threads() -> usize {
     })
 }
 
+/// Owner nodes of the DOF layout, as (first DOF, DOF count): V vertices (3 positions), E rod
+/// edges (1 twist), J junctions (3 rotation-vector components), in DOF order.
+pub fn dof_owner_nodes(
+    n_vertices: usize,
+    n_edges: usize,
+    n_junctions: usize,
+) -> Vec<(usize, usize)> {
+    let mut o = Vec::with_capacity(n_vertices + n_edges + n_junctions);
+    o.extend((0..n_vertices).map(|v| (3 * v, 3)));
+    o.extend((0..n_edges).map(|e| (3 * n_vertices + e, 1)));
+    o.extend((0..n_junctions).map(|j| (3 * n_vertices + n_edges + 3 * j, 3)));
+    o
+}
+
 /// The time-parallel state at a base point (sheet §1.6): DOF values plus rod frames.
 #[derive(Clone, Debug, PartialEq)]
 pub struct State {
@@ -155,12 +169,12 @@ impl Model {
     /// junction j (its rotation vector) — and the node count: the graph the fill-reducing
     /// ordering works on (a third of the DOFs, with far fewer adjacencies).
     pub fn dof_nodes(&self) -> (usize, Vec<usize>) {
-        let (nv, ne) = (self.n_vertices, self.n_edges);
+        let owners = dof_owner_nodes(self.n_vertices, self.n_edges, self.n_junctions);
         let mut node = Vec::with_capacity(self.n_dofs());
-        node.extend((0..3 * nv).map(|d| d / 3));
-        node.extend((0..ne).map(|e| nv + e));
-        node.extend((0..3 * self.n_junctions).map(|k| nv + ne + k / 3));
-        (nv + ne + self.n_junctions, node)
+        for (o, &(_, n)) in owners.iter().enumerate() {
+            node.extend(std::iter::repeat_n(o, n));
+        }
+        (owners.len(), node)
     }
 
     /// Build every term the scene has. `layout`: rest layout of all vertices (rods at their

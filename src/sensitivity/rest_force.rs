@@ -7,6 +7,7 @@
 //! the Hessian's scatter maps), so an assembly is a zero fill plus scatter-adds, and the product
 //! touches each block once per control point (elements sharing a vertex pair are summed first).
 
+use crate::model::system::dof_owner_nodes;
 use faer::MatMut;
 
 /// Per topology: block pattern and per-element block positions.
@@ -21,15 +22,6 @@ pub struct RestForcePattern {
     n_values: usize,
     /// Per element (in assembly order), per (owner slot, rest vertex) pair: block offset.
     maps: Vec<usize>,
-}
-
-/// Owner nodes of a model's DOF layout: V vertices (3 DOFs), E twists (1), J junctions (3).
-fn owners(n_vertices: usize, n_edges: usize, n_junctions: usize) -> Vec<(usize, usize)> {
-    let mut o = Vec::with_capacity(n_vertices + n_edges + n_junctions);
-    o.extend((0..n_vertices).map(|v| (3 * v, 3)));
-    o.extend((0..n_edges).map(|e| (3 * n_vertices + e, 1)));
-    o.extend((0..n_junctions).map(|j| (3 * n_vertices + n_edges + 3 * j, 3)));
-    o
 }
 
 /// The distinct owners of an element's DOF list, in order of first appearance.
@@ -68,7 +60,7 @@ impl RestForcePattern {
         n_junctions: usize,
         elements: &[Recorded],
     ) -> RestForcePattern {
-        let owner_dofs = owners(n_vertices, n_edges, n_junctions);
+        let owner_dofs = dof_owner_nodes(n_vertices, n_edges, n_junctions);
         let nd = owner_dofs.last().map(|o| o.0 + o.1).unwrap_or(0);
         let mut dof_owner = vec![(0, 0); nd];
         for (o, &(first, n)) in owner_dofs.iter().enumerate() {

@@ -9,7 +9,7 @@ use faer::sparse::linalg::amd;
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, LltRef, SymbolicCholesky, SymmetricOrdering,
 };
-use faer::sparse::{SparseColMat, SymbolicSparseColMat, SymbolicSparseColMatRef};
+use faer::sparse::{SparseColMat, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side, Spec};
 
 /// A symmetric positive-definite factorization with a fixed pattern (lower triangle used).
@@ -39,24 +39,10 @@ impl SparseCholesky {
         // triangle whatever `side` says (the ordered path converts to upper while permuting),
         // so it gets the transpose of our lower triangle. The numeric factorization takes the
         // lower triangle directly.
-        let n = pattern.ncols();
-        let (cp, ri) = (pattern.col_ptr(), pattern.row_idx());
-        let mut colptr = vec![0usize; n + 1];
-        for &r in ri {
-            colptr[r + 1] += 1;
-        }
-        for c in 0..n {
-            colptr[c + 1] += colptr[c];
-        }
-        let mut next = colptr.clone();
-        let mut rowidx = vec![0usize; ri.len()];
-        for c in 0..n {
-            for &r in &ri[cp[c]..cp[c + 1]] {
-                rowidx[next[r]] = c;
-                next[r] += 1;
-            }
-        }
-        let upper = SymbolicSparseColMat::new_checked(n, n, colptr, None, rowidx);
+        let upper = pattern
+            .transpose()
+            .to_col_major()
+            .map_err(|e| Error::numerical(format!("pattern transpose failed: {e:?}")))?;
         Self::analyze_with(upper.as_ref(), par, SymmetricOrdering::Identity)
     }
 
