@@ -37,6 +37,23 @@ fn main() {
         r.iterations,
         r.seconds * 1e3
     );
+    let reps: usize = std::env::var("KPS_REPEAT")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0);
+    // Alternate back and forth (KPS_REPEAT edits): profiles of the warm path alone.
+    for k in 0..reps {
+        let dk = if k % 2 == 0 { d.clone() } else { d2.clone() };
+        let t = std::time::Instant::now();
+        s.set_design(&dk).unwrap();
+        let t1 = t.elapsed().as_secs_f64() * 1e3;
+        let (r, _) = s.solve(&set, &mut kps::solve::newton::no_progress);
+        println!(
+            "repeat {k}: set_design {t1:.1} ms, solve {} it {:.1} ms",
+            r.iterations,
+            r.seconds * 1e3
+        );
+    }
     for (i, h) in r.history.iter().enumerate() {
         println!(
             "  {i}: res {:.3e} E {:.12e} alpha {:.2e} mu {:.1e}",

@@ -336,19 +336,24 @@ struct AccRow {
 }
 
 fn accuracy(md: &mut String, quick: bool) -> Vec<(String, Vec<AccRow>)> {
-    let cases: Vec<(&str, Value, f64, f64)> = vec![
-        ("square-frame", load_value("square-frame"), 2.0, 4.0),
-        ("disk-cross", load_value("disk-cross"), 2.0, 4.0),
-        ("disk-ring", designs::disk_ring(), 2.0, 4.0),
+    // (name, design, rod_edge and membrane_edge at factor 1, extra coarsest level): the
+    // square frame (120 mm) also runs at 32/64 mm, 4 rod edges per side, to show where
+    // the 1 % error goal is reached; the disks' rods would be too coarse to mesh there.
+    let cases: Vec<(&str, Value, f64, f64, bool)> = vec![
+        ("square-frame", load_value("square-frame"), 2.0, 4.0, true),
+        ("disk-cross", load_value("disk-cross"), 2.0, 4.0, false),
+        ("disk-ring", designs::disk_ring(), 2.0, 4.0, false),
     ];
-    let levels: Vec<f64> = if quick {
-        vec![4.0, 2.0, 1.0]
-    } else {
-        vec![8.0, 4.0, 2.0, 1.0, 0.5, 0.25]
-    };
     let mut all = Vec::new();
-    for (name, v, r0, m0) in cases.iter().take(if quick { 1 } else { 3 }) {
+    for (name, v, r0, m0, coarsest) in cases.iter().take(if quick { 1 } else { 3 }) {
         eprintln!("accuracy: {name}");
+        let levels: Vec<f64> = if quick {
+            vec![4.0, 2.0, 1.0]
+        } else if *coarsest {
+            vec![16.0, 8.0, 4.0, 2.0, 1.0, 0.5, 0.25]
+        } else {
+            vec![8.0, 4.0, 2.0, 1.0, 0.5, 0.25]
+        };
         let mut sols = Vec::new();
         let mut rows = Vec::new();
         for &f in &levels {
@@ -681,17 +686,26 @@ fn goals(t1: &[Table1Row], acc: &[(String, Vec<AccRow>)], _sc: &[ScaleRow]) -> S
         let best = rows
             .iter()
             .filter(|r| r.err.0 > 0.0 && r.err.0 <= 0.01)
-            .map(|r| r.rep.seconds)
-            .fold(f64::INFINITY, f64::min);
+            .min_by(|a, b| a.rep.seconds.total_cmp(&b.rep.seconds));
         let _ = writeln!(
             s,
             "| 1% relative shape error in ≤ 50 ms on the square frame | {} | {} |",
-            if best.is_finite() {
-                format!("{} ms", ms(best))
-            } else {
-                "no level below 1%".into()
+            match best {
+                Some(r) => format!(
+                    "{} ms ({} vertices, {} iterations; RMS {:.2e}, max {:.2e})",
+                    ms(r.rep.seconds),
+                    r.vertices,
+                    r.rep.iterations,
+                    r.err.0,
+                    r.err.1
+                ),
+                None => "no level below 1%".into(),
             },
-            if best <= 0.05 { "yes" } else { "no" }
+            if best.is_some_and(|r| r.rep.seconds <= 0.05) {
+                "yes"
+            } else {
+                "no"
+            }
         );
     }
     s

@@ -176,14 +176,25 @@ impl Design {
                 p[i]
             )));
         }
+        let d = self.with_parameters_unchecked(p);
+        d.validate()?;
+        Ok(d)
+    }
+
+    /// `with_parameters` without the validation (p must hold 4Q values). For designs the
+    /// library derives internally and never meshes or returns, e.g. the mirrored design of
+    /// a first-order warm start: the geometric check builds a constrained Delaunay
+    /// triangulation of all rods (≈ 10 ms at Car size).
+    pub(crate) fn with_parameters_unchecked(&self, p: &[f64]) -> Design {
+        let q = self.control_points.len();
+        debug_assert_eq!(p.len(), 4 * q);
         let mut d = self.clone();
         for (k, c) in d.control_points.iter_mut().enumerate() {
             *c = [p[2 * k], p[2 * k + 1]];
         }
         d.width_normal = Widths::PerPoint(p[2 * q..3 * q].to_vec());
         d.width_binormal = Widths::PerPoint(p[3 * q..4 * q].to_vec());
-        d.validate()?;
-        Ok(d)
+        d
     }
 
     /// Full validation: structure, ranges, then geometry (coincident points, crossings, domain).

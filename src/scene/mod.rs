@@ -18,11 +18,15 @@ mod seed;
 /// diameter.
 pub const ANCHOR_STAGE: f64 = 0.05;
 
-/// Residual below which the solve seeded by a coarse start looks for negative-curvature
-/// escapes (`NewtonSettings::escape_residual`). Why: the seeded shape is deformed, not a
-/// symmetric saddle; its first indefinite iterations come from interpolation kinks that the
-/// regularized step removes, and the inverse iteration costs 16–33 solves each.
-const SEEDED_ESCAPE_RESIDUAL: f64 = 1e-4;
+/// Residual below which a solve that does not descend from the flat layout (seeded by a
+/// coarse start, warm-started by an edit, restored) looks for negative-curvature escapes
+/// (`NewtonSettings::escape_residual`). Why: such a start is deformed, not a symmetric
+/// saddle; its first indefinite iterations come from interpolation kinks or from the edit
+/// itself, which the regularized step removes, while an escape direction costs up to 20
+/// Lanczos solves. Measured at Car size, control point 0 moved by 1 mm: the first warm
+/// iterate (residual 9e-4) is slightly indefinite and its escape took 160 of 520 ms; the
+/// Newton step won. Near a saddle (residual ≤ this) escapes still run.
+const DEFORMED_START_ESCAPE_RESIDUAL: f64 = 1e-4;
 
 /// A same-topology edit whose moved mesh has a triangle angle below this (degrees) remeshes.
 pub const MIN_ANGLE_DEG: f64 = 5.0;
@@ -267,16 +271,13 @@ impl Scene {
         let descends_from_flat = started_flat || self.from_flat;
         let mut total = SolveReport::default();
         let mut coarse_note = String::new();
-        let mut seeded = false;
         let z_before = self.state.z.clone();
         if started_flat
             && settings.coarse_start_vertices > 0
             && self.layout.len() >= settings.coarse_start_vertices
             && settings.max_iterations >= 100
         {
-            if let Some((mut rep, res, vertices, seeded_now)) =
-                self.coarse_start(settings, progress)
-            {
+            if let Some((mut rep, res, vertices, seeded)) = self.coarse_start(settings, progress) {
                 // A cancel ends the call with the scene untouched (still flat); any other
                 // coarse failure falls back to the solve from the flat layout.
                 if res
@@ -289,7 +290,6 @@ impl Scene {
                     self.last_report = Some(rep.clone());
                     return (rep, res);
                 }
-                seeded = seeded_now;
                 coarse_note = format!(
                     "coarse start {} ({} iterations on {vertices} vertices); ",
                     if seeded {
@@ -328,10 +328,9 @@ impl Scene {
             };
             let mut set = settings.clone();
             if !self.from_flat {
+                // (a coarse seed clears `from_flat`: `seed_from`)
                 set.projected_step_mu = f64::INFINITY;
-            }
-            if seeded {
-                set.escape_residual = set.escape_residual.min(SEEDED_ESCAPE_RESIDUAL);
+                set.escape_residual = set.escape_residual.min(DEFORMED_START_ESCAPE_RESIDUAL);
             }
             if !last {
                 set.tolerance = settings.tolerance.max(1e-6);
@@ -724,16 +723,18 @@ impl Scene {
     /// design is invalid or would not keep the mesh.
     fn mirrored_edit(&mut self, d: &Design) -> Option<(Model, State)> {
         let p0 = self.design.parameters();
+        let p1 = d.parameters();
         // (with_parameters stores widths per point: compare like with like)
-        if d.with_parameters(&p0).ok()? != self.design.with_parameters(&p0).ok()? {
+        if p1.len() != p0.len()
+            || d.with_parameters_unchecked(&p0) != self.design.with_parameters_unchecked(&p0)
+        {
             return None;
         }
-        let pm: Vec<f64> = p0
-            .iter()
-            .zip(d.parameters())
-            .map(|(a, b)| 2.0 * a - b)
-            .collect();
-        let dm = self.design.with_parameters(&pm).ok()?;
+        let pm: Vec<f64> = p0.iter().zip(&p1).map(|(a, b)| 2.0 * a - b).collect();
+        // Not validated: this design only supplies a gradient for the central difference
+        // (an invalid one, e.g. after a large move, gives a poorer predictor, which the Newton
+        // solve corrects; an inverted mesh still returns None below).
+        let dm = self.design.with_parameters_unchecked(&pm);
         let layout = self.warm_layout(&dm).ok()??;
         let triangles = self.triangles().to_vec();
         let (wn, wb) = rod_widths(&dm, &self.sampling);

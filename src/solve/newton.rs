@@ -45,7 +45,8 @@ pub struct NewtonSettings {
     /// measurement that follows was with the former inverse iteration's 16–33). Measured
     /// with 1e-4: Car's first 40 iterations drop from 238 to 158 ms each, but
     /// the catenoid and the elastica then stall (their continuation needs escapes at larger
-    /// residuals), so the cheaper gate is not the default.
+    /// residuals), so the cheaper gate is not the default. `Scene::solve` lowers it to 1e-4
+    /// for a solve that does not start from the flat layout (a warm start, a coarse seed).
     pub escape_residual: f64,
     /// Escape step: largest vertex displacement of the first trial, as a fraction of the
     /// design diameter. Default 0.05.
