@@ -123,15 +123,16 @@ fn ghost_split_hole_and_tension_scenes_match_finite_differences() {
 fn parallel_fabric_assembly_is_bit_identical_to_serial() {
     // A mesh above the parallel threshold (4000 CSTs + hinges), at a non-planar state so
     // that every term is active: energy, gradient, force magnitudes and Hessian values must
-    // agree bit for bit for 1, 2 and 3 threads (elements are scattered in element order).
+    // agree bit for bit for 1, 2 and 3 threads (two fixed halves of the elements, the
+    // second added at the end), and agree with the element-order serial loops (threads 0)
+    // to round-off: each value is a sum of at most a few dozen element terms, so regrouping
+    // moves it by ≤ ~30·ε·Σ|terms|, below 1e-12 of the largest value of the array.
     let mut d = common::load("disk-cross");
     d.resolution.membrane_edge = 1.4;
     let mut s = kps::Scene::new(&d).unwrap();
-    // Above the parallel threshold (4000 elements) and more than one 16384-element block of
-    // CSTs and of hinges, so block boundaries are exercised too.
     let (n_tri, n_hinge) = (s.triangles().len(), s.model.hinges.len());
     assert!(
-        n_tri > 16384 && n_hinge > 16384,
+        n_tri + n_hinge > 4000,
         "{n_tri} triangles, {n_hinge} hinges"
     );
     let mut z = s.state.z.clone();
@@ -143,25 +144,39 @@ fn parallel_fabric_assembly_is_bit_identical_to_serial() {
     s.ensure_solver_default().unwrap();
     let nd = s.model.n_dofs();
     let mut runs = Vec::new();
-    for threads in [1, 2, 3] {
+    for threads in [0, 1, 2, 3] {
         let (model, state) = (&s.model, &s.state);
         let solver = s.solver.as_mut().unwrap();
         let (mut g, mut gabs) = (vec![0.0; nd], vec![0.0; nd]);
         let e =
             model.assemble_with_threads(state, &mut g, &mut gabs, Some(&mut solver.asm), threads);
-        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
-        runs.push((
-            e.to_bits(),
-            bits(&g),
-            bits(&gabs),
-            bits(solver.asm.mat.val()),
-        ));
+        runs.push((e, g, gabs, solver.asm.mat.val().to_vec()));
     }
-    assert!(runs[0].3.iter().any(|&b| b != 0));
-    for r in &runs[1..] {
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
+    let key = |r: &(f64, Vec<f64>, Vec<f64>, Vec<f64>)| {
+        (r.0.to_bits(), bits(&r.1), bits(&r.2), bits(&r.3))
+    };
+    assert!(runs[1].3.iter().any(|&v| v != 0.0));
+    for r in &runs[2..] {
         assert!(
-            r == &runs[0],
-            "parallel assembly differs from the serial one"
+            key(r) == key(&runs[1]),
+            "the two-part assembly depends on the thread count"
         );
     }
+    let close = |a: &[f64], b: &[f64], what: &str| {
+        let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let dev = a
+            .iter()
+            .zip(b)
+            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+        assert!(
+            dev <= 1e-12 * scale,
+            "{what}: max deviation {dev:e} of {scale:e}"
+        );
+    };
+    let (serial, two) = (&runs[0], &runs[1]);
+    close(&[serial.0], &[two.0], "energy");
+    close(&serial.1, &two.1, "gradient");
+    close(&serial.2, &two.2, "force magnitudes");
+    close(&serial.3, &two.3, "Hessian values");
 }

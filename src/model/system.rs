@@ -15,7 +15,7 @@ use super::rod_stretch::{self as stretch, StretchParams};
 use crate::design::topology::{End, Network};
 use crate::design::{Design, FabricMaterial, StvkYoung};
 use crate::error::{Error, Result};
-use crate::solve::sparse::Assembler;
+use crate::solve::sparse::{Assembler, PartBuffers};
 use nalgebra::{Vector2, Vector3};
 
 #[derive(Clone, Debug)]
@@ -79,15 +79,9 @@ pub enum Fabric {
 /// the smallest value with which Newton converges robustly (25 iterations on the catenoid).
 pub const TENSION_REGULARIZATION: f64 = 1e-3;
 
-/// Values per CST (energy, 9 gradient, 81 Hessian) and per hinge (1 + 12 + 144) in the
-/// parallel element evaluation.
-const CST_LOCAL: usize = 91;
-const HINGE_LOCAL: usize = 157;
-/// Fabric elements (CSTs + hinges) from which the Hessian assembly evaluates them in parallel
-/// (below, thread start-up costs more than it saves).
+/// Fabric elements (CSTs + hinges) from which the Hessian assembly runs in two parts, in
+/// parallel (below, thread start-up and the second buffers cost more than they save).
 const PARALLEL_MIN_ELEMENTS: usize = 4000;
-/// Elements evaluated per parallel block before they are scattered (bounds the scratch).
-const PARALLEL_BLOCK: usize = 16384;
 
 /// Threads of the parallel element evaluation: the available cores, capped at 8;
 /// `KPS_ASSEMBLY_THREADS` overrides (1 = serial).
@@ -650,26 +644,105 @@ impl Model {
         e
     }
 
-    /// `eval(element, out)` for every element of `els` into consecutive `width`-value slots
-    /// of `out`, split over `threads` scoped threads. Each slot is written by exactly one
-    /// call, so the values do not depend on the thread count.
-    fn parallel_locals<E: Sync>(
-        els: &[E],
-        width: usize,
-        out: &mut [f64],
+    /// Fabric part of `assemble` for a large StVK fabric (CST elements numbered from `el`,
+    /// hinges after them): energy returned, gradient and |gradient| added to `g`, `gabs`,
+    /// Hessian to `asm`. Part A (the first halves of the CSTs and of the hinges) goes straight
+    /// into the outputs, part B into the assembler's second buffers, added at the end; with
+    /// `threads` > 1 the two parts run concurrently. Why not evaluate in parallel and scatter
+    /// serially: the per-element results (≈ 50 MB at Car size) went through memory twice and
+    /// the scatter, a third of the assembly, stayed serial.
+    #[allow(clippy::too_many_arguments)]
+    fn fabric_two_part(
+        &self,
+        z: &[f64],
+        mat: &PlaneStress,
+        thickness: f64,
+        csts: &[CstEl],
+        el: usize,
+        g: &mut [f64],
+        gabs: &mut [f64],
+        asm: &mut Assembler,
         threads: usize,
-        eval: &(dyn Fn(&E, &mut [f64]) + Sync),
-    ) {
-        let per = els.len().div_ceil(threads).max(1);
-        std::thread::scope(|sc| {
-            for (o, e) in out.chunks_mut(per * width).zip(els.chunks(per)) {
-                sc.spawn(move || {
-                    for (l, el) in o.chunks_mut(width).zip(e) {
-                        eval(el, l);
-                    }
-                });
+    ) -> f64 {
+        let (nc, nh) = (csts.len(), self.hinges.len());
+        let (lists, vals, part) = asm.two_part(g.len());
+        let run = |cs: std::ops::Range<usize>,
+                   hs: std::ops::Range<usize>,
+                   vals: &mut [f64],
+                   g: &mut [f64],
+                   gabs: &mut [f64]|
+         -> f64 {
+            let mut energy = 0.0;
+            let mut psd_buf = Vec::new();
+            let mut add_grad = |dofs: &[usize], ge: &[f64]| {
+                for (k, &d) in dofs.iter().enumerate() {
+                    g[d] += ge[k];
+                    gabs[d] += ge[k].abs();
+                }
+            };
+            for i in cs {
+                let c = &csts[i];
+                let (x0, x1, x2) = (v3(z, c.v[0]), v3(z, c.v[1]), v3(z, c.v[2]));
+                energy += stvk::energy(&x0, &x1, &x2, &c.rest, mat, thickness);
+                let (a, b, d) = (3 * c.v[0], 3 * c.v[1], 3 * c.v[2]);
+                add_grad(
+                    &[a, a + 1, a + 2, b, b + 1, b + 2, d, d + 1, d + 2],
+                    stvk::gradient(&x0, &x1, &x2, &c.rest, mat, thickness).as_slice(),
+                );
+                let he = stvk::hessian(&x0, &x1, &x2, &c.rest, mat, thickness);
+                lists.add(el + i, 9, he.as_slice(), vals, &mut psd_buf);
             }
-        });
+            let mut dofs = [0usize; 12];
+            for i in hs {
+                let h = &self.hinges[i];
+                for (k, &v) in h.v.iter().enumerate() {
+                    dofs[3 * k..3 * k + 3].copy_from_slice(&[3 * v, 3 * v + 1, 3 * v + 2]);
+                }
+                let x = [v3(z, h.v[0]), v3(z, h.v[1]), v3(z, h.v[2]), v3(z, h.v[3])];
+                let (e, ge, he) = hinge::energy_gradient_hessian(
+                    &x[0],
+                    &x[1],
+                    &x[2],
+                    &x[3],
+                    &h.rest,
+                    self.hinge_k,
+                );
+                energy += e;
+                add_grad(&dofs, ge.as_slice());
+                lists.add(el + nc + i, 12, he.as_slice(), vals, &mut psd_buf);
+            }
+            energy
+        };
+        let (a_c, a_h) = (0..nc / 2, 0..nh / 2);
+        let (b_c, b_h) = (nc / 2..nc, nh / 2..nh);
+        let PartBuffers {
+            vals: pv,
+            g: pg,
+            gabs: pa,
+        } = part;
+        let (ea, eb) = if threads > 1 {
+            std::thread::scope(|sc| {
+                let second = sc.spawn(|| run(b_c, b_h, pv, pg, pa));
+                let ea = run(a_c, a_h, vals, g, gabs);
+                match second.join() {
+                    Ok(eb) => (ea, eb),
+                    Err(panic) => std::panic::resume_unwind(panic),
+                }
+            })
+        } else {
+            let ea = run(a_c, a_h, vals, g, gabs);
+            (ea, run(b_c, b_h, pv, pg, pa))
+        };
+        for (v, p) in vals.iter_mut().zip(pv.iter()) {
+            *v += p;
+        }
+        for (v, p) in g.iter_mut().zip(pg.iter()) {
+            *v += p;
+        }
+        for (v, p) in gabs.iter_mut().zip(pa.iter()) {
+            *v += p;
+        }
+        ea + eb
     }
 
     /// Energy, gradient (into `g`), per-DOF sum of element force magnitudes (into `gabs`, for
@@ -684,8 +757,10 @@ impl Model {
         self.assemble_with_threads(st, g, gabs, asm, assembly_threads())
     }
 
-    /// `assemble` with an explicit thread count for the fabric elements (1 = serial); the
-    /// result does not depend on it (tested bit for bit).
+    /// `assemble` with an explicit thread count for the fabric elements (1 = one thread); the
+    /// result does not depend on it (tested bit for bit). 0 = the element-order serial loops
+    /// of small meshes also for a large one (the reference the two-part assembly is tested
+    /// against).
     pub fn assemble_with_threads(
         &self,
         st: &State,
@@ -755,67 +830,22 @@ impl Model {
             let (a, b, c) = (3 * t[0], 3 * t[1], 3 * t[2]);
             [a, a + 1, a + 2, b, b + 1, b + 2, c, c + 1, c + 2]
         };
-        // Large StVK fabrics with a Hessian: element values in parallel, scattered here in
-        // element order (bit-identical to the serial loops below).
-        if let (Some(asm), Fabric::Stvk { csts, .. }) = (asm.as_deref_mut(), &self.fabric) {
-            if threads > 1 && csts.len() + self.hinges.len() >= PARALLEL_MIN_ELEMENTS {
-                let Fabric::Stvk { mat, thickness, .. } = &self.fabric else {
-                    unreachable!("matched above")
-                };
-                let cst_eval = |c: &CstEl, l: &mut [f64]| {
-                    let (x0, x1, x2) = (v3(z, c.v[0]), v3(z, c.v[1]), v3(z, c.v[2]));
-                    l[0] = stvk::energy(&x0, &x1, &x2, &c.rest, mat, *thickness);
-                    l[1..10].copy_from_slice(
-                        stvk::gradient(&x0, &x1, &x2, &c.rest, mat, *thickness).as_slice(),
-                    );
-                    l[10..CST_LOCAL].copy_from_slice(
-                        stvk::hessian(&x0, &x1, &x2, &c.rest, mat, *thickness).as_slice(),
-                    );
-                };
-                let hinge_eval = |h: &HingeEl, l: &mut [f64]| {
-                    let x = [v3(z, h.v[0]), v3(z, h.v[1]), v3(z, h.v[2]), v3(z, h.v[3])];
-                    let (e, ge, he) = hinge::energy_gradient_hessian(
-                        &x[0],
-                        &x[1],
-                        &x[2],
-                        &x[3],
-                        &h.rest,
-                        self.hinge_k,
-                    );
-                    l[0] = e;
-                    l[1..13].copy_from_slice(ge.as_slice());
-                    l[13..HINGE_LOCAL].copy_from_slice(he.as_slice());
-                };
-                // Blocks of PARALLEL_BLOCK elements bound the scratch (≈ 20 MB), whatever
-                // the mesh size.
-                let mut buf = std::mem::take(&mut asm.scratch);
-                buf.resize(PARALLEL_BLOCK * HINGE_LOCAL, 0.0);
-                for block in csts.chunks(PARALLEL_BLOCK) {
-                    let out = &mut buf[..block.len() * CST_LOCAL];
-                    Self::parallel_locals(block, CST_LOCAL, out, threads, &cst_eval);
-                    for (c, l) in block.iter().zip(out.chunks(CST_LOCAL)) {
-                        energy += l[0];
-                        scatter(&tri(&c.v), &l[1..10], g, gabs);
-                        asm.add(el, 9, &l[10..CST_LOCAL]);
-                        el += 1;
-                    }
-                }
-                let mut dofs = [0usize; 12];
-                for block in self.hinges.chunks(PARALLEL_BLOCK) {
-                    let out = &mut buf[..block.len() * HINGE_LOCAL];
-                    Self::parallel_locals(block, HINGE_LOCAL, out, threads, &hinge_eval);
-                    for (h, l) in block.iter().zip(out.chunks(HINGE_LOCAL)) {
-                        for (k, &v) in h.v.iter().enumerate() {
-                            dofs[3 * k..3 * k + 3].copy_from_slice(&[3 * v, 3 * v + 1, 3 * v + 2]);
-                        }
-                        energy += l[0];
-                        scatter(&dofs, &l[1..13], g, gabs);
-                        asm.add(el, 12, &l[13..HINGE_LOCAL]);
-                        el += 1;
-                    }
-                }
-                asm.scratch = buf;
-                return energy;
+        // Large StVK fabrics with a Hessian: two fixed halves of the CSTs and of the hinges,
+        // each evaluated and scattered by one thread (the second into its own buffers, added
+        // at the end), so the result does not depend on the thread count.
+        if let (
+            Some(asm),
+            Fabric::Stvk {
+                mat,
+                thickness,
+                csts,
+            },
+        ) = (asm.as_deref_mut(), &self.fabric)
+        {
+            if threads > 0 && csts.len() + self.hinges.len() >= PARALLEL_MIN_ELEMENTS {
+                let fabric =
+                    self.fabric_two_part(z, mat, *thickness, csts, el, g, gabs, asm, threads);
+                return energy + fabric;
             }
         }
         match &self.fabric {

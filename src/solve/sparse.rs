@@ -16,9 +16,9 @@ pub struct Assembler {
     /// are left out, so `add` runs branch-free over contiguous memory.
     entries: Vec<(u32, u32)>,
     start: Vec<usize>,
-    /// Scratch of per-element local results for the parallel element evaluation (kept so
-    /// that an assembly allocates nothing after the first).
-    pub scratch: Vec<f64>,
+    /// The second half's buffers of the two-part fabric assembly (kept so that an assembly
+    /// allocates nothing after the first).
+    part: PartBuffers,
     /// Scatter the PSD projection of each element Hessian instead of the Hessian itself
     /// (`super::psd`; the Newton solver's projected step). Off by default.
     pub project_psd: bool,
@@ -82,7 +82,7 @@ impl Assembler {
             diag,
             entries,
             start,
-            scratch: Vec::new(),
+            part: PartBuffers::default(),
             project_psd: false,
             psd_buf: Vec::new(),
         }
@@ -97,24 +97,34 @@ impl Assembler {
     /// or its PSD projection when `project_psd` is set.
     #[inline]
     pub fn add(&mut self, e: usize, k: usize, local: &[f64]) {
-        debug_assert!(local.len() >= k * k);
-        if self.project_psd {
-            let mut buf = std::mem::take(&mut self.psd_buf);
-            buf.resize(k * k, 0.0);
-            super::psd::project_psd(k, local, &mut buf);
-            self.scatter(e, &buf);
-            self.psd_buf = buf;
-        } else {
-            self.scatter(e, local);
-        }
+        let lists = ScatterLists {
+            entries: &self.entries,
+            start: &self.start,
+            project_psd: self.project_psd,
+        };
+        lists.add(e, k, local, self.mat.val_mut(), &mut self.psd_buf);
     }
 
-    #[inline]
-    fn scatter(&mut self, e: usize, local: &[f64]) {
-        let vals = self.mat.val_mut();
-        for &(p, l) in &self.entries[self.start[e]..self.start[e + 1]] {
-            vals[p as usize] += local[l as usize];
+    /// The matrix values and a second, zeroed value array with gradient buffers of
+    /// `n_dofs` (the two halves of a two-part assembly), with the scatter lists to add
+    /// into either.
+    pub fn two_part(&mut self, n_dofs: usize) -> (ScatterLists<'_>, &mut [f64], &mut PartBuffers) {
+        let nnz = self.mat.val().len();
+        let p = &mut self.part;
+        for (buf, n) in [
+            (&mut p.vals, nnz),
+            (&mut p.g, n_dofs),
+            (&mut p.gabs, n_dofs),
+        ] {
+            buf.clear();
+            buf.resize(n, 0.0);
         }
+        let lists = ScatterLists {
+            entries: &self.entries,
+            start: &self.start,
+            project_psd: self.project_psd,
+        };
+        (lists, self.mat.val_mut(), &mut self.part)
     }
 
     /// y = A x for the symmetric matrix stored as its lower triangle.
@@ -131,6 +141,42 @@ impl Assembler {
                     y[c] += vals[p] * x[r];
                 }
             }
+        }
+    }
+}
+
+/// Second value array and gradient buffers of a two-part assembly (`Assembler::two_part`).
+#[derive(Default)]
+pub struct PartBuffers {
+    pub vals: Vec<f64>,
+    pub g: Vec<f64>,
+    pub gabs: Vec<f64>,
+}
+
+/// The per-element scatter lists of an `Assembler`, borrowed apart from its values, so that
+/// two threads can scatter into two value arrays.
+#[derive(Clone, Copy)]
+pub struct ScatterLists<'a> {
+    entries: &'a [(u32, u32)],
+    start: &'a [usize],
+    project_psd: bool,
+}
+
+impl ScatterLists<'_> {
+    /// Scatter-add the local Hessian of element `e` (k×k, column-major) into `vals`, or its
+    /// PSD projection (computed in `psd_buf`) when the assembler projects.
+    #[inline]
+    pub fn add(&self, e: usize, k: usize, local: &[f64], vals: &mut [f64], psd_buf: &mut Vec<f64>) {
+        debug_assert!(local.len() >= k * k);
+        let local = if self.project_psd {
+            psd_buf.resize(k * k, 0.0);
+            super::psd::project_psd(k, local, psd_buf);
+            &psd_buf[..]
+        } else {
+            local
+        };
+        for &(p, l) in &self.entries[self.start[e]..self.start[e + 1]] {
+            vals[p as usize] += local[l as usize];
         }
     }
 }
