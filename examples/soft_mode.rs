@@ -60,7 +60,8 @@ fn main() {
         let x = nalgebra::Vector3::from(*p);
         let sk = nalgebra::Matrix3::new(0.0, -x[2], x[1], x[2], 0.0, -x[0], -x[1], x[0], 0.0);
         let mut a = nalgebra::SMatrix::<f64, 3, 6>::zeros();
-        a.fixed_view_mut::<3, 3>(0, 0).copy_from(&nalgebra::Matrix3::identity());
+        a.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&nalgebra::Matrix3::identity());
         a.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-sk));
         ata += a.transpose() * a;
         atb += a.transpose() * nalgebra::Vector3::from(u[k]);

@@ -32,6 +32,9 @@ fn main() {
         }
     }
     println!("positions hash {hash:016x}, energy {:.17e}", r.energy);
+    if std::env::var("KPS_MSG").is_ok() {
+        println!("{}", r.message);
+    }
     for (i, h) in r
         .history
         .iter()

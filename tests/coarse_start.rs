@@ -44,11 +44,12 @@ fn coarse_start_reaches_the_direct_solves_equilibrium() {
     assert_eq!(calls, (0..=rc.iterations).collect::<Vec<u32>>());
     assert_eq!(rc.history.len(), rc.iterations as usize + 2);
     assert_eq!(rd.coarse_records, 0);
-    // Within each level the accepted iterates never increase the energy.
+    // Within each level the iterates that stand (`common::standing`) never increase the
+    // energy.
     let (levels, last) = rc.history.split_at(rc.coarse_records);
     for part in [levels, last] {
         assert!(!part.is_empty());
-        for w in part.windows(2) {
+        for w in common::standing(part).windows(2) {
             assert!(w[1].energy <= w[0].energy * (1.0 + 1e-10), "{w:?}");
         }
     }

@@ -1,9 +1,10 @@
 //! Hard cases (issue 4): each must end converged and stable, or return NOT_CONVERGED with the
 //! last accepted iterate and a message saying why — never NaN, never a crash, never an energy
-//! increase. Case definitions: tests/hard_cases/cases.rs (shared with the benchmark report).
+//! increase along the iterates that stand (watchdog iterates aside). Case definitions: tests/hard_cases/cases.rs (shared with the benchmark report).
 
 #[path = "hard_cases/cases.rs"]
 mod cases;
+mod common;
 
 use cases::Expect;
 use kps::solve::newton::{no_progress, NewtonSettings};
@@ -28,10 +29,11 @@ fn run(name: &str) -> Scene {
         rep.residual.is_finite() && rep.energy.is_finite(),
         "{name}: {rep:?}"
     );
-    // The accepted iterates never increase the energy (line search on E_k; the continuation
-    // stages of anchored designs restart the count, so compare within runs of the history;
-    // a coarse start's levels are other meshes).
-    for w in rep.history[rep.coarse_records..].windows(2) {
+    // The iterates that stand (`common::standing`: all but watchdog iterates) never increase
+    // the energy (line search on E_k; the continuation stages of anchored designs restart
+    // the count, so compare within runs of the history; a coarse start's levels are other
+    // meshes).
+    for w in common::standing(&rep.history[rep.coarse_records..]).windows(2) {
         if w[1].energy > w[0].energy {
             let rel = (w[1].energy - w[0].energy) / w[0].energy.abs().max(1e-300);
             assert!(
@@ -175,6 +177,18 @@ fn slack_fabric_fig2_reaches_a_stable_minimum() {
     assert!(s.at_equilibrium);
     let z0 = s.state.z.clone();
     let e0 = s.last_report.as_ref().unwrap().energy;
+    // |g| over the free DOFs of a state (N).
+    let free_gradient = |s: &Scene| {
+        let nd = s.model.n_dofs();
+        let (mut g, mut gabs) = (vec![0.0; nd], vec![0.0; nd]);
+        s.model.assemble(&s.state, &mut g, &mut gabs, None);
+        (0..nd)
+            .filter(|d| !s.fixed.contains(d))
+            .map(|d| g[d] * g[d])
+            .sum::<f64>()
+            .sqrt()
+    };
+    let g0 = free_gradient(&s);
     for v in 0..s.model.n_vertices {
         for k in 0..3 {
             let d = s.model.pos(v) + k;
@@ -188,23 +202,35 @@ fn slack_fabric_fig2_reaches_a_stable_minimum() {
     s.state = s.model.accept(&state, &state.z);
     let (rep, res) = s.solve(&NewtonSettings::default(), &mut no_progress);
     assert!(res.is_ok() && rep.stable, "re-solve: {}", rep.message);
-    let dmax = (0..s.model.n_vertices)
-        .map(|v| {
-            let p = s.model.pos(v);
-            (0..3)
-                .map(|k| (s.state.z[p + k] - z0[p + k]).powi(2))
-                .sum::<f64>()
-                .sqrt()
-        })
-        .fold(0.0, f64::max);
-    // Both solves stop at residual ≤ 1e-9 (measured: 5 iterations, 7e-10 mm apart, energies
-    // equal to 1e-15); 1e-6 mm is 1e-8 of the 120 mm frame — a different minimum or a
-    // saddle would be far off.
+    let g1 = free_gradient(&s);
+    let dist = s
+        .state
+        .z
+        .iter()
+        .zip(&z0)
+        .map(|(a, b)| (a - b).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    // Near a minimum where H ⪰ λ_min I, a state with gradient g lies within |g|/λ_min of it,
+    // so two converged solves of the same minimum are within (|g₀| + |g₁|)/λ_min of each
+    // other; ×2 for the power-iteration estimate of λ_min (from above) and the non-quadratic
+    // terms. This minimum is very soft (λ_min ≈ 3e-8 N/mm against a mean |diag H| ≈ 11: a
+    // near-rigid motion that the slack fabric at the gauge vertices absorbs): measured bound
+    // 0.14, distance 2.8e-3 (mm and rad). The bound must stay below 1 % of the 120 mm
+    // frame, and the energies must agree to round-off: the neighbouring minimum the monotone
+    // line search used to reach (1.8783 vs 1.8777 N·mm) differs by 3e-4 relative.
+    let bound = 2.0 * (g0 + g1) / rep.min_eigenvalue;
     eprintln!(
-        "re-solve: {} iterations, moved {dmax:.3e} mm, energy {} vs {e0}",
-        rep.iterations, rep.energy
+        "re-solve: {} iterations, moved {dist:.3e} (bound {bound:.3e}, |g| {g0:.2e} / {g1:.2e}, \
+         λ_min {:.3e}), energy {} vs {e0}",
+        rep.iterations, rep.min_eigenvalue, rep.energy
     );
-    assert!(dmax < 1e-6, "re-solve moved {dmax:.3e} mm");
+    assert!(rep.min_eigenvalue > 0.0);
+    assert!(
+        bound < 1e-2 * 120.0,
+        "bound {bound:.3e} does not discriminate"
+    );
+    assert!(dist <= bound, "re-solve moved {dist:.3e} > {bound:.3e}");
     assert!(
         (rep.energy - e0).abs() <= 1e-12 * e0,
         "{} vs {e0}",

@@ -603,6 +603,33 @@ impl Model {
         e + self.frame_free_energy(z)
     }
 
+    /// Energy by term at `st`: [rod stretch, rod bending and twist, junctions, fabric
+    /// (membrane or film), fabric hinges] (N·mm), for diagnostics.
+    pub fn energy_terms(&self, st: &State) -> [f64; 5] {
+        let z = &st.z;
+        let mut t = [0.0; 5];
+        for s in &self.stretch {
+            t[0] += stretch::energy(&s.p, &v3(z, s.v[0]), &v3(z, s.v[1]));
+        }
+        for (i, s) in self.stencils.iter().enumerate() {
+            t[1] += bt::energy(&self.stencil_q(z, s), &self.stencil_frames(st, i), &s.rest);
+        }
+        for (i, a) in self.attachments.iter().enumerate() {
+            t[2] += junction::energy(&self.attach_y(z, a), &a.att, &st.att[i]);
+        }
+        let hinges: f64 = self
+            .hinges
+            .iter()
+            .map(|h| {
+                let x = |k: usize| v3(z, h.v[k]);
+                hinge::energy(&x(0), &x(1), &x(2), &x(3), &h.rest, self.hinge_k)
+            })
+            .sum();
+        t[3] = self.frame_free_energy(z) - hinges;
+        t[4] = hinges;
+        t
+    }
+
     fn frame_free_energy(&self, z: &[f64]) -> f64 {
         let mut e = 0.0;
         match &self.fabric {

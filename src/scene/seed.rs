@@ -23,7 +23,7 @@ impl Scene {
     /// stay in charge) or when the new layout is mostly outside the old one (a different
     /// design rather than an edit: fewer than `MIN_COVERED` of its vertices covered).
     /// Returns whether it seeded.
-    pub(crate) fn seed_from(&mut self, old: &Scene) -> bool {
+    pub fn seed_from(&mut self, old: &Scene) -> bool {
         if old.is_flat() {
             return false;
         }

@@ -83,6 +83,26 @@ pub struct NewtonSettings {
     /// branch). Default 1e-2: with 1e-3 Car's coarse levels (μ = 1e-3 early on) took 389
     /// iterations instead of 274; at 1e-2 no Table 1 solve changes. ∞ = never.
     pub projected_step_mu: f64,
+    /// Watchdog (non-monotone) steps: where the Armijo line search of a positive definite
+    /// iteration would shorten the Newton step, the full step is taken anyway and the next
+    /// iterate's full Newton step must end with sufficient decrease relative to the point
+    /// before (E ≤ E_w + armijo·gᵀp there); if it does not, or the next Hessian is
+    /// indefinite, the solve returns to that point and takes the shortened step after all
+    /// (the second iterate is discarded: one iteration spent). Why: near-inextensible rods
+    /// make the energy a curved valley — the post-buckling path contracts in-plane ∝ a² —
+    /// so a straight step of Δa leaves it at a stretch cost ∝ EA·Δa⁴ and the monotone line
+    /// search caps Δa ≲ (g/EA)^{1/3}; the next Newton step restores the rod lengths, so a pair
+    /// of full steps gets far along the valley (the Maratos effect of SQP, and its classical
+    /// watchdog remedy, Chamberlain et al. 1982). Measured, cold solves: square frame 51 / 1791
+    /// vertices 202 → 110 / 202 → 108 iterations, Fig. 2 frame 359 → 209, two-disks
+    /// 307 → 124, disk-cross 61 → 49, disk-spokes 683 → 37, Car (coarse start) 327 → 176, each
+    /// to the same energy (Car: a neighbouring minimum, 153.2300 vs 153.2284 N·mm); catenoid
+    /// and elastica unchanged. Tried and not kept: also after regularized (indefinite)
+    /// iterations (catenoid 40 → 56, Fig. 2 222); a line search at the second iterate (sq. frame
+    /// 123, two-disks 167); waiting 3 iterations after a failed watchdog (131, 249). A solve
+    /// that stops (limit, cancel) right after a watchdog step keeps that iterate, whose energy
+    /// may exceed the one before; resuming continues the watchdog. Default true.
+    pub watchdog: bool,
     /// faer parallelism. Default `Par::Seq` (~2× faster than rayon on 2 cores).
     pub par: Par,
 }
@@ -100,6 +120,7 @@ impl Default for NewtonSettings {
             inverse_iterations: 20,
             coarse_start_vertices: 4000,
             projected_step_mu: 1e-2,
+            watchdog: true,
             par: Par::Seq,
         }
     }
@@ -118,6 +139,12 @@ pub struct IterationRecord {
     pub escape: bool,
     /// The step was the projected Newton step (`NewtonSettings::projected_step_mu`).
     pub projected: bool,
+    /// The step was a watchdog step: the full Newton step without sufficient decrease
+    /// (`NewtonSettings::watchdog`; the next iterate decides whether it stands).
+    pub relaxed: bool,
+    /// The watchdog failed at this iterate: it was discarded, and the step (length `alpha`)
+    /// went from the iterate before it along that iterate's Newton direction.
+    pub restored: bool,
 }
 
 /// What a solve did.
@@ -171,6 +198,22 @@ pub struct Solver {
     /// The DOFs at which `chol` holds the unregularized, positive definite Hessian (a
     /// converged solve's final state, or `factor_at`); None once it holds anything else.
     factored_z: Option<Vec<f64>>,
+    /// The point a watchdog step left, while the step is on trial (kept across calls, so
+    /// that n single steps equal one n-iteration solve).
+    watch: Option<Watch>,
+}
+
+/// A watchdog step on trial (`NewtonSettings::watchdog`).
+struct Watch {
+    /// The point the step left, its energy and gᵀp of its Newton direction p.
+    point: State,
+    energy: f64,
+    slope: f64,
+    /// Where the monotone line search from `point` ended (the fallback) and its step length.
+    fallback: Vec<f64>,
+    fallback_alpha: f64,
+    /// The watchdog iterate (a call resumed elsewhere drops the watch).
+    relaxed_z: Vec<f64>,
 }
 
 /// Progress callback: (iteration, residual, energy) → true to cancel.
@@ -228,6 +271,7 @@ impl Solver {
             lanczos_basis: Vec::new(),
             last_min_vec: Vec::new(),
             factored_z: None,
+            watch: None,
         })
     }
 
@@ -368,6 +412,9 @@ impl Solver {
         let projection_suits = model.suits_psd_projection();
         // μ persists across calls so that n single steps equal one n-iteration solve.
         let mut mu = self.mu;
+        if self.watch.as_ref().is_some_and(|w| w.relaxed_z != st.z) || !set.watchdog {
+            self.watch = None;
+        }
         let result = loop {
             let energy = model.assemble(st, &mut self.g, &mut self.gabs, Some(&mut self.asm));
             let (res, gnorm) = self.residual();
@@ -399,6 +446,7 @@ impl Solver {
             let at_roundoff = floor > 0.0 && gnorm <= floor;
             if pd && (res <= set.tolerance || at_roundoff) {
                 rep.stable = true;
+                self.watch = None;
                 rep.min_eigenvalue = self.min_eigenvalue_pd(30);
                 self.factored_z = Some(st.z.clone());
                 rep.message = if at_roundoff {
@@ -428,6 +476,27 @@ impl Solver {
                 break Err(Error::new(ErrorKind::NotConverged, rep.message.clone()));
             }
             rep.iterations += 1;
+            if let Some(w) = self.watch.take() {
+                // The watchdog's verdict: this iterate's full Newton step must reach
+                // sufficient decrease relative to the watchdog point.
+                let mut stands = false;
+                if pd {
+                    self.newton_direction(&mut step);
+                    if let Some(e) = self.full_step(model, st, &step, set, &mut trial) {
+                        stands = e <= w.energy + set.armijo * w.slope;
+                    }
+                }
+                if let Some(h) = rep.history.last_mut() {
+                    h.alpha = if stands { 1.0 } else { w.fallback_alpha };
+                    h.restored = !stands;
+                }
+                *st = if stands {
+                    model.accept(st, &trial)
+                } else {
+                    model.accept(&w.point, &w.fallback)
+                };
+                continue;
+            }
             let mut escape = false;
             let mut curv_hd = 0.0;
             if pd {
@@ -598,6 +667,26 @@ impl Solver {
                     }
                 }
             }
+            // Watchdog: a shortened positive definite Newton step is replaced by the full step
+            // (within the step limits), on trial until the next iterate.
+            let mut relaxed = false;
+            if let Some((a, _, false)) = chosen {
+                if set.watchdog && pd && a < 1.0 {
+                    if let Some(e) = self.full_step(model, st, &step, set, &mut trial_p) {
+                        self.watch = Some(Watch {
+                            point: st.clone(),
+                            energy,
+                            slope,
+                            fallback: trial.clone(),
+                            fallback_alpha: a,
+                            relaxed_z: Vec::new(),
+                        });
+                        std::mem::swap(&mut trial, &mut trial_p);
+                        chosen = Some((1.0, e, false));
+                        relaxed = true;
+                    }
+                }
+            }
             let Some((alpha, _, took_escape)) = chosen else {
                 rep.message = format!(
                     "line search failed at residual {res:.3e}: no step decreases the energy"
@@ -613,8 +702,12 @@ impl Solver {
                 h.regularization = if pd { 0.0 } else { mu };
                 h.escape = escape;
                 h.projected = took_projected;
+                h.relaxed = relaxed;
             }
             *st = model.accept(st, &trial);
+            if let Some(w) = self.watch.as_mut() {
+                w.relaxed_z.clone_from(&st.z);
+            }
         };
         self.mu = mu;
         rep.seconds = t0.elapsed().as_secs_f64();
@@ -624,6 +717,27 @@ impl Solver {
             }
         }
         (rep, result)
+    }
+
+    /// The full step x + dir into `trial` and its energy, if within the step limits and finite.
+    fn full_step(
+        &self,
+        model: &Model,
+        st: &State,
+        dir: &[f64],
+        set: &NewtonSettings,
+        trial: &mut [f64],
+    ) -> Option<f64> {
+        trial.copy_from_slice(&st.z);
+        for (i, &d) in self.free_dofs.iter().enumerate() {
+            trial[d] += dir[i];
+        }
+        let (rot, inc) = model.step_limits(st, trial);
+        if !(rot <= set.max_tangent_rotation && inc <= set.max_twist_increment) {
+            return None;
+        }
+        let e = model.energy_trial(st, trial);
+        e.is_finite().then_some(e)
     }
 
     /// Backtracking along `dir` (x + α dir) on E_k with the step limits; Armijo on `slope`, or

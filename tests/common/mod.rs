@@ -34,3 +34,18 @@ pub fn load(name: &str) -> kps::Design {
 pub fn aligned(x: &[f64], t: &[f64]) -> Vec<f64> {
     kps::align::aligned(x, t)
 }
+
+/// The iterates of a history run that stand: all but the watchdog iterates (those after a
+/// `relaxed` step, `NewtonSettings::watchdog`), whose energy may exceed the point before;
+/// along these the energy never increases (the iterate after a watchdog iterate is again
+/// below the point the watchdog step left).
+#[allow(dead_code)]
+pub fn standing(
+    part: &[kps::solve::newton::IterationRecord],
+) -> Vec<&kps::solve::newton::IterationRecord> {
+    part.iter()
+        .enumerate()
+        .filter(|(k, _)| *k == 0 || !part[k - 1].relaxed)
+        .map(|(_, r)| r)
+        .collect()
+}
