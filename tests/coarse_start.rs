@@ -114,3 +114,34 @@ fn anchored_designs_and_scenes_below_the_threshold_solve_directly() {
     res.unwrap();
     assert!(!rep.message.contains("coarse start"), "{}", rep.message);
 }
+
+#[test]
+fn seeding_a_scene_from_its_own_equilibrium_reproduces_it() {
+    // Same design and mesh: every vertex lands on itself, junction rotations are copied and
+    // the twists are recovered from the old material frames (on the branches that keep each
+    // stencil's twist within ±π), so the seed is the old equilibrium again: same energy
+    // (round-off of the re-transported reference frames, ≪ 1e-9 relative) and a re-solve
+    // that is converged from the start. Disk-cross has junctions (T and X) and rods that
+    // twist, where zero twists gave a seed energy far above the equilibrium's.
+    let d = common::load("disk-cross");
+    let mut old = Scene::new(&d).unwrap();
+    let (rep, res) = old.solve(&NewtonSettings::default(), &mut no_progress);
+    res.unwrap();
+    assert!(rep.stable);
+    let mut s = Scene::new(&d).unwrap();
+    assert!(s.seed_from(&old));
+    let e_old: f64 = old.model.energy_terms(&old.state).iter().sum();
+    let terms = s.model.energy_terms(&s.state);
+    let e_seed: f64 = terms.iter().sum();
+    assert!(
+        (e_seed - e_old).abs() <= 1e-9 * e_old,
+        "seed energy {e_seed} ({terms:?}) vs equilibrium {e_old}"
+    );
+    let (rep2, res) = s.solve(&NewtonSettings::default(), &mut no_progress);
+    res.unwrap();
+    assert!(
+        rep2.stable && rep2.iterations <= 2,
+        "{} iterations",
+        rep2.iterations
+    );
+}

@@ -77,12 +77,26 @@ impl Scene {
         for (v, p) in x.iter().enumerate() {
             z[3 * v..3 * v + 3].copy_from_slice(p);
         }
+        // Junction frames: the old scene's junction rotation where the old scene has the same
+        // junction (same design network), else the rotation nearest to [F | n].
+        let old_rotation = |j: usize| {
+            (old.network.junctions.len() == self.network.junctions.len())
+                .then(|| old.model.attachments.iter().position(|a| a.junction == j))
+                .flatten()
+                .map(|i| old.state.att[i].r_prev)
+        };
         for (j, junction) in self.network.junctions.iter().enumerate() {
             let o = self.model.omega(j);
-            let w = f[junction.vertex].map_or(Vector3::zeros(), |m| rotation_vector(&m));
+            let w = match old_rotation(j) {
+                Some(r) => nalgebra::Rotation3::from_matrix_unchecked(r).scaled_axis(),
+                None => f[junction.vertex].map_or(Vector3::zeros(), |m| rotation_vector(&m)),
+            };
             z[o..o + 3].copy_from_slice(w.as_slice());
         }
         self.state = self.model.accept(&self.state, &z);
+        if self.network.junctions.len() == old.network.junctions.len() {
+            self.seed_twists(old);
+        }
         self.positions = self.model.positions(&self.state);
         self.from_flat = false;
         self.anchor_progress = if self.anchors.is_empty() {
@@ -99,6 +113,114 @@ impl Scene {
         self.solver = None;
         self.at_equilibrium = false;
         true
+    }
+}
+
+impl Scene {
+    /// Rod twists of a seeded state from `old`'s material frames: each rod edge takes the
+    /// angle, about its tangent, from its reference director to the material director m₁ of
+    /// the old edge nearest in the layout (projected ⟂ the new tangent), on the 2π branch
+    /// that keeps every stencil's twist θ₁ − θ₀ + m_ref (rod stencils, and junction stencils
+    /// against the junction frame) within ±π — assigned outward from the junctions. Why: with
+    /// zero twists the material frames of a coarse start's seed were the flat frames carried
+    /// along by the one-jump transport; at Car size the seed's junction energy was 3 400 N·mm
+    /// (1.96 at equilibrium) and its rod bending and twist 149 (18.6).
+    fn seed_twists(&mut self, old: &Scene) {
+        use crate::model::frames::signed_angle;
+        let v3 = |z: &[f64], v: usize| Vector3::new(z[3 * v], z[3 * v + 1], z[3 * v + 2]);
+        let (om, nm) = (&old.model, &self.model);
+        let lay = |l: &[[f64; 2]], v: usize| Vector2::new(l[v][0], l[v][1]);
+        let old_m1: Vec<Vector3<f64>> = om
+            .edge_v
+            .iter()
+            .enumerate()
+            .map(|(e, &[a, b])| {
+                let t = (v3(&old.state.z, b) - v3(&old.state.z, a)).normalize();
+                let (s, c) = old.state.z[om.twist(e)].sin_cos();
+                old.state.a1[e] * c + t.cross(&old.state.a1[e]) * s
+            })
+            .collect();
+        // Target angle (mod 2π) of each new edge: nearest old edge in the layout that runs
+        // roughly parallel (|cos| ≥ 0.5: at a junction the other rods' end edges are near).
+        let target: Vec<Option<f64>> = nm
+            .edge_v
+            .iter()
+            .enumerate()
+            .map(|(e, &[a, b])| {
+                let (pa, pb) = (lay(&self.layout, a), lay(&self.layout, b));
+                let (mid, dir) = (0.5 * (pa + pb), (pb - pa).normalize());
+                let mut best: Option<(f64, usize)> = None;
+                for (k, &[c, d]) in om.edge_v.iter().enumerate() {
+                    let (pc, pd) = (lay(&old.layout, c), lay(&old.layout, d));
+                    let seg = pd - pc;
+                    let len2 = seg.norm_squared();
+                    if len2 == 0.0 || (seg.dot(&dir)).abs() < 0.5 * len2.sqrt() {
+                        continue;
+                    }
+                    let s = ((mid - pc).dot(&seg) / len2).clamp(0.0, 1.0);
+                    let dist = (pc + s * seg - mid).norm();
+                    if best.is_none_or(|(bd, _)| dist < bd) {
+                        best = Some((dist, k));
+                    }
+                }
+                let (_, k) = best?;
+                let t = (v3(&self.state.z, b) - v3(&self.state.z, a)).normalize();
+                let m1 = old_m1[k] - t * old_m1[k].dot(&t);
+                (m1.norm() > 1e-9).then(|| signed_angle(&self.state.a1[e], &m1.normalize(), &t))
+            })
+            .collect();
+        let ne = nm.edge_v.len();
+        let mut theta: Vec<Option<f64>> = vec![None; ne];
+        // The branch of `phi` nearest to `want`.
+        let branch = |phi: f64, want: f64| {
+            phi + (2.0 * std::f64::consts::PI)
+                * ((want - phi) / (2.0 * std::f64::consts::PI)).round()
+        };
+        let mut queue = std::collections::VecDeque::new();
+        // Junction stencils: twist = ±θ_real + m_ref against the junction frame (θ = 0).
+        for (i, a) in nm.attachments.iter().enumerate() {
+            let (e, mref) = (a.edge, self.state.att[i].m_ref);
+            if let (None, Some(phi)) = (theta[e], target[e]) {
+                let want = if a.att.first_end { -mref } else { mref };
+                theta[e] = Some(branch(phi, want));
+                queue.push_back(e);
+            }
+        }
+        let mut by_edge: Vec<Vec<usize>> = vec![Vec::new(); ne];
+        for (i, st) in nm.stencils.iter().enumerate() {
+            by_edge[st.e[0]].push(i);
+            by_edge[st.e[1]].push(i);
+        }
+        let mut next_root = 0;
+        loop {
+            while let Some(e) = queue.pop_front() {
+                for &i in &by_edge[e] {
+                    let st = &nm.stencils[i];
+                    let mref = self.state.m_ref[i];
+                    let (other, want) = if st.e[0] == e {
+                        (st.e[1], theta[e].unwrap_or(0.0) - mref)
+                    } else {
+                        (st.e[0], theta[e].unwrap_or(0.0) + mref)
+                    };
+                    if theta[other].is_none() {
+                        theta[other] = Some(target[other].map_or(want, |phi| branch(phi, want)));
+                        queue.push_back(other);
+                    }
+                }
+            }
+            // Rods without junctions: start anywhere.
+            while next_root < ne && theta[next_root].is_some() {
+                next_root += 1;
+            }
+            if next_root == ne {
+                break;
+            }
+            theta[next_root] = Some(target[next_root].unwrap_or(0.0));
+            queue.push_back(next_root);
+        }
+        for (e, t) in theta.iter().enumerate() {
+            self.state.z[nm.twist(e)] = t.unwrap_or(0.0);
+        }
     }
 }
 
