@@ -474,7 +474,7 @@ class SolveTest(KpsTestCase):
         self.assertOk(kps.kps_solve_options_default(byref(o)))
         self.assertGreater(o.tolerance, 0.0)
         self.assertGreater(o.max_iterations, 0)
-        self.assertEqual(o.coarse_start_vertices, 4000)
+        self.assertEqual(o.coarse_start_vertices, 2000)
         self.assertFalse(o.progress)  # NULL function pointer
         self.assertIsNone(o.user_data)
         self.assertStatus(kps.kps_solve_options_default(None), KPS_ERROR_NULL_ARGUMENT)

@@ -261,7 +261,7 @@ typedef struct KpsSolveOptions {
   // A solve from the flat layout of a scene with at least this many vertices and no
   // anchors first solves the design at twice the edge lengths (recursively) and starts
   // from that shape; 0 = never. Iterations, budget and progress numbers include the coarse
-  // levels. Default 4000 (Car size: about 2× faster cold; the result can be a different,
+  // levels. Default 2000 (Table 1 sizes: 2–3× faster cold; the result can be a different,
   // equally stable equilibrium than the direct solve's).
   uint32_t coarse_start_vertices;
 } KpsSolveOptions;
@@ -530,7 +530,7 @@ enum KpsStatus kps_modes_parameters(const struct KpsModes *modes, size_t i, doub
 // Release a modes handle. NULL is a no-op; KPS_ERROR_BUSY (not freed) while it is in use.
 enum KpsStatus kps_modes_free(struct KpsModes *modes);
 
-// Default options (tolerance 1e-9, 500 iterations, no callback, coarse start from 4000
+// Default options (tolerance 1e-9, 500 iterations, no callback, coarse start from 2000
 // vertices).
 enum KpsStatus kps_solve_options_default(struct KpsSolveOptions *options);
 

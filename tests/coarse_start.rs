@@ -4,8 +4,8 @@ mod common;
 use kps::solve::newton::{no_progress, NewtonSettings};
 use kps::Scene;
 
-/// Settings with the coarse start from `vertices` (the default 4000 is above every bundled
-/// design; the square frame has ≈ 1 800 vertices, its coarse levels ≈ 500 and ≈ 150).
+/// Settings with the coarse start from `vertices` (the default 2000 is above every bundled
+/// design without anchors, the anchored catenoid has 2 639 vertices; the square frame has ≈ 1 800 vertices, its coarse levels ≈ 500 and ≈ 150).
 fn with_coarse(vertices: usize) -> NewtonSettings {
     NewtonSettings {
         coarse_start_vertices: vertices,

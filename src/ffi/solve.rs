@@ -32,7 +32,7 @@ pub struct KpsSolveOptions {
     /// A solve from the flat layout of a scene with at least this many vertices and no
     /// anchors first solves the design at twice the edge lengths (recursively) and starts
     /// from that shape; 0 = never. Iterations, budget and progress numbers include the coarse
-    /// levels. Default 4000 (Car size: about 2× faster cold; the result can be a different,
+    /// levels. Default 2000 (Table 1 sizes: 2–3× faster cold; the result can be a different,
     /// equally stable equilibrium than the direct solve's).
     pub coarse_start_vertices: u32,
 }
@@ -75,7 +75,7 @@ fn status_of(e: &Error) -> KpsStatus {
     FfiError::from(e.clone()).status
 }
 
-/// Default options (tolerance 1e-9, 500 iterations, no callback, coarse start from 4000
+/// Default options (tolerance 1e-9, 500 iterations, no callback, coarse start from 2000
 /// vertices).
 #[no_mangle]
 pub extern "C" fn kps_solve_options_default(options: *mut KpsSolveOptions) -> KpsStatus {

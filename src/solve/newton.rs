@@ -64,9 +64,12 @@ pub struct NewtonSettings {
     /// and an iteration budget of at least 100 starts from the solution at twice the edge
     /// lengths (recursively; `Scene::solve`, 0 = never). The call's budget is shared: the
     /// coarse levels may use all of it, this level gets what they leave. Iterations,
-    /// history, budget and progress numbers include the coarse levels. Default 4000: measured
-    /// at Car size 22.9 → ≈ 12 s cold; below a few thousand vertices the coarse meshes of the
-    /// bundled designs sometimes land on another branch or stall (two-disks at 1000).
+    /// history, budget and progress numbers include the coarse levels. Default 2000: with
+    /// watchdog steps and frame-keeping seeds, flower (3 300 vertices) 10–11 s direct → 3.8 s,
+    /// mask 5.7 → 3.7 s, butterfly 7.8 → 4.9 s, each to the direct solve's minimum (Car is
+    /// unchanged: its levels already recursed from 4000). Below ≈ 2000 vertices the coarse
+    /// meshes of the bundled designs (all below it, but the catenoid, which is anchored)
+    /// sometimes land on another branch or stall (two-disks at 1000, before the watchdog).
     pub coarse_start_vertices: usize,
     /// Regularization level (μ of H + μD, D = |diag H|) from which an indefinite iteration
     /// also tries the projected Newton step (element Hessians projected onto the PSD cone,
@@ -118,7 +121,7 @@ impl Default for NewtonSettings {
             escape_residual: f64::INFINITY,
             escape_fraction: 0.05,
             inverse_iterations: 20,
-            coarse_start_vertices: 4000,
+            coarse_start_vertices: 2000,
             projected_step_mu: 1e-2,
             watchdog: true,
             par: Par::Seq,
