@@ -39,7 +39,10 @@ fn main() {
     let tr2 = e.target(&mut s).unwrap();
     println!("target again {:.2} ms", 1e3 * tr2.seconds);
     let set = ResultSettings {
-        max_iterations: 5,
+        max_iterations: std::env::var("KPS_SQP_IT")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(5),
         ..Default::default()
     };
     let (rr, res) = optimize(&e, &mut s, &tr.x_star, &set, &mut |it, f| {

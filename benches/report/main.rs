@@ -124,7 +124,7 @@ struct Table1Row {
     vertices: usize,
     dofs: usize,
     build: f64,
-    /// Cold solve with the default settings (coarse start from 4000 vertices).
+    /// Cold solve with the default settings (coarse start from 2000 vertices).
     cold: SolveReport,
     /// Cold solve without the coarse start (every iteration on this mesh).
     direct: SolveReport,
@@ -261,7 +261,7 @@ fn table1(md: &mut String, quick: bool) -> Vec<Table1Row> {
         });
     }
     let _ = writeln!(md, "## Table 1 sizes\n");
-    let _ = writeln!(md, "Procedural designs (bench/designs/*.json): a wavy outer loop, an inner loop and radial spokes (every spoke end a T junction), Q control points as in the paper; `rod_edge` and `membrane_edge` tuned by bisection to the paper's rod-node and membrane-node counts (the paper's membrane nodes read as fabric vertices not on rods, so the target is rod + membrane nodes in total: with all vertices counted, a conforming 25° mesh of these networks needs ≥ 3× the rod nodes). Cold = from the flat layout with the default settings (a scene of ≥ 4000 vertices first solves the design at twice the edge lengths, recursively, and starts from that shape; iterations include the coarse levels'); direct = from the flat layout without that coarse start (the per-iteration time and its ratio to one factorization use this solve, whose iterations are all on the row's mesh); warm = control point 0 moved by 1 mm (set_design + solve), with the default warm start without S (one solve with the previous equilibrium's factorization on the central difference of the edited and the mirrored design's gradients, ≈ x + SΔp to second order) and with x + SΔp (S cached). Kernels at the equilibrium: Hessian assembly, one numeric factorization, one 1-RHS solve (medians of 5).\n");
+    let _ = writeln!(md, "Procedural designs (bench/designs/*.json): a wavy outer loop, an inner loop and radial spokes (every spoke end a T junction), Q control points as in the paper; `rod_edge` and `membrane_edge` tuned by bisection to the paper's rod-node and membrane-node counts (the paper's membrane nodes read as fabric vertices not on rods, so the target is rod + membrane nodes in total: with all vertices counted, a conforming 25° mesh of these networks needs ≥ 3× the rod nodes). Cold = from the flat layout with the default settings (a scene of ≥ 2000 vertices first solves the design at twice the edge lengths, recursively, and starts from that shape; iterations include the coarse levels'); direct = from the flat layout without that coarse start (the per-iteration time and its ratio to one factorization use this solve, whose iterations are all on the row's mesh); warm = control point 0 moved by 1 mm (set_design + solve), with the default warm start without S (one solve with the previous equilibrium's factorization on the central difference of the edited and the mirrored design's gradients, ≈ x + SΔp to second order) and with x + SΔp (S cached). Kernels at the equilibrium: Hessian assembly, one numeric factorization, one 1-RHS solve (medians of 5).\n");
     let _ = writeln!(md, "| design | Q | rod nodes (paper) | vertices (paper rod + membr.) | DOFs | build ms | cold: it / ms / stable | direct cold: it / ms / stable | ms per it | assembly ms | factor ms | solve ms | it ÷ factor | warm first-order step: it / ms | warm x+SΔp: it / ms | paper statics ms | cold ÷ paper | warm ÷ paper |");
     let _ = writeln!(
         md,
@@ -387,7 +387,7 @@ fn accuracy(md: &mut String, quick: bool) -> Vec<(String, Vec<AccRow>)> {
         all.push((name.to_string(), rows));
     }
     let _ = writeln!(md, "## Speed against error\n");
-    let _ = writeln!(md, "Each design solved cold (from the flat layout) at successively halved `rod_edge` and `membrane_edge`; the finest is the reference. Error = distance between the deformed surfaces sampled at the reference's layout vertices (barycentric in the coarse layout mesh), after the best rigid alignment (each resolution's 3-2-1 gauge differs), relative to the design diameter. Time = Newton time (mesh build listed separately; levels of ≥ 4000 vertices use the default coarse start, their iterations include the coarse levels'). Convergence of the reference: the error ratio between successive levels (≈ 4 for second order) and the error of the second-finest level bound the reference's own error.\n");
+    let _ = writeln!(md, "Each design solved cold (from the flat layout) at successively halved `rod_edge` and `membrane_edge`; the finest is the reference. Error = distance between the deformed surfaces sampled at the reference's layout vertices (barycentric in the coarse layout mesh), after the best rigid alignment (each resolution's 3-2-1 gauge differs), relative to the design diameter. Time = Newton time (mesh build listed separately; levels of ≥ 2000 vertices use the default coarse start, their iterations include the coarse levels'). Convergence of the reference: the error ratio between successive levels (≈ 4 for second order) and the error of the second-finest level bound the reference's own error.\n");
     for (name, rows) in &all {
         let _ = writeln!(md, "### {name}\n");
         let _ = writeln!(md, "| rod_edge | membrane_edge | vertices | build ms | iterations | solve ms | stable | RMS error | max error | RMS ratio to next |");
@@ -485,7 +485,7 @@ fn scaling(md: &mut String, quick: bool) -> Vec<ScaleRow> {
         });
     }
     let _ = writeln!(md, "## Scaling\n");
-    let _ = writeln!(md, "Square frame, `rod_edge`/`membrane_edge` = 2/4 mm scaled by a common factor. Kernels at the flat layout (assembly; numeric factorization of the shifted Hessian; 1-RHS solve); mean time per iteration of the first 10 Newton iterations (they include regularization retries at the saddle); full cold solves up to 30k vertices (default settings: from 4000 vertices with the coarse start). Peak RSS is the process high-water mark after each size (sizes ascending).\n");
+    let _ = writeln!(md, "Square frame, `rod_edge`/`membrane_edge` = 2/4 mm scaled by a common factor. Kernels at the flat layout (assembly; numeric factorization of the shifted Hessian; 1-RHS solve); mean time per iteration of the first 10 Newton iterations (they include regularization retries at the saddle); full cold solves up to 30k vertices (default settings: from 2000 vertices with the coarse start). Peak RSS is the process high-water mark after each size (sizes ascending).\n");
     let _ = writeln!(md, "| vertices | DOFs | build ms | assembly ms | factor ms | solve ms | ms per iteration (first 10) | full solve: it / s / stable | ms per iteration (full) | peak RSS MB |");
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
     for r in &rows {
