@@ -15,7 +15,7 @@ fn main() {
             std::env::var("KPS_COARSE")
                 .ok()
                 .and_then(|v| v.parse().ok())
-                .unwrap_or(4000)
+                .unwrap_or(kps::solve::newton::NewtonSettings::default().coarse_start_vertices)
         },
         projected_step_mu: std::env::var("KPS_PMU")
             .ok()

@@ -66,6 +66,7 @@ impl Scene {
                 f[v] = maps[u];
             }
         }
+        self.smooth_rod_seed(old, &mut x);
         // Supports at the old continuation progress (the old shape has them there).
         for (v, t) in &self.anchors {
             for k in 0..3 {
@@ -117,6 +118,81 @@ impl Scene {
 }
 
 impl Scene {
+    /// Rod vertices of a seed (`x`) placed on a Catmull–Rom curve through the old rod's
+    /// deformed vertices, in the spline parameter both samplings share (interval k, u = s/c),
+    /// instead of piecewise linearly through the old triangles. Why: the linear seed kinks the
+    /// fine rods at every old vertex; at Car size its rod bending and twist energy was 45
+    /// N·mm against 18.6 at equilibrium. Ghost rods (fabric edges only) keep the linear
+    /// seed; nothing happens unless `old` samples the same rods with the same intervals.
+    fn smooth_rod_seed(&self, old: &Scene, x: &mut [[f64; 3]]) {
+        let (os, ns) = (&old.sampling, &self.sampling);
+        if os.chains.len() != ns.chains.len()
+            || os.counts.len() != ns.counts.len()
+            || os
+                .counts
+                .iter()
+                .zip(&ns.counts)
+                .any(|(a, b)| a.len() != b.len())
+        {
+            return;
+        }
+        for (r, (oc, nc)) in os.chains.iter().zip(&ns.chains).enumerate() {
+            if nc.ghost || oc.ghost || oc.closed != nc.closed {
+                continue;
+            }
+            let (co, cn) = (&os.counts[r], &ns.counts[r]);
+            let n_old = co.iter().sum::<usize>();
+            let n_new = cn.iter().sum::<usize>();
+            // Chain vertex lists: Σ counts samples (+ the last knot of an open rod).
+            let extra = usize::from(!oc.closed);
+            if oc.vertices.len() != n_old + extra || nc.vertices.len() != n_new + extra {
+                continue;
+            }
+            let old_x = |i: isize| -> Vector3<f64> {
+                let len = oc.vertices.len() as isize;
+                let i = if oc.closed {
+                    i.rem_euclid(n_old as isize)
+                } else {
+                    i.clamp(0, len - 1)
+                };
+                Vector3::from(old.positions[oc.vertices[i as usize]])
+            };
+            let (mut off_old, mut off_new) = (0usize, 0usize);
+            for (&c_old, &c_new) in co.iter().zip(cn) {
+                for s in 1..c_new {
+                    // s = 0 is the knot (shared with the old chain's knot vertex).
+                    let t = s as f64 * c_old as f64 / c_new as f64;
+                    let j = (t.floor() as usize).min(c_old - 1);
+                    let f = t - j as f64;
+                    let i = (off_old + j) as isize;
+                    let (p0, p1, p2, p3) = (old_x(i - 1), old_x(i), old_x(i + 1), old_x(i + 2));
+                    let (f2, f3) = (f * f, f * f * f);
+                    let p = 0.5
+                        * (2.0 * p1
+                            + (p2 - p0) * f
+                            + (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3) * f2
+                            + (3.0 * p1 - p0 - 3.0 * p2 + p3) * f3);
+                    // Only the part ⟂ the old chord: the linear seed's spacing along the rod
+                    // is kept (uniform Catmull–Rom spacing across a knot, where the samples'
+                    // parameter speed changes, would stretch the stiff rod edges).
+                    let lin = Vector3::from(x[nc.vertices[off_new + s]]);
+                    let chord = p2 - p1;
+                    let d = p - lin;
+                    let d = if chord.norm() > 0.0 {
+                        let c = chord.normalize();
+                        d - c * d.dot(&c)
+                    } else {
+                        d
+                    };
+                    let q = lin + d;
+                    x[nc.vertices[off_new + s]] = [q.x, q.y, q.z];
+                }
+                off_old += c_old;
+                off_new += c_new;
+            }
+        }
+    }
+
     /// Rod twists of a seeded state from `old`'s material frames: each rod edge takes the
     /// angle, about its tangent, from its reference director to the material director m₁ of
     /// the old edge nearest in the layout (projected ⟂ the new tangent), on the 2π branch
