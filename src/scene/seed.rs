@@ -218,6 +218,35 @@ impl Scene {
             .collect();
         // Target angle (mod 2π) of each new edge: nearest old edge in the layout that runs
         // roughly parallel (|cos| ≥ 0.5: at a junction the other rods' end edges are near).
+        // Old edges bucketed by layout midpoint in cells of the longest old edge, so the
+        // search looks at the few cells around a new midpoint (a brute-force search was
+        // O(E_new·E_old): 2e10 pairs at the 200 000 rod-vertex limit).
+        let segs: Vec<(Vector2<f64>, Vector2<f64>)> = om
+            .edge_v
+            .iter()
+            .map(|&[c, d]| (lay(&old.layout, c), lay(&old.layout, d)))
+            .collect();
+        let cell = segs
+            .iter()
+            .map(|(a, b)| (b - a).norm())
+            .fold(0.0f64, f64::max)
+            .max(1e-9);
+        let key = |p: &Vector2<f64>| ((p.x / cell).floor() as i64, (p.y / cell).floor() as i64);
+        let mut grid: std::collections::HashMap<(i64, i64), Vec<usize>> = Default::default();
+        for (k, (a, b)) in segs.iter().enumerate() {
+            grid.entry(key(&(0.5 * (a + b)))).or_default().push(k);
+        }
+        // Distance from `mid` to old edge k if it runs roughly parallel to `dir`.
+        let dist_to = |k: usize, mid: &Vector2<f64>, dir: &Vector2<f64>| {
+            let (pc, pd) = segs[k];
+            let seg = pd - pc;
+            let len2 = seg.norm_squared();
+            if len2 == 0.0 || seg.dot(dir).abs() < 0.5 * len2.sqrt() {
+                return None;
+            }
+            let s = ((mid - pc).dot(&seg) / len2).clamp(0.0, 1.0);
+            Some((pc + s * seg - mid).norm())
+        };
         let target: Vec<Option<f64>> = nm
             .edge_v
             .iter()
@@ -226,18 +255,25 @@ impl Scene {
                 let (pa, pb) = (lay(&self.layout, a), lay(&self.layout, b));
                 let (mid, dir) = (0.5 * (pa + pb), (pb - pa).normalize());
                 let mut best: Option<(f64, usize)> = None;
-                for (k, &[c, d]) in om.edge_v.iter().enumerate() {
-                    let (pc, pd) = (lay(&old.layout, c), lay(&old.layout, d));
-                    let seg = pd - pc;
-                    let len2 = seg.norm_squared();
-                    if len2 == 0.0 || (seg.dot(&dir)).abs() < 0.5 * len2.sqrt() {
-                        continue;
+                let consider = |best: &mut Option<(f64, usize)>, k: usize| {
+                    if let Some(d) = dist_to(k, &mid, &dir) {
+                        if best.is_none_or(|(bd, bk)| d < bd || (d == bd && k < bk)) {
+                            *best = Some((d, k));
+                        }
                     }
-                    let s = ((mid - pc).dot(&seg) / len2).clamp(0.0, 1.0);
-                    let dist = (pc + s * seg - mid).norm();
-                    if best.is_none_or(|(bd, _)| dist < bd) {
-                        best = Some((dist, k));
+                };
+                // An old edge within `cell` of the midpoint has its own midpoint within 1.5
+                // cells: ±2 cells hold it; beyond that, every old edge.
+                let (i, j) = key(&mid);
+                for di in -2..=2 {
+                    for dj in -2..=2 {
+                        for &k in grid.get(&(i + di, j + dj)).map_or(&[][..], |v| &v[..]) {
+                            consider(&mut best, k);
+                        }
                     }
+                }
+                if best.is_none_or(|(bd, _)| bd > cell) {
+                    (0..segs.len()).for_each(|k| consider(&mut best, k));
                 }
                 let (_, k) = best?;
                 let t = (v3(&self.state.z, b) - v3(&self.state.z, a)).normalize();
