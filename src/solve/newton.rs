@@ -731,16 +731,31 @@ impl Solver {
         set: &NewtonSettings,
         trial: &mut [f64],
     ) -> Option<f64> {
+        self.trial_energy(model, st, dir, 1.0, set, trial)
+            .filter(|e| e.is_finite())
+    }
+
+    /// The trial point x + α dir into `trial` and its energy E_k (possibly not finite), or
+    /// None when the step exceeds the step limits.
+    fn trial_energy(
+        &self,
+        model: &Model,
+        st: &State,
+        dir: &[f64],
+        alpha: f64,
+        set: &NewtonSettings,
+        trial: &mut [f64],
+    ) -> Option<f64> {
         trial.copy_from_slice(&st.z);
         for (i, &d) in self.free_dofs.iter().enumerate() {
-            trial[d] += dir[i];
+            trial[d] += alpha * dir[i];
         }
         let (rot, inc) = model.step_limits(st, trial);
-        if !(rot <= set.max_tangent_rotation && inc <= set.max_twist_increment) {
-            return None;
-        }
-        let e = model.energy_trial(st, trial);
-        e.is_finite().then_some(e)
+        (rot.is_finite()
+            && inc.is_finite()
+            && rot <= set.max_tangent_rotation
+            && inc <= set.max_twist_increment)
+            .then(|| model.energy_trial(st, trial))
     }
 
     /// Backtracking along `dir` (x + α dir) on E_k with the step limits; Armijo on `slope`, or
@@ -760,20 +775,9 @@ impl Solver {
         set: &NewtonSettings,
         trial: &mut [f64],
     ) -> Option<(f64, f64)> {
-        let nf = self.free_dofs.len();
         let mut alpha = 1.0;
         for _ in 0..60 {
-            trial.copy_from_slice(&st.z);
-            for i in 0..nf {
-                trial[self.free_dofs[i]] += alpha * dir[i];
-            }
-            let (rot, inc) = model.step_limits(st, trial);
-            if rot.is_finite()
-                && inc.is_finite()
-                && rot <= set.max_tangent_rotation
-                && inc <= set.max_twist_increment
-            {
-                let e = model.energy_trial(st, trial);
+            if let Some(e) = self.trial_energy(model, st, dir, alpha, set, trial) {
                 let sufficient = if curvature {
                     e <= energy + set.armijo * alpha * alpha * 0.5 * hd
                 } else {
