@@ -25,7 +25,12 @@ fn main() {
         println!("S {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
     }
     let mut p = d.parameters();
-    p[2 * cp] += 1.0;
+    // KPS_STEP: the move in mm (default 1), along x (negative: outward for cp 0 and 3).
+    let step: f64 = std::env::var("KPS_STEP")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(1.0);
+    p[2 * cp] += step;
     let d2 = d.with_parameters(&p).unwrap();
     let t = std::time::Instant::now();
     s.set_design(&d2).unwrap();

@@ -64,3 +64,47 @@ fn first_order_step_agrees_with_s_dp_to_third_order() {
         assert!((6.4..9.6).contains(&d_ratio), "difference ratio {d_ratio}");
     }
 }
+
+/// The square frame's corners are alike by its symmetry; only the 3-2-1 gauge tells them
+/// apart (cp 0's vertex holds x, y, z, cp 2's x, z, cp 1's z, cp 3's none). Moving each corner
+/// 1 mm outward along x is the same physical edit up to a mirror, so the warm starts must be
+/// equally good and the re-solves cost alike — where a gauge coordinate moves with the
+/// layout, the warm start turns the shape rigidly to follow it, and that must not strain it.
+/// The energy excess of each warm start over its equilibrium is the measure (1.06–1.10e-4
+/// N·mm for all four, the spread from the mesh, which is symmetric only to discretization);
+/// a linearized rotation gave 6e-2 at control point 0, and a scale error in the frame part
+/// of the rigid modes 1e4 (23–28 iterations against 3).
+#[test]
+fn warm_edits_of_gauge_vertices_cost_like_the_others() {
+    let d = common::load("square-frame");
+    let mut iterations = Vec::new();
+    let mut excess = Vec::new();
+    for (cp, dx) in [(0, -1.0), (1, 1.0), (2, 1.0), (3, -1.0)] {
+        let mut p = d.parameters();
+        p[2 * cp] += dx;
+        let d2 = d.with_parameters(&p).unwrap();
+        let mut s = solved(&d);
+        assert!(s.set_design(&d2).unwrap());
+        let (rep, res) = s.solve(&NewtonSettings::default(), &mut no_progress);
+        res.unwrap();
+        assert!(rep.stable);
+        println!(
+            "control point {cp}: {} iterations from {:.6} to {:.12} N·mm",
+            rep.iterations, rep.history[0].energy, rep.energy
+        );
+        iterations.push(rep.iterations);
+        excess.push(rep.history[0].energy - rep.energy);
+    }
+    let (lo, hi) = (
+        iterations.iter().min().unwrap(),
+        iterations.iter().max().unwrap(),
+    );
+    assert!(hi - lo <= 1, "warm iterations per corner {iterations:?}");
+    let (emin, emax) = excess
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), &e| (a.min(e), b.max(e)));
+    assert!(
+        emin > 0.0 && emax <= 2.0 * emin,
+        "warm-start energy excess {excess:?}"
+    );
+}

@@ -9,9 +9,10 @@
 //! this is exactly 3-2-1; with anchors it fixes only what they leave free; a straight rod's
 //! spin about its own axis (which moves no vertex) is removed by one twist DOF.
 
-use super::system::Model;
+use super::system::{Model, State};
 use crate::design::topology::Sampling;
 use crate::design::{Design, Selection};
+use nalgebra::{Matrix6, Rotation3, Vector3, Vector6};
 
 /// Vertices selected by a design selection.
 pub fn select(d: &Design, s: &Sampling, layout: &[[f64; 2]], sel: &Selection) -> Vec<usize> {
@@ -242,22 +243,17 @@ pub fn gauge_dofs(m: &Model, x: &[[f64; 3]], anchored: &[usize], pick: Pick) -> 
     out
 }
 
-/// The (linearized) rigid motion of each anchor-free component that moves its gauge DOFs by
-/// `shift` (pairs of DOF and displacement): the least-squares combination c of the six modes
-/// with Σ (row(dof)·c − shift)² minimal, applied to every DOF of the component (positions,
-/// twists, junction rotations). Returned as a DOF-space displacement (zero on components with
-/// anchors or without shifts). Why: a warm start whose gauge coordinates follow a moved
-/// layout while their neighbours stay put strains the stiff rods there (Car, control point 0
-/// moved 1 mm: energy 153 → 8 529 N·mm at the start); moving the whole component rigidly
-/// instead costs nothing.
-pub fn rigid_follow(
-    m: &Model,
-    x: &[[f64; 3]],
-    anchored: &[usize],
-    shift: &[(usize, f64)],
-) -> Vec<f64> {
-    let nd = m.n_dofs();
-    let mut out = vec![0.0; nd];
+/// `st` moved rigidly, per anchor-free component, until its gauge DOFs take the values
+/// `want` (pairs of DOF and value): Gauss–Newton on the component's six rigid parameters —
+/// each step the least-squares combination of the linearized modes that closes the remaining
+/// shifts, applied as the exact motion (`Model::rigid_motion`), so the energy stays what it
+/// was. Components with anchors, or whose gauge DOFs already sit at `want`, are left alone.
+/// Why: a warm start whose gauge coordinates follow a moved layout while their neighbours
+/// stay put strains the stiff rods there (Car, control point 0 moved 1 mm: energy 153 →
+/// 8 529 N·mm at the start); turning the whole component costs nothing. The linearized
+/// motion t + ω × (x − c) was not enough: it stretches every edge by |ω|²/2 (square frame,
+/// a 5 mm move of a gauge corner: 19 → 51–78 N·mm and 8 Newton iterations instead of 5).
+pub fn follow(m: &Model, st: &State, anchored: &[usize], want: &[(usize, f64)]) -> State {
     let nv = m.n_vertices;
     let comp_of = |dof: usize| -> usize {
         if dof < 3 * nv {
@@ -276,40 +272,112 @@ pub fn rigid_follow(
     for &v in anchored {
         has_anchor[m.component[v]] = true;
     }
+    let mut st = st.clone();
     for c in 0..m.n_components {
-        let mine: Vec<&(usize, f64)> = shift.iter().filter(|(d, _)| comp_of(*d) == c).collect();
-        if has_anchor[c] || mine.iter().all(|(_, s)| *s == 0.0) {
+        let mine: Vec<(usize, f64)> = want
+            .iter()
+            .copied()
+            .filter(|&(d, _)| comp_of(d) == c)
+            .collect();
+        if has_anchor[c] || mine.is_empty() {
             continue;
         }
         let verts: Vec<usize> = (0..nv).filter(|&v| m.component[v] == c).collect();
-        let modes = RigidModes::new(m, x, &verts);
-        let mut ata = nalgebra::Matrix6::<f64>::zeros();
-        let mut atb = nalgebra::Vector6::<f64>::zeros();
-        for &&(d, sh) in &mine {
-            let r = nalgebra::Vector6::from(modes.row(d));
-            ata += r * r.transpose();
-            atb += r * sh;
+        // Quadratic convergence: the linearized modes are the exact motion's derivative at
+        // the identity; 8 steps are far more than a warm edit's rotation needs.
+        for _ in 0..8 {
+            let x = m.positions(&st);
+            let modes = RigidModes::new(m, &x, &verts);
+            let (mut ata, mut atb) = (Matrix6::<f64>::zeros(), Vector6::<f64>::zeros());
+            let mut largest: f64 = 0.0;
+            for &(d, w) in &mine {
+                let sh = w - st.z[d];
+                largest = largest.max(sh.abs());
+                let r = Vector6::from(modes.row(d));
+                ata += r * r.transpose();
+                atb += r * sh;
+            }
+            if largest <= 1e-13 * modes.scale {
+                break;
+            }
+            // Least squares by SVD: with fewer than six gauge DOFs (a straight rod) the
+            // unconstrained modes get no motion.
+            let Ok(coef) = ata
+                .svd(true, true)
+                .solve(&atb, 1e-12 * ata.norm().max(1e-300))
+            else {
+                break;
+            };
+            let t = Vector3::new(coef[0], coef[1], coef[2]);
+            let w = Vector3::new(coef[3], coef[4], coef[5]) / modes.scale;
+            let r = *Rotation3::new(w).matrix();
+            st = m.rigid_motion(&st, c, &r, &Vector3::from(modes.centre), &t);
         }
-        // Least squares by SVD: with fewer than six gauge DOFs (a straight rod) the
-        // unconstrained modes get no motion.
+        // Round-off: the gauge DOFs exactly at their values.
+        for &(d, w) in &mine {
+            st.z[d] = w;
+        }
+    }
+    st
+}
+
+/// `dz` (a DOF displacement from positions `x`) without its best-fit infinitesimal rigid
+/// motion, per anchor-free component: the least-squares combination of the six modes over
+/// all the component's vertex positions is subtracted from every DOF (positions, twists,
+/// junction rotations). Why: a linear predictor (x + S Δp, the first-order step) holds the
+/// gauge DOFs, so where an edit moves a gauge vertex it turns the whole shape, linearly —
+/// stretching every edge by |ω|²/2 (square frame, a 5 mm move of a gauge corner: ω ≈ 0.1).
+/// Without that part, the exact motion of `follow` supplies the rotation.
+pub fn strip_rigid(m: &Model, x: &[[f64; 3]], anchored: &[usize], dz: &mut [f64]) {
+    let nv = m.n_vertices;
+    let mut has_anchor = vec![false; m.n_components];
+    for &v in anchored {
+        has_anchor[m.component[v]] = true;
+    }
+    for c in (0..m.n_components).filter(|&c| !has_anchor[c]) {
+        let verts: Vec<usize> = (0..nv).filter(|&v| m.component[v] == c).collect();
+        if verts.is_empty() {
+            continue;
+        }
+        let modes = RigidModes::new(m, x, &verts);
+        let (mut ata, mut atb) = (Matrix6::<f64>::zeros(), Vector6::<f64>::zeros());
+        for &v in &verts {
+            for d in 3 * v..3 * v + 3 {
+                let r = Vector6::from(modes.row(d));
+                ata += r * r.transpose();
+                atb += r * dz[d];
+            }
+        }
         let Ok(coef) = ata
             .svd(true, true)
             .solve(&atb, 1e-12 * ata.norm().max(1e-300))
         else {
             continue;
         };
-        for (dof, o) in out.iter_mut().enumerate() {
-            if comp_of(dof) == c {
-                *o = nalgebra::Vector6::from(modes.row(dof)).dot(&coef);
+        let in_c = |dof: usize| -> bool {
+            if dof < 3 * nv {
+                m.component[dof / 3] == c
+            } else if dof < 3 * nv + m.n_edges {
+                m.component[m.edge_v[dof - 3 * nv][0]] == c
+            } else {
+                let j = (dof - 3 * nv - m.n_edges) / 3;
+                m.attachments
+                    .iter()
+                    .any(|a| a.junction == j && m.component[a.xa] == c)
+            }
+        };
+        for (dof, v) in dz.iter_mut().enumerate() {
+            if in_c(dof) {
+                *v -= Vector6::from(modes.row(dof)).dot(&coef);
             }
         }
     }
-    out
 }
 
 /// The rigid modes of one connected component as functions of a DOF: translation k → e_k on
 /// positions; rotation k → (e_k × (x − c)) / scale on positions (c = the component's
-/// centroid, scale = its largest distance from c), e_k·t on rod twists, e_k on junction ω.
+/// centroid, scale = its largest distance from c), e_k·t̂ / scale on rod twists, e_k / scale
+/// on junction ω (the rotation by ω = e_k / scale throughout).
 struct RigidModes<'a> {
     m: &'a Model,
     x: &'a [[f64; 3]],
@@ -358,12 +426,13 @@ impl<'a> RigidModes<'a> {
             let [a, b] = m.edge_v[e];
             let t = [0, 1, 2].map(|i| x[b][i] - x[a][i]);
             let l = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+            // Rotation coefficient c is ω = c / scale (as on positions): δθ = ω·t̂.
             for j in 0..3 {
-                r[3 + j] = t[j] / l;
+                r[3 + j] = t[j] / (l * self.scale);
             }
         } else {
             let k = (dof - 3 * m.n_vertices - m.n_edges) % 3;
-            r[3 + k] = 1.0;
+            r[3 + k] = 1.0 / self.scale;
         }
         r
     }
@@ -410,36 +479,65 @@ mod tests {
         a.singular_values().min()
     }
 
-    /// `rigid_follow` given the gauge DOFs' displacements under a known small rigid motion
-    /// returns that motion on every DOF (positions, twists, junction rotations): the gauge
-    /// determines the rigid motion, so the least-squares fit is exact.
+    /// `follow` moves a state rigidly onto given gauge values, checked against the model
+    /// rather than its own mode rows: the gauge values come from a known finite rigid motion
+    /// (0.3 rad, a few mm), which six gauge DOFs determine, so (a) every position lands where
+    /// that motion puts it and (b) every energy term — rods, junctions, fabric — keeps its
+    /// value to round-off at a deformed state that is off equilibrium in the frame DOFs too.
+    /// (b) fails when a frame is not turned with the body (a1, the junction rotations) or
+    /// when the motion is only linearized (edges stretched by |ω|²/2 ≈ 4 %).
     #[test]
-    fn rigid_follow_reproduces_a_rigid_motion_from_the_gauge_dofs() {
+    fn follow_is_the_exact_rigid_motion_onto_the_gauge() {
         let text = include_str!("../../designs/disk-cross.json");
-        let scene = crate::Scene::new(&crate::design::from_json(text).unwrap()).unwrap();
-        let m = &scene.model;
-        let x: Vec<[f64; 3]> = scene.layout.iter().map(|p| [p[0], p[1], 0.0]).collect();
-        let verts: Vec<usize> = (0..m.n_vertices).collect();
-        let modes = RigidModes::new(m, &x, &verts);
-        let c = [0.3, -0.2, 0.1, 2e-3, -1e-3, 4e-3];
-        let motion = |dof: usize| {
-            modes
-                .row(dof)
-                .iter()
-                .zip(&c)
-                .map(|(a, b)| a * b)
-                .sum::<f64>()
+        let mut scene = crate::Scene::new(&crate::design::from_json(text).unwrap()).unwrap();
+        let set = crate::solve::newton::NewtonSettings {
+            max_iterations: 12,
+            ..Default::default()
         };
-        let gauge = gauge_dofs(m, &x, &[], Pick::FirstFit);
-        let shift: Vec<(usize, f64)> = gauge.iter().map(|&d| (d, motion(d))).collect();
-        let out = rigid_follow(m, &x, &[], &shift);
-        let err = (0..m.n_dofs())
-            .map(|d| (out[d] - motion(d)).abs())
+        let _ = scene.solve(&set, &mut crate::solve::newton::no_progress);
+        let m = &scene.model;
+        let nv = m.n_vertices;
+        let mut z = scene.state.z.clone();
+        for (k, v) in z[3 * nv..].iter_mut().enumerate() {
+            *v += 0.05 * (0.7 * k as f64).sin();
+        }
+        let st = m.accept(&scene.state, &z);
+        let x = m.positions(&st);
+        assert!(
+            x.iter().any(|p| p[2].abs() > 1.0),
+            "the state should be deformed"
+        );
+        assert!(m.n_junctions > 0 && m.n_edges > 0);
+        let r = *Rotation3::from_axis_angle(
+            &nalgebra::Unit::new_normalize(Vector3::new(0.3, -0.5, 0.8)),
+            0.3,
+        )
+        .matrix();
+        let (c, t) = (Vector3::new(5.0, -3.0, 1.0), Vector3::new(2.0, -1.0, 0.5));
+        let moved = |v: usize| c + r * (Vector3::from(x[v]) - c) + t;
+        let gauge = gauge_dofs(m, &x, &[], Pick::Pivoted);
+        let want: Vec<(usize, f64)> = gauge.iter().map(|&d| (d, moved(d / 3)[d % 3])).collect();
+        let out = follow(m, &st, &[], &want);
+        let pos_err = (0..3 * nv)
+            .map(|d| (out.z[d] - moved(d / 3)[d % 3]).abs())
             .fold(0.0, f64::max);
-        // Round-off of a 6×6 solve with rows of O(1): 1e-12 on O(0.3) displacements.
-        assert!(err < 1e-12, "max deviation {err:e}");
+        // Round-off of positions of O(100) mm after a converged Gauss–Newton fit.
+        assert!(
+            pos_err < 1e-9,
+            "positions deviate from the motion by {pos_err:e}"
+        );
+        let (e0, e1) = (m.energy_terms(&st), m.energy_terms(&out));
+        let total: f64 = e0.iter().map(|e| e.abs()).sum();
+        for k in 0..5 {
+            assert!(
+                (e0[k] - e1[k]).abs() <= 1e-10 * total,
+                "energy term {k}: {} → {}",
+                e0[k],
+                e1[k]
+            );
+        }
         // An anchored component is left alone.
-        assert!(rigid_follow(m, &x, &[0], &shift).iter().all(|&v| v == 0.0));
+        assert!(follow(m, &st, &[0], &want).z == st.z);
     }
 
     /// The pivoted 3-2-1 pick holds every rigid mode nearly as firmly as the best 6 of the

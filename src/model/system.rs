@@ -1055,6 +1055,46 @@ impl Model {
         }
     }
 
+    /// The exact rigid motion x → c + R (x − c) + t of connected component `comp` of a state
+    /// (other components unchanged): positions moved, reference directors a1 and the junction
+    /// rotations and end directors turned by R, twists and reference twists unchanged (the
+    /// material frames turn with their references), junction ω conjugated (R ω). Every energy
+    /// term is invariant under it, exactly up to round-off (unlike the linearized motion
+    /// t + ω × (x − c), which stretches every edge by O(|ω|²)).
+    pub fn rigid_motion(
+        &self,
+        st: &State,
+        comp: usize,
+        r: &nalgebra::Matrix3<f64>,
+        centre: &Vector3<f64>,
+        t: &Vector3<f64>,
+    ) -> State {
+        let mut out = st.clone();
+        for v in (0..self.n_vertices).filter(|&v| self.component[v] == comp) {
+            let x = centre + r * (v3(&st.z, v) - centre) + t;
+            out.z[3 * v..3 * v + 3].copy_from_slice(x.as_slice());
+        }
+        for (e, &[a, _]) in self.edge_v.iter().enumerate() {
+            if self.component[a] == comp {
+                out.a1[e] = r * st.a1[e];
+            }
+        }
+        let mut turned = vec![false; self.n_junctions];
+        for (i, a) in self.attachments.iter().enumerate() {
+            if self.component[a.xa] == comp {
+                out.att[i].r_prev = r * st.att[i].r_prev;
+                out.att[i].a1_end = r * st.att[i].a1_end;
+                turned[a.junction] = true;
+            }
+        }
+        for (j, _) in turned.iter().enumerate().filter(|(_, &t)| t) {
+            let o = self.omega(j);
+            let w = r * v3(&st.z[o..], 0);
+            out.z[o..o + 3].copy_from_slice(w.as_slice());
+        }
+        out
+    }
+
     /// Positions of the state.
     pub fn positions(&self, st: &State) -> Vec<[f64; 3]> {
         (0..self.n_vertices)

@@ -594,12 +594,27 @@ impl Scene {
                 let model = Model::new(d, &self.network, &layout, &triangles, &wn, &wb)?;
                 // The warm start carries the edit into the 3D shape (`predict`) instead of
                 // straining stiff rods against an unchanged shape.
-                let (z_pred, first_order) = self.predict(d, &layout);
+                let (mut z_pred, first_order) = self.predict(d, &layout);
                 let anchors = gauge::anchors(d, &self.sampling, &layout);
+                let anchored: Vec<usize> = anchors.iter().map(|a| a.0).collect();
+                // A linear predictor's rigid part is left to the exact motion onto the
+                // gauge (`gauge::strip_rigid`, `follow_gauge`).
+                let strip = |z: &mut [f64], base: &State| {
+                    let mut dz: Vec<f64> = z.iter().zip(&base.z).map(|(a, b)| a - b).collect();
+                    gauge::strip_rigid(&model, &model.positions(base), &anchored, &mut dz);
+                    for ((a, b), d) in z.iter_mut().zip(&base.z).zip(&dz) {
+                        *a = b + d;
+                    }
+                };
+                if !first_order {
+                    strip(&mut z_pred, &self.state);
+                }
                 let has_offsets = anchors
                     .iter()
                     .any(|(v, t)| (0..3).any(|k| t[k] != if k < 2 { layout[*v][k] } else { 0.0 }));
-                let mut state = self.warm_state(&model, &layout, &anchors, z_pred);
+                // The first-order step is taken in the current gauge (gauge DOFs held), and
+                // the gauge follows the layout after it, by a rigid motion: `warm_state`.
+                let mut state = self.warm_state(&model, &layout, &anchors, z_pred, !first_order);
                 let same_support = anchors
                     .iter()
                     .map(|a| a.0)
@@ -613,13 +628,24 @@ impl Scene {
                     let mirrored = self.mirrored_edit(d);
                     let minus = mirrored.as_ref().map(|(m, s)| (m, s));
                     let solver = self.solver.as_mut().expect("factored_at needs a solver");
-                    if let Some(z1) = solver.first_order_step(&model, &state, minus) {
+                    if let Some(mut z1) = solver.first_order_step(&model, &state, minus) {
+                        strip(&mut z1, &state);
                         let (rot, inc) = model.step_limits(&state, &z1);
                         let lim = NewtonSettings::default();
-                        if rot <= lim.max_tangent_rotation && inc <= lim.max_twist_increment {
+                        // Within the step limits, and lower in energy: a large edit (the
+                        // stretch 1.3 → 1.4 of the square frame) can put the linear
+                        // prediction far off (5.6e6 N·mm against 19).
+                        if rot <= lim.max_tangent_rotation
+                            && inc <= lim.max_twist_increment
+                            && model.energy_trial(&state, &z1)
+                                < model.energy_trial(&state, &state.z)
+                        {
                             state = model.accept(&state, &z1);
                         }
                     }
+                }
+                if first_order {
+                    state = self.follow_gauge(&model, &layout, &anchors, &state);
                 }
                 if !same_support {
                     // A region anchor now selects other vertices: the fixed set changes.
@@ -658,17 +684,42 @@ impl Scene {
     }
 
     /// The state of an edited `model` (rest layout `layout`, anchors `anchors`) at the
-    /// predicted DOFs `z_pred`: fixed x/y gauge coordinates follow the layout (the gauge rule
-    /// of a cold solve and of S, see `sensitivity`), the predictor's other DOFs moved rigidly
-    /// with them (a kink at the gauge vertices would strain stiff rods); anchored vertices
-    /// follow their (possibly moved) targets at the current continuation progress; rod frames
-    /// transported from the current state, junction attachments re-based on the model's.
+    /// predicted DOFs `z_pred`: anchored vertices follow their (possibly moved) targets at the
+    /// current continuation progress; rod frames transported from the current state, junction
+    /// attachments re-based on the model's; with `follow_gauge`, then turned rigidly with the
+    /// gauge (`follow_gauge`).
     fn warm_state(
         &self,
         model: &Model,
         layout: &[[f64; 2]],
         anchors: &[(usize, [f64; 3])],
         mut z_pred: Vec<f64>,
+        follow_gauge: bool,
+    ) -> State {
+        for (v, t) in anchors {
+            for k in 0..3 {
+                let base = if k < 2 { layout[*v][k] } else { 0.0 };
+                z_pred[3 * v + k] = base + self.anchor_progress * (t[k] - base);
+            }
+        }
+        let st = self.transported_state(model, &z_pred);
+        if follow_gauge {
+            self.follow_gauge(model, layout, anchors, &st)
+        } else {
+            st
+        }
+    }
+
+    /// `st` (a state of the edited `model`) moved rigidly so that its fixed x/y gauge
+    /// coordinates sit where the layout moved them (the gauge rule of a cold solve and of S,
+    /// see `sensitivity`) and the other gauge DOFs at their current values: `gauge::follow`
+    /// (an exact rigid motion: a kink at the gauge vertices would strain stiff rods).
+    fn follow_gauge(
+        &self,
+        model: &Model,
+        layout: &[[f64; 2]],
+        anchors: &[(usize, [f64; 3])],
+        st: &State,
     ) -> State {
         let anchored: Vec<usize> = anchors.iter().map(|a| a.0).collect();
         let want: Vec<(usize, f64)> = self
@@ -684,24 +735,7 @@ impl Scene {
                 (dof, self.state.z[dof] + shift)
             })
             .collect();
-        let shift: Vec<(usize, f64)> = want.iter().map(|&(d, w)| (d, w - z_pred[d])).collect();
-        let x_pred: Vec<[f64; 3]> = (0..model.n_vertices)
-            .map(|v| [z_pred[3 * v], z_pred[3 * v + 1], z_pred[3 * v + 2]])
-            .collect();
-        let rigid = gauge::rigid_follow(model, &x_pred, &anchored, &shift);
-        for (z, r) in z_pred.iter_mut().zip(&rigid) {
-            *z += r;
-        }
-        for &(dof, w) in &want {
-            z_pred[dof] = w;
-        }
-        for (v, t) in anchors {
-            for k in 0..3 {
-                let base = if k < 2 { layout[*v][k] } else { 0.0 };
-                z_pred[3 * v + k] = base + self.anchor_progress * (t[k] - base);
-            }
-        }
-        self.transported_state(model, &z_pred)
+        gauge::follow(model, st, &anchored, &want)
     }
 
     /// The current state moved to DOFs `z` (rod frames transported) for an edited `model` of
@@ -740,7 +774,7 @@ impl Scene {
         let (wn, wb) = rod_widths(&dm, &self.sampling);
         let model = Model::new(&dm, &self.network, &layout, &triangles, &wn, &wb).ok()?;
         let anchors = gauge::anchors(&dm, &self.sampling, &layout);
-        let state = self.warm_state(&model, &layout, &anchors, self.state.z.clone());
+        let state = self.warm_state(&model, &layout, &anchors, self.state.z.clone(), false);
         Some((model, state))
     }
 
