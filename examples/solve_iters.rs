@@ -21,6 +21,10 @@ fn main() {
             .ok()
             .and_then(|v| v.parse().ok())
             .unwrap_or(1e-2),
+        escape_residual: std::env::var("KPS_ESC")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(kps::solve::newton::NewtonSettings::default().escape_residual),
         ..Default::default()
     };
     let t = std::time::Instant::now();
@@ -48,6 +52,13 @@ fn main() {
         println!(
             "  {i}: res {:.3e} E {:.10e} alpha {:.2e} mu {:.1e} escape {} proj {}",
             h.residual, h.energy, h.alpha, h.regularization, h.escape, h.projected
+        );
+    }
+    if let Some(sol) = s.solver.as_ref() {
+        let c = sol.factor_counts();
+        println!(
+            "fine-level factorizations {} ({} not positive definite)",
+            c.calls, c.failed
         );
     }
     println!(

@@ -128,6 +128,8 @@ struct Table1Row {
     cold: SolveReport,
     /// Cold solve without the coarse start (every iteration on this mesh).
     direct: SolveReport,
+    /// Its numeric factorizations (and how many were not positive definite).
+    direct_factors: kps::solve::cholesky::FactorCounts,
     kern: (f64, f64, f64),
     warm_fo: (u32, f64, bool),
     warm_s: (u32, f64, bool),
@@ -212,14 +214,20 @@ fn table1(md: &mut String, quick: bool) -> Vec<Table1Row> {
         )
         .unwrap();
         let d = designs::parse(&v);
-        let direct = {
+        let (direct, direct_factors) = {
             let mut s = Scene::new(&d).unwrap();
             let set = NewtonSettings {
                 max_iterations: 1000,
                 coarse_start_vertices: 0,
                 ..Default::default()
             };
-            s.solve(&set, &mut no_progress).0
+            let rep = s.solve(&set, &mut no_progress).0;
+            let counts = s
+                .solver
+                .as_ref()
+                .map(|x| x.factor_counts())
+                .unwrap_or_default();
+            (rep, counts)
         };
         let t = Instant::now();
         let mut s = Scene::new(&d).unwrap();
@@ -251,6 +259,7 @@ fn table1(md: &mut String, quick: bool) -> Vec<Table1Row> {
             build,
             cold,
             direct,
+            direct_factors,
             kern,
             warm_fo,
             warm_s,
@@ -261,21 +270,22 @@ fn table1(md: &mut String, quick: bool) -> Vec<Table1Row> {
         });
     }
     let _ = writeln!(md, "## Table 1 sizes\n");
-    let _ = writeln!(md, "Procedural designs (bench/designs/*.json): a wavy outer loop, an inner loop and radial spokes (every spoke end a T junction), Q control points as in the paper; `rod_edge` and `membrane_edge` tuned by bisection to the paper's rod-node and membrane-node counts (the paper's membrane nodes read as fabric vertices not on rods, so the target is rod + membrane nodes in total: with all vertices counted, a conforming 25° mesh of these networks needs ≥ 3× the rod nodes). Cold = from the flat layout with the default settings (a scene of ≥ 2000 vertices first solves the design at twice the edge lengths, recursively, and starts from that shape; iterations include the coarse levels'); direct = from the flat layout without that coarse start (the per-iteration time and its ratio to one factorization use this solve, whose iterations are all on the row's mesh); warm = control point 0 moved by 1 mm (set_design + solve), with the default warm start without S (one solve with the previous equilibrium's factorization on the central difference of the edited and the mirrored design's gradients, ≈ x + SΔp to second order) and with x + SΔp (S cached). Kernels at the equilibrium: Hessian assembly, one numeric factorization, one 1-RHS solve (medians of 5).\n");
-    let _ = writeln!(md, "| design | Q | rod nodes (paper) | vertices (paper rod + membr.) | DOFs | build ms | cold: it / ms / stable | direct cold: it / ms / stable | ms per it | assembly ms | factor ms | solve ms | it ÷ factor | warm first-order step: it / ms | warm x+SΔp: it / ms | paper statics ms | cold ÷ paper | warm ÷ paper |");
+    let _ = writeln!(md, "Procedural designs (bench/designs/*.json): a wavy outer loop, an inner loop and radial spokes (every spoke end a T junction), Q control points as in the paper; `rod_edge` and `membrane_edge` tuned by bisection to the paper's rod-node and membrane-node counts (the paper's membrane nodes read as fabric vertices not on rods, so the target is rod + membrane nodes in total: with all vertices counted, a conforming 25° mesh of these networks needs ≥ 3× the rod nodes). Cold = from the flat layout with the default settings (a scene of ≥ 2000 vertices first solves the design at twice the edge lengths, recursively, and starts from that shape; iterations include the coarse levels'); direct = from the flat layout without that coarse start (the per-iteration time and its ratio to one factorization use this solve, whose iterations are all on the row's mesh; its factorizations per iteration count the failed unregularized attempts and the regularization retries of indefinite iterations); warm = control point 0 moved by 1 mm (set_design + solve), with the default warm start without S (one solve with the previous equilibrium's factorization on the central difference of the edited and the mirrored design's gradients, ≈ x + SΔp to second order) and with x + SΔp (S cached). Kernels at the equilibrium: Hessian assembly, one numeric factorization, one 1-RHS solve (medians of 5).\n");
+    let _ = writeln!(md, "| design | Q | rod nodes (paper) | vertices (paper rod + membr.) | DOFs | build ms | cold: it / ms / stable | direct cold: it / ms / stable | direct: factorizations per it (not PD) | ms per it | assembly ms | factor ms | solve ms | it ÷ factor | warm first-order step: it / ms | warm x+SΔp: it / ms | paper statics ms | cold ÷ paper | warm ÷ paper |");
     let _ = writeln!(
         md,
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for r in &rows {
         let per_it = r.direct.seconds / r.direct.iterations.max(1) as f64;
         let best_warm = r.warm_s.1.min(r.warm_fo.1);
         let _ = writeln!(
             md,
-            "| {} | {} | {} ({}) | {} ({}) | {} | {} | {} / {} / {} | {} / {} / {} | {} | {} | {} | {} | {:.2} | {} / {} | {} / {} | {} | {:.2} | {:.3} |",
+            "| {} | {} | {} ({}) | {} ({}) | {} | {} | {} / {} / {} | {} / {} / {} | {:.2} ({}) | {} | {} | {} | {} | {:.2} | {} / {} | {} / {} | {} | {:.2} | {:.3} |",
             r.name, r.q, r.rod_nodes, r.paper.rod_nodes, r.vertices, r.paper.rod_nodes + r.paper.membrane_nodes, r.dofs,
             ms(r.build), r.cold.iterations, ms(r.cold.seconds), r.cold.stable,
-            r.direct.iterations, ms(r.direct.seconds), r.direct.stable, ms(per_it),
+            r.direct.iterations, ms(r.direct.seconds), r.direct.stable,
+            r.direct_factors.calls as f64 / r.direct.iterations.max(1) as f64, r.direct_factors.failed, ms(per_it),
             ms(r.kern.0), ms(r.kern.1), ms(r.kern.2), per_it / r.kern.1,
             r.warm_fo.0, ms(r.warm_fo.1), r.warm_s.0, ms(r.warm_s.1), r.paper.statics_ms,
             1e3 * r.cold.seconds / r.paper.statics_ms, 1e3 * best_warm / r.paper.statics_ms
@@ -663,7 +673,7 @@ fn goals(t1: &[Table1Row], acc: &[(String, Vec<AccRow>)], _sc: &[ScaleRow]) -> S
             }
         );
         let per_it = car.direct.seconds / car.direct.iterations.max(1) as f64;
-        let _ = writeln!(s, "| time per Newton iteration ≤ 2× one numeric factorization | {:.2}× ({} ms vs {} ms) | {} |", per_it / car.kern.1, ms(per_it), ms(car.kern.1), if per_it <= 2.0 * car.kern.1 { "yes" } else { "no" });
+        let _ = writeln!(s, "| time per Newton iteration ≤ 2× one numeric factorization | {:.2}× ({} ms vs {} ms; {:.2} factorizations per iteration) | {} |", per_it / car.kern.1, ms(per_it), ms(car.kern.1), car.direct_factors.calls as f64 / car.direct.iterations.max(1) as f64, if per_it <= 2.0 * car.kern.1 { "yes" } else { "no" });
         let st = car.s_t.total + car.modes_t;
         let _ = writeln!(
             s,

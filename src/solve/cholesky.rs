@@ -21,6 +21,16 @@ pub struct SparseCholesky {
     solve_cols: usize,
     par: Par,
     factored: bool,
+    /// Numeric factorizations so far, of which not positive definite (diagnostics: how many
+    /// factorizations a Newton iteration costs).
+    pub counts: FactorCounts,
+}
+
+/// Numeric factorization counts of a `SparseCholesky`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FactorCounts {
+    pub calls: u64,
+    pub failed: u64,
 }
 
 impl SparseCholesky {
@@ -66,6 +76,7 @@ impl SparseCholesky {
             solve_cols: 1,
             par,
             factored: false,
+            counts: FactorCounts::default(),
         })
     }
 
@@ -100,6 +111,8 @@ impl SparseCholesky {
             )
             .is_ok();
         self.factored = ok;
+        self.counts.calls += 1;
+        self.counts.failed += u64::from(!ok);
         ok
     }
 

@@ -278,6 +278,11 @@ impl Solver {
         })
     }
 
+    /// Numeric factorizations so far (and how many were not positive definite).
+    pub fn factor_counts(&self) -> super::cholesky::FactorCounts {
+        self.chol.counts
+    }
+
     /// Stored values of the Cholesky factor (its fill, for reports).
     pub fn factor_len(&self) -> usize {
         self.chol.factor_len()
