@@ -26,7 +26,7 @@ pub const ANCHOR_STAGE: f64 = 0.05;
 /// Lanczos solves. Measured at Car size, control point 0 moved by 1 mm: the first warm
 /// iterate (residual 9e-4) is slightly indefinite and its escape took 160 of 520 ms; the
 /// Newton step won. Near a saddle (residual ≤ this) escapes still run.
-const DEFORMED_START_ESCAPE_RESIDUAL: f64 = 1e-4;
+const DEFORMED_START_ESCAPE_RESIDUAL: f64 = crate::solve::newton::FAR_ESCAPE_RESIDUAL;
 
 /// A same-topology edit whose moved mesh has a triangle angle below this (degrees) remeshes.
 pub const MIN_ANGLE_DEG: f64 = 5.0;

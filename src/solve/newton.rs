@@ -60,6 +60,15 @@ pub struct NewtonSettings {
     /// 20: that re-solve 559 instead of 952 ms; catenoid, elastica and mask unchanged; the
     /// Fig. 2 frame 364 instead of 359 iterations, in less time.
     pub inverse_iterations: usize,
+    /// The Lanczos step cap instead of `inverse_iterations` where the residual is above
+    /// `FAR_ESCAPE_RESIDUAL` (far from any stationary point, where the escape direction only
+    /// competes with the regularized Newton step and rarely wins: Car's direct cold solve took
+    /// it once in 27 indefinite iterations, whose Lanczos runs mostly hit the cap of 20 and
+    /// were a fifth of the solve's time). Default 8, measured: Car direct 114 iterations in
+    /// 16.5–18.0 s → 125 in 14.0–16.4 s (a neighbouring minimum, 154.235 vs 154.293 N·mm),
+    /// per iteration 145–158 → 112–131 ms; the default (coarse-start) solves of the 13 bundled
+    /// and Table 1 designs 1697 → 1663 iterations in all, 28.4 → 28.3 s.
+    pub far_escape_steps: usize,
     /// A solve from the flat layout of a scene with at least this many vertices, no anchors
     /// and an iteration budget of at least 100 starts from the solution at twice the edge
     /// lengths (recursively; `Scene::solve`, 0 = never). The call's budget is shared: the
@@ -110,6 +119,11 @@ pub struct NewtonSettings {
     pub par: Par,
 }
 
+/// Residual above which the escape direction's Lanczos run is capped at
+/// `NewtonSettings::far_escape_steps` (the residual below which deformed starts look for
+/// escapes at all, `Scene::solve`).
+pub(crate) const FAR_ESCAPE_RESIDUAL: f64 = 1e-4;
+
 impl Default for NewtonSettings {
     fn default() -> Self {
         NewtonSettings {
@@ -121,6 +135,7 @@ impl Default for NewtonSettings {
             escape_residual: f64::INFINITY,
             escape_fraction: 0.05,
             inverse_iterations: 20,
+            far_escape_steps: 8,
             coarse_start_vertices: 2000,
             projected_step_mu: 1e-2,
             watchdog: true,
@@ -596,8 +611,12 @@ impl Solver {
                 // exactly, only the latter can leave; its sign comes from `initial`).
                 self.newton_direction(&mut step);
                 if res <= set.escape_residual {
-                    let (d, lambda) =
-                        self.negative_curvature(&saved, &dscale, set.inverse_iterations);
+                    let steps = if res > FAR_ESCAPE_RESIDUAL {
+                        set.far_escape_steps
+                    } else {
+                        set.inverse_iterations
+                    };
+                    let (d, lambda) = self.negative_curvature(&saved, &dscale, steps);
                     rep.min_eigenvalue = lambda;
                     if lambda < 0.0 {
                         let s = self.escape_sign(model, st, &d, branch);
