@@ -290,7 +290,10 @@ pub fn follow(m: &Model, st: &State, anchored: &[usize], want: &[(usize, f64)]) 
             let modes = RigidModes::new(m, &x, &verts);
             let (mut ata, mut atb) = (Matrix6::<f64>::zeros(), Vector6::<f64>::zeros());
             let mut largest: f64 = 0.0;
-            for &(d, w) in &mine {
+            // Positions only: the exact motion turns rod frames with the body, so it leaves
+            // twist DOFs as they are (a twist gauge DOF, a straight rod's spin, gets its
+            // value below; fitting it would spin the rod on every step).
+            for &(d, w) in mine.iter().filter(|&&(d, _)| d < 3 * nv) {
                 let sh = w - st.z[d];
                 largest = largest.max(sh.abs());
                 let r = Vector6::from(modes.row(d));
