@@ -255,29 +255,14 @@ pub fn gauge_dofs(m: &Model, x: &[[f64; 3]], anchored: &[usize], pick: Pick) -> 
 /// a 5 mm move of a gauge corner: 19 → 51–78 N·mm and 8 Newton iterations instead of 5).
 pub fn follow(m: &Model, st: &State, anchored: &[usize], want: &[(usize, f64)]) -> State {
     let nv = m.n_vertices;
-    let comp_of = |dof: usize| -> usize {
-        if dof < 3 * nv {
-            m.component[dof / 3]
-        } else if dof < 3 * nv + m.n_edges {
-            m.component[m.edge_v[dof - 3 * nv][0]]
-        } else {
-            let j = (dof - 3 * nv - m.n_edges) / 3;
-            m.attachments
-                .iter()
-                .find(|a| a.junction == j)
-                .map_or(usize::MAX, |a| m.component[a.xa])
-        }
-    };
-    let mut has_anchor = vec![false; m.n_components];
-    for &v in anchored {
-        has_anchor[m.component[v]] = true;
-    }
+    let comp = dof_components(m);
+    let has_anchor = anchored_components(m, anchored);
     let mut st = st.clone();
     for c in 0..m.n_components {
         let mine: Vec<(usize, f64)> = want
             .iter()
             .copied()
-            .filter(|&(d, _)| comp_of(d) == c)
+            .filter(|&(d, _)| comp[d] == c)
             .collect();
         if has_anchor[c] || mine.is_empty() {
             continue;
@@ -333,10 +318,8 @@ pub fn follow(m: &Model, st: &State, anchored: &[usize], want: &[(usize, f64)]) 
 /// Without that part, the exact motion of `follow` supplies the rotation.
 pub fn strip_rigid(m: &Model, x: &[[f64; 3]], anchored: &[usize], dz: &mut [f64]) {
     let nv = m.n_vertices;
-    let mut has_anchor = vec![false; m.n_components];
-    for &v in anchored {
-        has_anchor[m.component[v]] = true;
-    }
+    let comp = dof_components(m);
+    let has_anchor = anchored_components(m, anchored);
     for c in (0..m.n_components).filter(|&c| !has_anchor[c]) {
         let verts: Vec<usize> = (0..nv).filter(|&v| m.component[v] == c).collect();
         if verts.is_empty() {
@@ -357,24 +340,35 @@ pub fn strip_rigid(m: &Model, x: &[[f64; 3]], anchored: &[usize], dz: &mut [f64]
         else {
             continue;
         };
-        let in_c = |dof: usize| -> bool {
-            if dof < 3 * nv {
-                m.component[dof / 3] == c
-            } else if dof < 3 * nv + m.n_edges {
-                m.component[m.edge_v[dof - 3 * nv][0]] == c
-            } else {
-                let j = (dof - 3 * nv - m.n_edges) / 3;
-                m.attachments
-                    .iter()
-                    .any(|a| a.junction == j && m.component[a.xa] == c)
-            }
-        };
         for (dof, v) in dz.iter_mut().enumerate() {
-            if in_c(dof) {
+            if comp[dof] == c {
                 *v -= Vector6::from(modes.row(dof)).dot(&coef);
             }
         }
     }
+}
+
+/// The connected component of every DOF: a position's vertex's, a twist's edge's, a junction
+/// rotation's junction's (`usize::MAX` for a junction without attachments).
+fn dof_components(m: &Model) -> Vec<usize> {
+    let nv = m.n_vertices;
+    let mut out: Vec<usize> = (0..3 * nv).map(|d| m.component[d / 3]).collect();
+    out.extend(m.edge_v.iter().map(|&[a, _]| m.component[a]));
+    let mut junction = vec![usize::MAX; m.n_junctions];
+    for a in m.attachments.iter().rev() {
+        junction[a.junction] = m.component[a.xa];
+    }
+    out.extend(junction.iter().flat_map(|&c| [c; 3]));
+    out
+}
+
+/// Which components hold an anchored vertex.
+fn anchored_components(m: &Model, anchored: &[usize]) -> Vec<bool> {
+    let mut out = vec![false; m.n_components];
+    for &v in anchored {
+        out[m.component[v]] = true;
+    }
+    out
 }
 
 /// The rigid modes of one connected component as functions of a DOF: translation k → e_k on

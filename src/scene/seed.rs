@@ -80,8 +80,9 @@ impl Scene {
         }
         // Junction frames: the old scene's junction rotation where the old scene has the same
         // junction (same design network), else the rotation nearest to [F | n].
+        let same_junctions = old.network.junctions.len() == self.network.junctions.len();
         let old_rotation = |j: usize| {
-            (old.network.junctions.len() == self.network.junctions.len())
+            same_junctions
                 .then(|| old.model.attachments.iter().position(|a| a.junction == j))
                 .flatten()
                 .map(|i| old.state.att[i].r_prev)
@@ -95,7 +96,7 @@ impl Scene {
             z[o..o + 3].copy_from_slice(w.as_slice());
         }
         self.state = self.model.accept(&self.state, &z);
-        if self.network.junctions.len() == old.network.junctions.len() {
+        if same_junctions {
             self.seed_twists(old);
         }
         self.positions = self.model.positions(&self.state);
