@@ -68,6 +68,51 @@ fn solves_are_bit_for_bit_deterministic() {
     assert!(a.positions == b.positions && a.state == b.state);
 }
 
+/// Skipping the factorizations that the last negative-curvature direction certifies to fail
+/// (`skip_certified_failures`) must leave every iterate bit for bit as it is without the skip,
+/// and must save failed factorizations where indefinite iterations follow each other: the
+/// elastica's and the catenoid's continuations do (measured 115 → 18 and 52 → 48).
+#[test]
+fn skipping_certified_failures_keeps_every_iterate_and_saves_factorizations() {
+    for name in ["elastica", "catenoid"] {
+        let d = common::load(name);
+        let run = |skip: bool| {
+            let mut s = Scene::new(&d).unwrap();
+            let set = NewtonSettings {
+                skip_certified_failures: skip,
+                ..Default::default()
+            };
+            let (rep, res) = s.solve(&set, &mut no_progress);
+            res.unwrap_or_else(|e| panic!("{name}: {e}"));
+            let counts = s.solver.as_ref().unwrap().factor_counts();
+            (rep, s.positions.clone(), s.state.clone(), counts)
+        };
+        let (with, pos_with, st_with, c_with) = run(true);
+        let (without, pos_without, st_without, c_without) = run(false);
+        assert_eq!(with.history.len(), without.history.len(), "{name}");
+        for (k, (a, b)) in with.history.iter().zip(&without.history).enumerate() {
+            assert!(
+                a.energy.to_bits() == b.energy.to_bits()
+                    && a.residual.to_bits() == b.residual.to_bits()
+                    && a.regularization.to_bits() == b.regularization.to_bits(),
+                "{name}: iterate {k} differs"
+            );
+        }
+        assert!(pos_with == pos_without && st_with == st_without, "{name}");
+        assert!(with.stable && without.stable, "{name}");
+        println!(
+            "{name}: failed factorizations {} with the skip, {} without ({} / {} in all)",
+            c_with.failed, c_without.failed, c_with.calls, c_without.calls
+        );
+        assert!(c_with.failed < c_without.failed, "{name}");
+        assert_eq!(
+            c_without.calls - c_with.calls,
+            c_without.failed - c_with.failed,
+            "{name}: only failing factorizations may be skipped"
+        );
+    }
+}
+
 #[test]
 fn cancel_keeps_the_last_accepted_iterate_and_the_solve_can_continue() {
     let d = common::load("disk-cross");

@@ -115,9 +115,21 @@ pub struct NewtonSettings {
     /// that stops (limit, cancel) right after a watchdog step keeps that iterate, whose energy
     /// may exceed the one before; resuming continues the watchdog. Default true.
     pub watchdog: bool,
+    /// Skip factorizations that are certain to fail: when the negative-curvature direction v
+    /// of the last iteration still has vᵀHv < 0 at the new iterate, neither H nor H + μD
+    /// for μ ≤ −vᵀHv / vᵀDv can be positive definite, so those attempts are not made. The
+    /// iterates are the same either way (only failures are skipped). Measured, cold solves:
+    /// failed factorizations elastica 115 → 18, catenoid 52 → 48, Fig. 2 frame 184 → 169,
+    /// Car direct 45 → 40 (the previous direction usually turns positive after the step).
+    /// Default true.
+    pub skip_certified_failures: bool,
     /// faer parallelism. Default `Par::Seq` (~2× faster than rayon on 2 cores).
     pub par: Par,
 }
+
+/// vᵀHv < −this · vᵀDv certifies H + μD indefinite for μ ≤ −vᵀHv / vᵀDv (the quadratic
+/// form's round-off is ≈ 1e-14 of vᵀ|H|v; the regularizations that occur are 1e-8–1e-5).
+const INDEFINITE_CERTIFICATE: f64 = 1e-9;
 
 /// Residual above which the escape direction's Lanczos run is capped at
 /// `NewtonSettings::far_escape_steps` (the residual below which deformed starts look for
@@ -139,6 +151,7 @@ impl Default for NewtonSettings {
             coarse_start_vertices: 2000,
             projected_step_mu: 1e-2,
             watchdog: true,
+            skip_certified_failures: true,
             par: Par::Seq,
         }
     }
@@ -460,7 +473,17 @@ impl Solver {
                 ));
             }
             self.factored_z = None;
-            let pd = self.chol.factorize(&self.asm.mat);
+            let dscale = self.regularization_scale();
+            // H + μD is indefinite for every μ ≤ lb when the last negative-curvature direction
+            // still has negative curvature (lb = −vᵀHv / vᵀDv): factorizations that would fail
+            // are skipped, the unregularized one first (`skip_certified_failures`).
+            let lb = if set.skip_certified_failures {
+                self.indefinite_bound(&dscale)
+            } else {
+                None
+            };
+            let pd = lb.is_none() && self.chol.factorize(&self.asm.mat);
+            let lb = lb.unwrap_or(0.0);
             let floor = if pd && res > set.tolerance {
                 self.roundoff_floor(model, st)
             } else {
@@ -531,18 +554,14 @@ impl Solver {
             } else {
                 // Regularize: H + μ D, D = |diag| (floored), μ adapted ×10.
                 let saved: Vec<f64> = self.asm.mat.val().to_vec();
-                let dscale: Vec<f64> = {
-                    let vals = self.asm.mat.val();
-                    let mean = (0..nf).map(|i| vals[self.asm.diag[i]].abs()).sum::<f64>()
-                        / nf.max(1) as f64;
-                    (0..nf)
-                        .map(|i| vals[self.asm.diag[i]].abs().max(1e-8 * mean).max(1e-300))
-                        .collect()
-                };
                 // Smallest μ (to a factor 10^(1/16)) that makes H + μD positive definite: grow
                 // ×10 from the last value, then bisect in log scale. A μ near the threshold
                 // keeps the regularized step undamped and makes inverse iteration fast.
                 let try_mu = |this: &mut Self, m: f64| -> bool {
+                    // Certain failure (with a margin for the factorization's round-off).
+                    if m < lb - INDEFINITE_CERTIFICATE {
+                        return false;
+                    }
                     let vals = this.asm.mat.val_mut();
                     vals.copy_from_slice(&saved);
                     for i in 0..nf {
@@ -858,6 +877,33 @@ impl Solver {
             .iter()
             .map(|&k| 1.0 + 0.25 * ((k as f64) * 0.7548776662).sin())
             .collect()
+    }
+
+    /// The regularization scaling D = |diag H| (floored at 1e-8 of its mean) of the
+    /// assembled Hessian, over free DOFs.
+    fn regularization_scale(&self) -> Vec<f64> {
+        let nf = self.free_dofs.len();
+        let vals = self.asm.mat.val();
+        let mean = (0..nf).map(|i| vals[self.asm.diag[i]].abs()).sum::<f64>() / nf.max(1) as f64;
+        (0..nf)
+            .map(|i| vals[self.asm.diag[i]].abs().max(1e-8 * mean).max(1e-300))
+            .collect()
+    }
+
+    /// −vᵀHv / vᵀDv for the last negative-curvature direction v when it is still negative
+    /// curvature of the assembled Hessian, beyond `INDEFINITE_CERTIFICATE` (far above the
+    /// quadratic form's round-off): then H + μD is indefinite for every μ up to that value.
+    /// None when there is no direction yet or it no longer certifies anything. (Tried on
+    /// every iterate, not only after an indefinite one: in the elastica's continuation an
+    /// older direction certifies most of the indefinite iterations.)
+    fn indefinite_bound(&self, dscale: &[f64]) -> Option<f64> {
+        if self.last_dir.len() != dscale.len() {
+            return None;
+        }
+        let v = &self.last_dir;
+        let vdv: f64 = v.iter().zip(dscale).map(|(a, d)| a * a * d).sum();
+        let q = self.asm.quadratic_form(v);
+        (vdv > 0.0 && q < -INDEFINITE_CERTIFICATE * vdv).then(|| -q / vdv)
     }
 
     /// step = −H⁻¹ g over free DOFs with the current factorization.

@@ -143,6 +143,24 @@ impl Assembler {
             }
         }
     }
+
+    /// xᵀ A x from the stored lower triangle (no temporary).
+    pub fn quadratic_form(&self, x: &[f64]) -> f64 {
+        let colptr = self.mat.symbolic().col_ptr();
+        let rowidx = self.mat.symbolic().row_idx();
+        let vals = self.mat.val();
+        let mut q = 0.0;
+        for c in 0..self.n {
+            let mut col = 0.0;
+            for p in colptr[c]..colptr[c + 1] {
+                let r = rowidx[p];
+                let w = if r == c { 1.0 } else { 2.0 };
+                col += w * vals[p] * x[r];
+            }
+            q += col * x[c];
+        }
+        q
+    }
 }
 
 /// Second value array and gradient buffers of a two-part assembly (`Assembler::two_part`).
@@ -284,5 +302,12 @@ mod tests {
                 assert_eq!(y[r], dense[r][c], "({r},{c})");
             }
         }
+        // xᵀAx from the lower triangle against the dense double sum (entries and x are
+        // small integers/halves, so both are exact).
+        let x = [1.0, -2.0, 0.5, 3.0];
+        let q: f64 = (0..4)
+            .map(|r| (0..4).map(|c| x[r] * dense[r][c] * x[c]).sum::<f64>())
+            .sum();
+        assert_eq!(a.quadratic_form(&x), q);
     }
 }
