@@ -115,8 +115,9 @@ pub struct NewtonSettings {
     /// that stops (limit, cancel) right after a watchdog step keeps that iterate, whose energy
     /// may exceed the one before; resuming continues the watchdog. Default true.
     pub watchdog: bool,
-    /// Skip factorizations that are certain to fail: when the negative-curvature direction v
-    /// of the last iteration still has vᵀHv < 0 at the new iterate, neither H nor H + μD
+    /// Skip factorizations that are certain to fail: when the last negative-curvature
+    /// direction v found (by an escape's Lanczos run) still has vᵀHv < 0 at the new
+    /// iterate, neither H nor H + μD
     /// for μ ≤ −vᵀHv / vᵀDv can be positive definite, so those attempts are not made. The
     /// iterates are the same either way (only failures are skipped). Measured, cold solves:
     /// failed factorizations elastica 115 → 18, catenoid 52 → 48, Fig. 2 frame 184 → 169,
@@ -893,9 +894,8 @@ impl Solver {
     /// −vᵀHv / vᵀDv for the last negative-curvature direction v when it is still negative
     /// curvature of the assembled Hessian, beyond `INDEFINITE_CERTIFICATE` (far above the
     /// quadratic form's round-off): then H + μD is indefinite for every μ up to that value.
-    /// None when there is no direction yet or it no longer certifies anything. (Tried on
-    /// every iterate, not only after an indefinite one: in the elastica's continuation an
-    /// older direction certifies most of the indefinite iterations.)
+    /// None when there is no direction yet or it no longer certifies anything. Tried at
+    /// every iterate (one quadratic form, ≈ 1 % of an iteration at Car size).
     fn indefinite_bound(&self, dscale: &[f64]) -> Option<f64> {
         if self.last_dir.len() != dscale.len() {
             return None;
