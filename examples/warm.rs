@@ -35,12 +35,24 @@ fn main() {
     let t = std::time::Instant::now();
     s.set_design(&d2).unwrap();
     println!("set_design {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
+    let before = s
+        .solver
+        .as_ref()
+        .map(|x| x.factor_counts())
+        .unwrap_or_default();
     let (r, res) = s.solve(&set, &mut kps::solve::newton::no_progress);
+    let after = s
+        .solver
+        .as_ref()
+        .map(|x| x.factor_counts())
+        .unwrap_or_default();
     println!(
-        "warm {:?} {} iterations {:.1} ms",
+        "warm {:?} {} iterations {:.1} ms, {} factorizations ({} not positive definite)",
         res.err().map(|e| e.kind),
         r.iterations,
-        r.seconds * 1e3
+        r.seconds * 1e3,
+        after.calls - before.calls,
+        after.failed - before.failed
     );
     let reps: usize = std::env::var("KPS_REPEAT")
         .ok()
