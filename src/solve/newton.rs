@@ -667,8 +667,19 @@ impl Solver {
             // wins: near a saddle the regularized step only creeps along g·d, while the
             // curvature step leaves it; far from one the Newton step usually wins.
             let slope: f64 = (0..nf).map(|i| self.g[self.free_dofs[i]] * step[i]).sum();
+            let mut full_energy = None;
             let newton = self.line_search(
-                model, st, energy, &step, slope, false, 0.0, pd, set, &mut trial,
+                model,
+                st,
+                energy,
+                &step,
+                slope,
+                false,
+                0.0,
+                pd,
+                set,
+                &mut trial,
+                &mut full_energy,
             );
             let mut chosen = newton.map(|(a, e)| (a, e, false));
             let mut took_projected = false;
@@ -685,6 +696,7 @@ impl Solver {
                     false,
                     set,
                     &mut trial_p,
+                    &mut None,
                 ) {
                     if chosen.map(|c| e < c.1).unwrap_or(true) {
                         trial.copy_from_slice(&trial_p);
@@ -706,6 +718,7 @@ impl Solver {
                     false,
                     set,
                     &mut trial2,
+                    &mut None,
                 ) {
                     if chosen.map(|c| e2 < c.1).unwrap_or(true) {
                         trial.copy_from_slice(&trial2);
@@ -719,7 +732,13 @@ impl Solver {
             let mut relaxed = false;
             if let Some((a, _, false)) = chosen {
                 if set.watchdog && pd && a < 1.0 {
-                    if let Some(e) = self.full_step(model, st, &step, set, &mut trial_p) {
+                    // The line search tried the full step first: its energy, and the point
+                    // formed as `trial_energy` forms it (no second evaluation).
+                    if let Some(e) = full_energy.filter(|e| e.is_finite()) {
+                        trial_p.copy_from_slice(&st.z);
+                        for (i, &d) in self.free_dofs.iter().enumerate() {
+                            trial_p[d] += step[i];
+                        }
                         self.watch = Some(Watch {
                             point: st.clone(),
                             energy,
@@ -804,7 +823,8 @@ impl Solver {
 
     /// Backtracking along `dir` (x + α dir) on E_k with the step limits; Armijo on `slope`, or
     /// for a curvature direction sufficient decrease on ½α²·`hd`. On success `trial` holds the
-    /// accepted point and (α, energy) is returned.
+    /// accepted point and (α, energy) is returned. `full_energy` receives the energy of the
+    /// full step α = 1 when it was within the step limits (the watchdog reuses it).
     #[allow(clippy::too_many_arguments)]
     fn line_search(
         &self,
@@ -818,10 +838,14 @@ impl Solver {
         pd: bool,
         set: &NewtonSettings,
         trial: &mut [f64],
+        full_energy: &mut Option<f64>,
     ) -> Option<(f64, f64)> {
         let mut alpha = 1.0;
         for _ in 0..60 {
             if let Some(e) = self.trial_energy(model, st, dir, alpha, set, trial) {
+                if alpha == 1.0 {
+                    *full_energy = Some(e);
+                }
                 let sufficient = if curvature {
                     e <= energy + set.armijo * alpha * alpha * 0.5 * hd
                 } else {
