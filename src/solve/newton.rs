@@ -116,10 +116,10 @@ pub struct NewtonSettings {
     /// may exceed the one before; resuming continues the watchdog. Default true.
     pub watchdog: bool,
     /// Skip factorizations that are certain to fail: when the last negative-curvature
-    /// direction v found (by an escape's Lanczos run) still has vᵀHv < 0 at the new
-    /// iterate, neither H nor H + μD
-    /// for μ ≤ −vᵀHv / vᵀDv can be positive definite, so those attempts are not made. The
-    /// iterates are the same either way (only failures are skipped). Measured, cold solves:
+    /// direction v found (by an escape's Lanczos run) still has vᵀHv < 0 at the new iterate,
+    /// neither H nor H + μD for μ ≤ −vᵀHv / vᵀDv can be positive definite, so those attempts
+    /// are not made. The iterates are the same either way (only failures are skipped).
+    /// Measured, cold solves:
     /// failed factorizations elastica 115 → 18, catenoid 52 → 48, Fig. 2 frame 184 → 169,
     /// Car direct 45 → 40 (the previous direction usually turns positive after the step).
     /// Default true.
@@ -474,12 +474,14 @@ impl Solver {
                 ));
             }
             self.factored_z = None;
-            let dscale = self.regularization_scale();
             // H + μD is indefinite for every μ ≤ lb when the last negative-curvature direction
             // still has negative curvature (lb = −vᵀHv / vᵀDv): factorizations that would fail
-            // are skipped, the unregularized one first (`skip_certified_failures`).
-            let lb = if set.skip_certified_failures {
-                self.indefinite_bound(&dscale)
+            // are skipped, the unregularized one first (`skip_certified_failures`). D is
+            // formed only when a direction exists or the Hessian turns out indefinite.
+            let mut dscale = None;
+            let lb = if set.skip_certified_failures && self.last_dir.len() == nf {
+                let d = dscale.insert(self.regularization_scale());
+                self.indefinite_bound(d)
             } else {
                 None
             };
@@ -555,6 +557,7 @@ impl Solver {
             } else {
                 // Regularize: H + μ D, D = |diag| (floored), μ adapted ×10.
                 let saved: Vec<f64> = self.asm.mat.val().to_vec();
+                let dscale = dscale.unwrap_or_else(|| self.regularization_scale());
                 // Smallest μ (to a factor 10^(1/16)) that makes H + μD positive definite: grow
                 // ×10 from the last value, then bisect in log scale. A μ near the threshold
                 // keeps the regularized step undamped and makes inverse iteration fast.
@@ -735,10 +738,7 @@ impl Solver {
                     // The line search tried the full step first: its energy, and the point
                     // formed as `trial_energy` forms it (no second evaluation).
                     if let Some(e) = full_energy.filter(|e| e.is_finite()) {
-                        trial_p.copy_from_slice(&st.z);
-                        for (i, &d) in self.free_dofs.iter().enumerate() {
-                            trial_p[d] += step[i];
-                        }
+                        self.step_point(st, &step, 1.0, &mut trial_p);
                         self.watch = Some(Watch {
                             point: st.clone(),
                             energy,
@@ -798,6 +798,14 @@ impl Solver {
             .filter(|e| e.is_finite())
     }
 
+    /// The point x + α dir (over the free DOFs) into `trial`.
+    fn step_point(&self, st: &State, dir: &[f64], alpha: f64, trial: &mut [f64]) {
+        trial.copy_from_slice(&st.z);
+        for (i, &d) in self.free_dofs.iter().enumerate() {
+            trial[d] += alpha * dir[i];
+        }
+    }
+
     /// The trial point x + α dir into `trial` and its energy E_k (possibly not finite), or
     /// None when the step exceeds the step limits.
     fn trial_energy(
@@ -809,10 +817,7 @@ impl Solver {
         set: &NewtonSettings,
         trial: &mut [f64],
     ) -> Option<f64> {
-        trial.copy_from_slice(&st.z);
-        for (i, &d) in self.free_dofs.iter().enumerate() {
-            trial[d] += alpha * dir[i];
-        }
+        self.step_point(st, dir, alpha, trial);
         let (rot, inc) = model.step_limits(st, trial);
         (rot.is_finite()
             && inc.is_finite()
