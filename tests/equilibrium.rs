@@ -113,6 +113,52 @@ fn skipping_certified_failures_keeps_every_iterate_and_saves_factorizations() {
     }
 }
 
+/// `watchdog_max_rise` only refuses watchdog steps: on two-disks every refused step would
+/// have been discarded at the next iterate (its energy rise above 3e4·|gᵀp|), so the bounded
+/// solve visits the unbounded one's iterates minus those discarded ones, bit for bit.
+#[test]
+fn bounding_the_watchdog_rise_only_drops_discarded_iterates() {
+    let d = common::load("two-disks");
+    let run = |rise: f64| {
+        let mut s = Scene::new(&d).unwrap();
+        let set = NewtonSettings {
+            watchdog_max_rise: rise,
+            ..Default::default()
+        };
+        let (rep, res) = s.solve(&set, &mut no_progress);
+        res.unwrap();
+        (rep, s.positions.clone())
+    };
+    let (bounded, pos_b) = run(NewtonSettings::default().watchdog_max_rise);
+    let (free, pos_f) = run(f64::INFINITY);
+    let (mut i, mut dropped) = (0, 0);
+    for (j, b) in bounded.history.iter().enumerate() {
+        while i < free.history.len() && free.history[i].energy.to_bits() != b.energy.to_bits() {
+            assert!(
+                free.history[i].restored,
+                "record {i} of the unbounded solve (bounded {j}) differs and was not discarded"
+            );
+            dropped += 1;
+            i += 1;
+        }
+        let f = &free.history[i];
+        assert!(
+            f.residual.to_bits() == b.residual.to_bits()
+                && f.regularization.to_bits() == b.regularization.to_bits(),
+            "bounded record {j} differs from unbounded record {i}"
+        );
+        i += 1;
+    }
+    assert_eq!(i, free.history.len());
+    println!(
+        "two-disks: {} iterations bounded, {} unbounded ({dropped} discarded watchdog iterates dropped)",
+        bounded.iterations, free.iterations
+    );
+    assert!(dropped > 0);
+    assert_eq!(free.iterations - bounded.iterations, dropped as u32);
+    assert!(pos_b == pos_f && bounded.stable && free.stable);
+}
+
 #[test]
 fn cancel_keeps_the_last_accepted_iterate_and_the_solve_can_continue() {
     let d = common::load("disk-cross");
