@@ -83,6 +83,13 @@ pub const TENSION_REGULARIZATION: f64 = 1e-3;
 /// parallel (below, thread start-up and the second buffers cost more than they save).
 const PARALLEL_MIN_ELEMENTS: usize = 4000;
 
+/// Rod stencils from which two threads evaluate them (`assemble`): the spawn costs ≈ 20 µs,
+/// a stencil's Hessian ≈ 1–3 µs.
+const PARALLEL_MIN_STENCILS: usize = 256;
+
+/// f64s per buffered stencil result: energy, gradient (11), Hessian (11 × 11).
+const STENCIL_RECORD: usize = 1 + 11 + 121;
+
 /// Threads of the parallel element evaluation: the available cores, capped at 8;
 /// `KPS_ASSEMBLY_THREADS` overrides (1 = serial).
 fn assembly_threads() -> usize {
@@ -821,19 +828,70 @@ impl Model {
             }
             el += 1;
         }
-        for (i, s) in self.stencils.iter().enumerate() {
+        // With a Hessian and two threads, a second thread evaluates the second half of the
+        // stencils into a buffer while this one does the first half; the buffer is then
+        // scattered in element order, so every sum is the serial loop's. Why: the rod part
+        // ran serially, ≈ ¼ of a Car-size assembly (11 of 41 ms).
+        let ns = self.stencils.len();
+        let split = if threads > 1 && asm.is_some() && ns >= PARALLEL_MIN_STENCILS {
+            ns / 2
+        } else {
+            ns
+        };
+        let mut second = asm
+            .as_deref_mut()
+            .map(|a| std::mem::take(&mut a.stencil_scratch))
+            .unwrap_or_default();
+        let stencil = |i: usize| {
+            let s = &self.stencils[i];
             let q = self.stencil_q(z, s);
             let f = self.stencil_frames(st, i);
-            energy += bt::energy(&q, &f, &s.rest);
-            let dofs = self.stencil_dofs(s);
-            if let Some(asm) = asm.as_deref_mut() {
-                let (ge, he) = bt::gradient_hessian(&q, &f, &s.rest);
-                scatter(&dofs, ge.as_slice(), g, gabs);
-                asm.add(el, 11, he.as_slice());
-            } else {
-                scatter(&dofs, bt::gradient(&q, &f, &s.rest).as_slice(), g, gabs);
+            (q, f)
+        };
+        std::thread::scope(|sc| {
+            let worker = (split < ns).then(|| {
+                let buf = &mut second;
+                sc.spawn(move || {
+                    buf.clear();
+                    for i in split..ns {
+                        let (q, f) = stencil(i);
+                        let rest = &self.stencils[i].rest;
+                        buf.push(bt::energy(&q, &f, rest));
+                        let (ge, he) = bt::gradient_hessian(&q, &f, rest);
+                        buf.extend_from_slice(ge.as_slice());
+                        buf.extend_from_slice(he.as_slice());
+                    }
+                })
+            });
+            for i in 0..split {
+                let (q, f) = stencil(i);
+                let s = &self.stencils[i];
+                energy += bt::energy(&q, &f, &s.rest);
+                let dofs = self.stencil_dofs(s);
+                if let Some(asm) = asm.as_deref_mut() {
+                    let (ge, he) = bt::gradient_hessian(&q, &f, &s.rest);
+                    scatter(&dofs, ge.as_slice(), g, gabs);
+                    asm.add(el, 11, he.as_slice());
+                } else {
+                    scatter(&dofs, bt::gradient(&q, &f, &s.rest).as_slice(), g, gabs);
+                }
+                el += 1;
             }
-            el += 1;
+            if let Some(w) = worker {
+                if let Err(panic) = w.join() {
+                    std::panic::resume_unwind(panic);
+                }
+            }
+        });
+        if let Some(asm) = asm.as_deref_mut() {
+            for (k, i) in (split..ns).enumerate() {
+                let r = &second[k * STENCIL_RECORD..(k + 1) * STENCIL_RECORD];
+                energy += r[0];
+                scatter(&self.stencil_dofs(&self.stencils[i]), &r[1..12], g, gabs);
+                asm.add(el, 11, &r[12..]);
+                el += 1;
+            }
+            asm.stencil_scratch = second;
         }
         for (i, a) in self.attachments.iter().enumerate() {
             let y = self.attach_y(z, a);

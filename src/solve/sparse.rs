@@ -23,6 +23,9 @@ pub struct Assembler {
     /// (`super::psd`; the Newton solver's projected step). Off by default.
     pub project_psd: bool,
     psd_buf: Vec<f64>,
+    /// Buffered rod-stencil results of the two-thread assembly (`Model::assemble`), kept
+    /// so that an assembly allocates nothing after the first.
+    pub stencil_scratch: Vec<f64>,
 }
 
 impl Assembler {
@@ -85,6 +88,7 @@ impl Assembler {
             part: PartBuffers::default(),
             project_psd: false,
             psd_buf: Vec::new(),
+            stencil_scratch: Vec::new(),
         }
     }
 
