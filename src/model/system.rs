@@ -83,8 +83,9 @@ pub const TENSION_REGULARIZATION: f64 = 1e-3;
 /// parallel (below, thread start-up and the second buffers cost more than they save).
 const PARALLEL_MIN_ELEMENTS: usize = 4000;
 
-/// Rod stencils from which two threads evaluate them (`assemble`): the spawn costs ≈ 20 µs,
-/// a stencil's Hessian ≈ 1–3 µs.
+/// Rod stencils from which two threads evaluate them (`assemble`): a scoped thread's start
+/// costs tens of µs, a stencil's gradient and Hessian a few µs (Car: the rod part took 11 ms
+/// for 3 300 stencils with their stretch and junction terms).
 const PARALLEL_MIN_STENCILS: usize = 256;
 
 /// f64s per buffered stencil result: energy, gradient (11), Hessian (11 × 11).
