@@ -144,6 +144,18 @@ pub struct NewtonSettings {
 /// form's round-off is ≈ 1e-14 of vᵀ|H|v; the regularizations that occur are 1e-8–1e-5).
 const INDEFINITE_CERTIFICATE: f64 = 1e-9;
 
+/// Shift (relative to |diag H|) of the round-off certificate: at a residual below tolerance
+/// where H does not factor but H + 1e-12·D does, every eigenvalue of H v = λ D v is above
+/// −1e-12, which is within the Cholesky factorization's own backward error (≈ γ_k ≈ k·ε per
+/// entry with k ≈ 10²–10³ nonzeros in a column of L, summed over a row: 1e-13–1e-11), so the
+/// failure says nothing about stability. Found on disk-spokes: at residual 1.4e-10 H failed,
+/// H + 1e-12·D factored, the lowest curvature Lanczos found was +4e-9.
+const ROUNDOFF_SHIFT: f64 = 1e-12;
+
+/// The energy's resolution relative to its size: changes below 1e-13·|E| are round-off of
+/// the sum over elements.
+const ENERGY_RESOLUTION: f64 = 1e-13;
+
 /// Residual above which the escape direction's Lanczos run is capped at
 /// `NewtonSettings::far_escape_steps` (the residual below which deformed starts look for
 /// escapes at all, `Scene::solve`).
@@ -390,6 +402,22 @@ impl Solver {
         z.iter().all(|v| v.is_finite()).then_some(z)
     }
 
+    /// Factorize H + m·D (D = `dscale` on the diagonal) and leave H in the assembled matrix
+    /// (the factorization holds the shifted one). True when positive definite.
+    fn factorize_shifted(&mut self, m: f64, dscale: &[f64]) -> bool {
+        let vals = self.asm.mat.val_mut();
+        let saved: Vec<f64> = self.asm.diag.iter().map(|&p| vals[p]).collect();
+        for (i, &d) in dscale.iter().enumerate() {
+            vals[self.asm.diag[i]] += m * d;
+        }
+        let ok = self.chol.factorize(&self.asm.mat);
+        let vals = self.asm.mat.val_mut();
+        for (i, &v) in saved.iter().enumerate() {
+            vals[self.asm.diag[i]] = v;
+        }
+        ok
+    }
+
     /// Numeric factorization of the Hessian assembled last (no assembly; benchmarks time the two
     /// separately). True when positive definite.
     pub fn refactor(&mut self) -> bool {
@@ -500,6 +528,24 @@ impl Solver {
             };
             let pd = lb.is_none() && self.chol.factorize(&self.asm.mat);
             let lb = lb.unwrap_or(0.0);
+            // Converged to round-off: H failed to factor, but H + ROUNDOFF_SHIFT·D factors.
+            if !pd && res <= set.tolerance && lb <= ROUNDOFF_SHIFT {
+                let d = dscale.get_or_insert_with(|| self.regularization_scale());
+                if self.factorize_shifted(ROUNDOFF_SHIFT, d) {
+                    rep.stable = true;
+                    self.watch = None;
+                    rep.min_eigenvalue = self.min_eigenvalue_pd(30);
+                    self.factored_z = Some(st.z.clone());
+                    rep.message = format!(
+                        "converged: residual {res:.3e} ≤ {:.1e}, Hessian positive definite to \
+                         round-off (stable): H did not factor, H + {ROUNDOFF_SHIFT:.0e}·|diag H| \
+                         did (every eigenvalue above −{ROUNDOFF_SHIFT:.0e} relative to |diag H|, \
+                         the factorization's round-off level)",
+                        set.tolerance
+                    );
+                    break Ok(());
+                }
+            }
             let floor = if pd && res > set.tolerance {
                 self.roundoff_floor(model, st)
             } else {
@@ -870,12 +916,15 @@ impl Solver {
                 } else {
                     e <= energy + set.armijo * alpha * slope
                 };
-                // At round-off level the energy cannot decide: accept a full PD Newton step.
-                let roundoff = pd
+                // At round-off level the energy cannot decide: accept a full PD Newton step, or
+                // a full regularized one whose predicted decrease is below the resolution too
+                // (disk-spokes stopped at residual 3.6e-9 with "no step decreases the energy").
+                let resolution = ENERGY_RESOLUTION * energy.abs().max(1e-300);
+                let roundoff = (pd || 0.5 * slope.abs() <= resolution)
                     && !curvature
                     && alpha == 1.0
                     && e.is_finite()
-                    && (e - energy).abs() <= 1e-13 * energy.abs().max(1e-300);
+                    && (e - energy).abs() <= resolution;
                 if e.is_finite() && (sufficient || roundoff) {
                     return Some((alpha, e));
                 }
