@@ -253,7 +253,8 @@ pub struct Solver {
     /// Last smallest-eigenvalue vector at a converged state (warm start of the estimate).
     last_min_vec: Vec<f64>,
     /// The DOFs at which `chol` holds the unregularized, positive definite Hessian (a
-    /// converged solve's final state, or `factor_at`); None once it holds anything else.
+    /// converged solve's final state, or `factor_at`; for a state positive definite to
+    /// round-off, H + ROUNDOFF_SHIFT·D); None once it holds anything else.
     factored_z: Option<Vec<f64>>,
     /// The point a watchdog step left, while the step is on trial (kept across calls, so
     /// that n single steps equal one n-iteration solve).
