@@ -179,6 +179,12 @@ fn a_hessian_positive_definite_to_round_off_converges_stable() {
     let (again, res) = s.solve(&NewtonSettings::default(), &mut no_progress);
     res.unwrap();
     assert!(again.iterations == 0 && again.stable && s.positions == before);
+    // Refactoring at that state (as after a branch mirror) gives the solve's verdict, while H
+    // itself still does not factor (the premise of the certificate).
+    let solver = s.solver.as_mut().unwrap();
+    assert!(solver.factor_at(&s.model, &s.state));
+    assert!(solver.factored_at(&s.state.z));
+    assert!(!solver.refactor());
 }
 
 #[test]

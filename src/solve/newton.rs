@@ -252,6 +252,8 @@ pub struct Solver {
     lanczos_basis: Vec<Vec<f64>>,
     /// Last smallest-eigenvalue vector at a converged state (warm start of the estimate).
     last_min_vec: Vec<f64>,
+    /// The unshifted diagonal during `factorize_shifted` (kept: no allocation per attempt).
+    diag_scratch: Vec<f64>,
     /// The DOFs at which `chol` holds the unregularized, positive definite Hessian (a
     /// converged solve's final state, or `factor_at`; for a state positive definite to
     /// round-off, H + ROUNDOFF_SHIFT·D); None once it holds anything else.
@@ -328,6 +330,7 @@ impl Solver {
             last_dir: Vec::new(),
             lanczos_basis: Vec::new(),
             last_min_vec: Vec::new(),
+            diag_scratch: Vec::new(),
             factored_z: None,
             watch: None,
         })
@@ -344,10 +347,11 @@ impl Solver {
     }
 
     /// Assemble the Hessian at `st` and factorize it without regularization; true when it is
-    /// positive definite (then `solve_free` solves with it).
+    /// positive definite, or positive definite to round-off as a converged solve certifies it
+    /// (then `solve_free` solves with it, or with H + ROUNDOFF_SHIFT·D).
     pub fn factor_at(&mut self, model: &Model, st: &State) -> bool {
         model.assemble(st, &mut self.g, &mut self.gabs, Some(&mut self.asm));
-        let pd = self.chol.factorize(&self.asm.mat);
+        let (pd, _) = self.factorize_to_roundoff();
         self.factored_z = pd.then(|| st.z.clone());
         pd
     }
@@ -404,19 +408,34 @@ impl Solver {
     }
 
     /// Factorize H + m·D (D = `dscale` on the diagonal) and leave H in the assembled matrix
-    /// (the factorization holds the shifted one). True when positive definite.
+    /// (the factorization holds the shifted one; the diagonal is restored bit for bit, so
+    /// no copy of the whole matrix is needed). True when positive definite.
     fn factorize_shifted(&mut self, m: f64, dscale: &[f64]) -> bool {
         let vals = self.asm.mat.val_mut();
-        let saved: Vec<f64> = self.asm.diag.iter().map(|&p| vals[p]).collect();
+        self.diag_scratch.clear();
+        self.diag_scratch
+            .extend(self.asm.diag.iter().map(|&p| vals[p]));
         for (i, &d) in dscale.iter().enumerate() {
             vals[self.asm.diag[i]] += m * d;
         }
         let ok = self.chol.factorize(&self.asm.mat);
         let vals = self.asm.mat.val_mut();
-        for (i, &v) in saved.iter().enumerate() {
+        for (i, &v) in self.diag_scratch.iter().enumerate() {
             vals[self.asm.diag[i]] = v;
         }
         ok
+    }
+
+    /// Factorize the assembled H; if it does not factor, whether H + ROUNDOFF_SHIFT·D does
+    /// (positive definite to round-off: every eigenvalue of H v = λ D v above −1e-12, within
+    /// the factorization's backward error). Returns (positive definite, to round-off only).
+    fn factorize_to_roundoff(&mut self) -> (bool, bool) {
+        if self.chol.factorize(&self.asm.mat) {
+            return (true, false);
+        }
+        let d = self.regularization_scale();
+        let ok = self.factorize_shifted(ROUNDOFF_SHIFT, &d);
+        (ok, ok)
     }
 
     /// Numeric factorization of the Hessian assembled last (no assembly; benchmarks time the two
@@ -527,26 +546,14 @@ impl Solver {
             } else {
                 None
             };
-            let pd = lb.is_none() && self.chol.factorize(&self.asm.mat);
+            // Below tolerance, H + ROUNDOFF_SHIFT·D factoring certifies H positive definite to
+            // round-off (a certified-indefinite H, lb > INDEFINITE_CERTIFICATE, is not tried).
+            let (pd, roundoff) = match lb {
+                Some(_) => (false, false),
+                None if res <= set.tolerance => self.factorize_to_roundoff(),
+                None => (self.chol.factorize(&self.asm.mat), false),
+            };
             let lb = lb.unwrap_or(0.0);
-            // Converged to round-off: H failed to factor, but H + ROUNDOFF_SHIFT·D factors.
-            if !pd && res <= set.tolerance && lb <= ROUNDOFF_SHIFT {
-                let d = dscale.get_or_insert_with(|| self.regularization_scale());
-                if self.factorize_shifted(ROUNDOFF_SHIFT, d) {
-                    rep.stable = true;
-                    self.watch = None;
-                    rep.min_eigenvalue = self.min_eigenvalue_pd(30);
-                    self.factored_z = Some(st.z.clone());
-                    rep.message = format!(
-                        "converged: residual {res:.3e} ≤ {:.1e}, Hessian positive definite to \
-                         round-off (stable): H did not factor, H + {ROUNDOFF_SHIFT:.0e}·|diag H| \
-                         did (every eigenvalue above −{ROUNDOFF_SHIFT:.0e} relative to |diag H|, \
-                         the factorization's round-off level)",
-                        set.tolerance
-                    );
-                    break Ok(());
-                }
-            }
             let floor = if pd && res > set.tolerance {
                 self.roundoff_floor(model, st)
             } else {
@@ -558,7 +565,15 @@ impl Solver {
                 self.watch = None;
                 rep.min_eigenvalue = self.min_eigenvalue_pd(30);
                 self.factored_z = Some(st.z.clone());
-                rep.message = if at_roundoff {
+                rep.message = if roundoff {
+                    format!(
+                        "converged: residual {res:.3e} ≤ {:.1e}, Hessian positive definite to \
+                         round-off (stable): H did not factor, H + {ROUNDOFF_SHIFT:.0e}·|diag H| \
+                         did (every eigenvalue above −{ROUNDOFF_SHIFT:.0e} relative to |diag H|, \
+                         the factorization's round-off level)",
+                        set.tolerance
+                    )
+                } else if at_roundoff {
                     format!(
                         "converged at round-off: |g| = {gnorm:.3e} ≤ ε·|diag H|·max|x| = {:.3e} \
                          (the gradient cannot be resolved further; residual {res:.3e}), \
@@ -615,8 +630,8 @@ impl Solver {
                 }
                 self.newton_direction(&mut step);
             } else {
-                // Regularize: H + μ D, D = |diag| (floored), μ adapted ×10.
-                let saved: Vec<f64> = self.asm.mat.val().to_vec();
+                // Regularize: H + μ D, D = |diag| (floored), μ adapted ×10. Each attempt shifts
+                // and restores only the diagonal, so the assembled matrix stays H.
                 let dscale = dscale.unwrap_or_else(|| self.regularization_scale());
                 // Smallest μ (to a factor 10^(1/16)) that makes H + μD positive definite: grow
                 // ×10 from the last value, then bisect in log scale. A μ near the threshold
@@ -626,12 +641,7 @@ impl Solver {
                     if m < lb - INDEFINITE_CERTIFICATE {
                         return false;
                     }
-                    let vals = this.asm.mat.val_mut();
-                    vals.copy_from_slice(&saved);
-                    for i in 0..nf {
-                        vals[this.asm.diag[i]] += m * dscale[i];
-                    }
-                    this.chol.factorize(&this.asm.mat)
+                    this.factorize_shifted(m, &dscale)
                 };
                 // Warm: from the last μ try μ/4, then μ, then grow ×4 (1–2 factorizations in the
                 // common case). Cold: grow ×10 from 1e-6, then bisect (log scale) 3 times.
@@ -699,7 +709,7 @@ impl Solver {
                     } else {
                         set.inverse_iterations
                     };
-                    let (d, lambda) = self.negative_curvature(&saved, &dscale, steps);
+                    let (d, lambda) = self.negative_curvature(&dscale, steps);
                     rep.min_eigenvalue = lambda;
                     if lambda < 0.0 {
                         let s = self.escape_sign(model, st, &d, branch);
@@ -1014,12 +1024,7 @@ impl Solver {
     /// factorization; μ sits just above −λ_min, so that eigenvalue is well separated. At most
     /// `sweeps` steps. Returns the direction (unit D-norm) and its Rayleigh quotient
     /// vᵀHv / vᵀDv with the unregularized values.
-    fn negative_curvature(
-        &mut self,
-        unreg: &[f64],
-        dscale: &[f64],
-        sweeps: usize,
-    ) -> (Vec<f64>, f64) {
+    fn negative_curvature(&mut self, dscale: &[f64], sweeps: usize) -> (Vec<f64>, f64) {
         let nf = self.free_dofs.len();
         // Start from the previous direction (the mode changes little between iterations) plus
         // a deterministic all-non-zero vector so that no component is missing.
@@ -1065,11 +1070,9 @@ impl Solver {
             v.iter().map(|a| a / n0).collect()
         };
         self.last_dir.clone_from(&v);
-        let reg: Vec<f64> = self.asm.mat.val().to_vec();
-        self.asm.mat.val_mut().copy_from_slice(unreg);
+        // The assembled matrix is H (`factorize_shifted` restores it).
         let mut hv = vec![0.0; nf];
         self.asm.mul(&v, &mut hv);
-        self.asm.mat.val_mut().copy_from_slice(&reg);
         let lambda: f64 = v.iter().zip(&hv).map(|(a, b)| a * b).sum();
         (v, lambda)
     }
