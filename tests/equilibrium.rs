@@ -50,6 +50,15 @@ fn disk_deploys_stably_and_a_resolve_from_equilibrium_takes_no_iteration() {
     let rep = solve(&mut s);
     assert!(rep.stable && rep.residual <= 1e-9);
     assert!(rep.min_eigenvalue > 0.0);
+    // Per-iterate times account for the solve: each positive, together within the total and
+    // most of it (outside the iterates only the mirror's refactorization, ≈ one iterate).
+    let per: f64 = rep.history.iter().map(|h| h.seconds).sum();
+    assert!(rep.history.iter().all(|h| h.seconds > 0.0));
+    assert!(
+        per <= rep.seconds && per >= 0.5 * rep.seconds,
+        "{per} vs {}",
+        rep.seconds
+    );
     let zmax = s.positions.iter().map(|p| p[2].abs()).fold(0.0, f64::max);
     assert!(zmax > 1.0, "stayed flat: {zmax}");
     let before = s.positions.clone();

@@ -131,8 +131,8 @@ struct Table1Row {
     /// Its numeric factorizations (and how many were not positive definite).
     direct_factors: kps::solve::cholesky::FactorCounts,
     kern: (f64, f64, f64),
-    warm_fo: (u32, f64, bool),
-    warm_s: (u32, f64, bool),
+    warm_fo: Warm,
+    warm_s: Warm,
     s_t: kps::sensitivity::SensitivityTimings,
     modes_t: f64,
     inv: Option<InverseRow>,
@@ -193,11 +193,53 @@ fn inverse_row(s: &mut Scene) -> Option<InverseRow> {
     })
 }
 
-fn warm_edit(s: &mut Scene, d: &Design, p: &[f64]) -> (u32, f64, bool) {
+/// A warm re-solve after an edit: (iterations, seconds incl. `set_design`, stable), the
+/// `set_design` part, the solve's numeric factorizations and its per-iterate times.
+struct Warm {
+    iterations: u32,
+    seconds: f64,
+    stable: bool,
+    set_design: f64,
+    factorizations: u64,
+    iterate_seconds: Vec<f64>,
+}
+
+fn warm_edit(s: &mut Scene, d: &Design, p: &[f64]) -> Warm {
     let t = Instant::now();
     s.set_design(&d.with_parameters(p).unwrap()).unwrap();
+    let set_design = t.elapsed().as_secs_f64();
+    let calls = |s: &Scene| s.solver.as_ref().map_or(0, |x| x.factor_counts().calls);
+    let before = calls(s);
     let r = solve(s, 500);
-    (r.iterations, t.elapsed().as_secs_f64(), r.stable)
+    Warm {
+        iterations: r.iterations,
+        seconds: t.elapsed().as_secs_f64(),
+        stable: r.stable,
+        set_design,
+        factorizations: calls(s) - before,
+        iterate_seconds: r.history.iter().map(|h| h.seconds).collect(),
+    }
+}
+
+/// Mean time of a direct solve's iterations that stepped from a positive definite Hessian
+/// and of those that regularized (count, mean s), and its last iterate's (the convergence
+/// check: assembly, factorization, stability estimate).
+fn iteration_split(r: &SolveReport) -> ((usize, f64), (usize, f64), f64) {
+    let n = r.history.len().saturating_sub(1);
+    let steps = &r.history[..n];
+    let mean = |pd: bool| {
+        let t: Vec<f64> = steps
+            .iter()
+            .filter(|h| (h.regularization == 0.0) == pd)
+            .map(|h| h.seconds)
+            .collect();
+        (t.len(), t.iter().sum::<f64>() / t.len().max(1) as f64)
+    };
+    (
+        mean(true),
+        mean(false),
+        r.history.last().map_or(0.0, |h| h.seconds),
+    )
 }
 
 fn table1(md: &mut String, quick: bool) -> Vec<Table1Row> {
@@ -278,7 +320,7 @@ fn table1(md: &mut String, quick: bool) -> Vec<Table1Row> {
     );
     for r in &rows {
         let per_it = r.direct.seconds / r.direct.iterations.max(1) as f64;
-        let best_warm = r.warm_s.1.min(r.warm_fo.1);
+        let best_warm = r.warm_s.seconds.min(r.warm_fo.seconds);
         let _ = writeln!(
             md,
             "| {} | {} | {} ({}) | {} ({}) | {} | {} | {} / {} / {} | {} / {} / {} | {:.2} ({}) | {} | {} | {} | {} | {:.2} | {} / {} | {} / {} | {} | {:.2} | {:.3} |",
@@ -287,8 +329,31 @@ fn table1(md: &mut String, quick: bool) -> Vec<Table1Row> {
             r.direct.iterations, ms(r.direct.seconds), r.direct.stable,
             r.direct_factors.calls as f64 / r.direct.iterations.max(1) as f64, r.direct_factors.failed, ms(per_it),
             ms(r.kern.0), ms(r.kern.1), ms(r.kern.2), per_it / r.kern.1,
-            r.warm_fo.0, ms(r.warm_fo.1), r.warm_s.0, ms(r.warm_s.1), r.paper.statics_ms,
+            r.warm_fo.iterations, ms(r.warm_fo.seconds), r.warm_s.iterations, ms(r.warm_s.seconds), r.paper.statics_ms,
             1e3 * r.cold.seconds / r.paper.statics_ms, 1e3 * best_warm / r.paper.statics_ms
+        );
+    }
+    let _ = writeln!(md, "\nWhere the time goes. Direct solve: mean time of the iterations that stepped from a positive definite Hessian (one assembly, one factorization, one solve, the line search) and of those that regularized (the failed unregularized attempt unless certified indefinite, the regularization tries, Lanczos solves of escapes), each ÷ one factorization; the last iterate's convergence check. Warm first-order step: `set_design` (remap, predictor: two gradients and one solve with the previous factorization) and each iterate's time.\n");
+    let _ = writeln!(md, "| design | PD iterations: n / mean ms / ÷ factor | indefinite: n / mean ms / ÷ factor | final check ms | warm: set_design ms | warm: factorizations / stable | warm: ms per iterate |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|");
+    for r in &rows {
+        let ((npd, tpd), (nin, tin), last) = iteration_split(&r.direct);
+        let per: Vec<String> = r.warm_fo.iterate_seconds.iter().map(|&t| ms(t)).collect();
+        let _ = writeln!(
+            md,
+            "| {} | {} / {} / {:.2} | {} / {} / {:.2} | {} | {} | {} / {} | {} |",
+            r.name,
+            npd,
+            ms(tpd),
+            tpd / r.kern.1,
+            nin,
+            ms(tin),
+            tin / r.kern.1,
+            ms(last),
+            ms(r.warm_fo.set_design),
+            r.warm_fo.factorizations,
+            r.warm_fo.stable,
+            per.join(", ")
         );
     }
     let _ = writeln!(md, "\n### Sensitivity and modes at Table 1 sizes\n");
@@ -657,8 +722,8 @@ fn main() {
 fn goals(t1: &[Table1Row], acc: &[(String, Vec<AccRow>)], _sc: &[ScaleRow]) -> String {
     let mut s = String::from("## Goals\n\n| goal | measured | met |\n|---|---|---|\n");
     if let Some(car) = t1.iter().find(|r| r.name == "car") {
-        let warm = car.warm_s.1.min(car.warm_fo.1);
-        let _ = writeln!(s, "| warm statics at Car size ≤ 75 ms | {} ms (first-order step {} ms / {} it, x+SΔp {} ms / {} it) | {} |", ms(warm), ms(car.warm_fo.1), car.warm_fo.0, ms(car.warm_s.1), car.warm_s.0, if warm <= 0.075 { "yes" } else { "no" });
+        let warm = car.warm_s.seconds.min(car.warm_fo.seconds);
+        let _ = writeln!(s, "| warm statics at Car size ≤ 75 ms | {} ms (first-order step {} ms / {} it, x+SΔp {} ms / {} it) | {} |", ms(warm), ms(car.warm_fo.seconds), car.warm_fo.iterations, ms(car.warm_s.seconds), car.warm_s.iterations, if warm <= 0.075 { "yes" } else { "no" });
         let _ = writeln!(
             s,
             "| cold statics at Car size ≤ 746 ms | {} ms ({} iterations incl. coarse levels; direct {} ms / {} it) | {} |",
@@ -672,8 +737,16 @@ fn goals(t1: &[Table1Row], acc: &[(String, Vec<AccRow>)], _sc: &[ScaleRow]) -> S
                 "no"
             }
         );
+        // Every Table 1 row, not Car's alone: the ratio scatters by ±0.5 between runs.
+        let ratio = |r: &Table1Row| r.direct.seconds / r.direct.iterations.max(1) as f64 / r.kern.1;
+        let others: Vec<String> = t1
+            .iter()
+            .filter(|r| r.name != "car")
+            .map(|r| format!("{} {:.2}×", r.name, ratio(r)))
+            .collect();
+        let worst = t1.iter().map(ratio).fold(0.0, f64::max);
         let per_it = car.direct.seconds / car.direct.iterations.max(1) as f64;
-        let _ = writeln!(s, "| time per Newton iteration ≤ 2× one numeric factorization | {:.2}× ({} ms vs {} ms; {:.2} factorizations per iteration) | {} |", per_it / car.kern.1, ms(per_it), ms(car.kern.1), car.direct_factors.calls as f64 / car.direct.iterations.max(1) as f64, if per_it <= 2.0 * car.kern.1 { "yes" } else { "no" });
+        let _ = writeln!(s, "| time per Newton iteration ≤ 2× one numeric factorization (every Table 1 row, direct solves) | Car {:.2}× ({} ms vs {} ms; {:.2} factorizations per iteration), {} | {} |", per_it / car.kern.1, ms(per_it), ms(car.kern.1), car.direct_factors.calls as f64 / car.direct.iterations.max(1) as f64, others.join(", "), if worst <= 2.0 { "yes" } else { "no" });
         let st = car.s_t.total + car.modes_t;
         let _ = writeln!(
             s,
@@ -718,5 +791,34 @@ fn goals(t1: &[Table1Row], acc: &[(String, Vec<AccRow>)], _sc: &[ScaleRow]) -> S
             }
         );
     }
+    let speed: Vec<String> = t1
+        .iter()
+        .filter_map(|r| {
+            let (_, t) = REFERENCE_FACTOR_MS.iter().find(|(n, _)| *n == r.name)?;
+            Some(format!(
+                "{} {} ms against {t} ms ({:.2}×)",
+                r.name,
+                ms(r.kern.1),
+                1e3 * r.kern.1 / t
+            ))
+        })
+        .collect();
+    if !speed.is_empty() {
+        let _ = writeln!(
+            s,
+            "\nMachine speed: one numeric factorization of each Table 1 Hessian took, in this run against {REFERENCE_RUN} (same factorization code, same machine type): {}. The shared machine's speed varies between days, and not by one factor for every size, so absolute times do not carry over between reports; ratios within one run (iteration ÷ factorization, S ÷ solve) are comparable.",
+            speed.join("; ")
+        );
+    }
     s
 }
+
+/// Each Table 1 row's numeric factorization time (ms) in the reference run: the machine's
+/// speed then, for the report's machine-speed line.
+const REFERENCE_FACTOR_MS: [(&str, f64); 4] = [
+    ("car", 40.2),
+    ("mask", 35.8),
+    ("flower", 12.4),
+    ("butterfly", 26.7),
+];
+const REFERENCE_RUN: &str = "2026-12-15 (commit e5cdada)";

@@ -19,7 +19,6 @@
 
 use crate::model::frames::{
     exp_so3, reference_twist_increment, skew, tangent_rotation, transport_director,
-    unwrap_reference_twist,
 };
 use crate::model::rod_bend_twist::{Local, StencilRest, M8};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector2, Vector3};
@@ -207,27 +206,12 @@ fn trial_state(
     };
     let tn = en.normalize();
     let a1 = transport_director(&eb.normalize(), &tn, &state.a1_end);
-    let m = unwrap_m(att, &r, &tn, &a1, state.m_ref);
+    // Unwrapped reference twist: the old value plus its increment (`unwrap_reference_twist`).
+    let m = state.m_ref + twist_increment(att, &r, &tn, &a1, state.m_ref);
     AttachmentState {
         r_prev: r,
         a1_end: a1,
         m_ref: m,
-    }
-}
-
-fn unwrap_m(
-    att: &Attachment,
-    r: &Matrix3<f64>,
-    t_r: &Vector3<f64>,
-    a1_r: &Vector3<f64>,
-    m_old: f64,
-) -> f64 {
-    let tv = r * att.t_body;
-    let av = r * att.d1_body;
-    if att.first_end {
-        unwrap_reference_twist(m_old, &tv, &av, t_r, a1_r)
-    } else {
-        unwrap_reference_twist(m_old, t_r, a1_r, &tv, &av)
     }
 }
 

@@ -202,6 +202,9 @@ pub struct IterationRecord {
     /// The watchdog failed at this iterate: it was discarded, and the step (length `alpha`)
     /// went from the iterate before it along that iterate's Newton direction.
     pub restored: bool,
+    /// Wall time spent at this iterate (s): its assembly, factorizations, step and line
+    /// search; for the last iterate, the convergence check (and the stability estimate).
+    pub seconds: f64,
 }
 
 /// What a solve did.
@@ -513,7 +516,12 @@ impl Solver {
         if self.watch.as_ref().is_some_and(|w| w.relaxed_z != st.z) || !set.watchdog {
             self.watch = None;
         }
+        let mut t_iterate = Instant::now();
         let result = loop {
+            if let Some(h) = rep.history.last_mut() {
+                h.seconds = t_iterate.elapsed().as_secs_f64();
+            }
+            t_iterate = Instant::now();
             let energy = model.assemble(st, &mut self.g, &mut self.gabs, Some(&mut self.asm));
             let (res, gnorm) = self.residual();
             rep.residual = res;
@@ -847,6 +855,9 @@ impl Solver {
             }
         };
         self.mu = mu;
+        if let Some(h) = rep.history.last_mut() {
+            h.seconds = t_iterate.elapsed().as_secs_f64();
+        }
         rep.seconds = t0.elapsed().as_secs_f64();
         if let Err(e) = &result {
             if rep.message.is_empty() {
