@@ -193,6 +193,14 @@ fn inverse_row(s: &mut Scene) -> Option<InverseRow> {
     })
 }
 
+impl Table1Row {
+    /// Mean positive definite factorization of the direct solve (s): the denominator of the
+    /// per-iteration ratio, measured over the same period as the iterations.
+    fn solve_factor(&self) -> f64 {
+        self.direct_factors.mean_ok_seconds()
+    }
+}
+
 /// A warm re-solve after an edit: (iterations, seconds incl. `set_design`, stable), the
 /// `set_design` part, the solve's numeric factorizations and its per-iterate times.
 struct Warm {
@@ -202,6 +210,10 @@ struct Warm {
     set_design: f64,
     factorizations: u64,
     iterate_seconds: Vec<f64>,
+    /// Residual of each iterate, the first at the warm start (after the predictor).
+    residuals: Vec<f64>,
+    /// Smallest Hessian eigenvalue estimate at the result.
+    min_eigenvalue: f64,
 }
 
 fn warm_edit(s: &mut Scene, d: &Design, p: &[f64]) -> Warm {
@@ -218,6 +230,8 @@ fn warm_edit(s: &mut Scene, d: &Design, p: &[f64]) -> Warm {
         set_design,
         factorizations: calls(s) - before,
         iterate_seconds: r.history.iter().map(|h| h.seconds).collect(),
+        residuals: r.history.iter().map(|h| h.residual).collect(),
+        min_eigenvalue: r.min_eigenvalue,
     }
 }
 
@@ -312,23 +326,23 @@ fn table1(md: &mut String, quick: bool) -> Vec<Table1Row> {
         });
     }
     let _ = writeln!(md, "## Table 1 sizes\n");
-    let _ = writeln!(md, "Procedural designs (bench/designs/*.json): a wavy outer loop, an inner loop and radial spokes (every spoke end a T junction), Q control points as in the paper; `rod_edge` and `membrane_edge` tuned by bisection to the paper's rod-node and membrane-node counts (the paper's membrane nodes read as fabric vertices not on rods, so the target is rod + membrane nodes in total: with all vertices counted, a conforming 25° mesh of these networks needs ≥ 3× the rod nodes). Cold = from the flat layout with the default settings (a scene of ≥ 2000 vertices first solves the design at twice the edge lengths, recursively, and starts from that shape; iterations include the coarse levels'); direct = from the flat layout without that coarse start (the per-iteration time and its ratio to one factorization use this solve, whose iterations are all on the row's mesh; its factorizations per iteration count the failed unregularized attempts and the regularization retries of indefinite iterations); warm = control point 0 moved by 1 mm (set_design + solve), with the default warm start without S (one solve with the previous equilibrium's factorization on the central difference of the edited and the mirrored design's gradients, ≈ x + SΔp to second order) and with x + SΔp (S cached). Kernels at the equilibrium: Hessian assembly, one numeric factorization, one 1-RHS solve (medians of 5).\n");
-    let _ = writeln!(md, "| design | Q | rod nodes (paper) | vertices (paper rod + membr.) | DOFs | build ms | cold: it / ms / stable | direct cold: it / ms / stable | direct: factorizations per it (not PD) | ms per it | assembly ms | factor ms | solve ms | it ÷ factor | warm first-order step: it / ms | warm x+SΔp: it / ms | paper statics ms | cold ÷ paper | warm ÷ paper |");
+    let _ = writeln!(md, "Procedural designs (bench/designs/*.json): a wavy outer loop, an inner loop and radial spokes (every spoke end a T junction), Q control points as in the paper; `rod_edge` and `membrane_edge` tuned by bisection to the paper's rod-node and membrane-node counts (the paper's membrane nodes read as fabric vertices not on rods, so the target is rod + membrane nodes in total: with all vertices counted, a conforming 25° mesh of these networks needs ≥ 3× the rod nodes). Cold = from the flat layout with the default settings (a scene of ≥ 2000 vertices first solves the design at twice the edge lengths, recursively, and starts from that shape; iterations include the coarse levels'); direct = from the flat layout without that coarse start (the per-iteration time and its ratio to one factorization use this solve, whose iterations are all on the row's mesh; its factorizations per iteration count the failed unregularized attempts and the regularization retries of indefinite iterations); warm = control point 0 moved by 1 mm (set_design + solve), with the default warm start without S (one solve with the previous equilibrium's factorization on the central difference of the edited and the mirrored design's gradients, ≈ x + SΔp to second order) and with x + SΔp (S cached). Kernels at the equilibrium: Hessian assembly, one numeric factorization, one 1-RHS solve (medians of 5). The per-iteration ratios divide by the mean wall time of the direct solve's own positive definite factorizations, timed over the same period as its iterations (the shared machine's speed drifts within a run, so a kernel timed at another moment can differ by tens of percent).\n");
+    let _ = writeln!(md, "| design | Q | rod nodes (paper) | vertices (paper rod + membr.) | DOFs | build ms | cold: it / ms / stable | direct cold: it / ms / stable | direct: factorizations per it (not PD) | ms per it | assembly ms | factor ms | factor ms in the direct solve (mean PD) | solve ms | it ÷ factor in the solve | warm first-order step: it / ms | warm x+SΔp: it / ms | paper statics ms | cold ÷ paper | warm ÷ paper |");
     let _ = writeln!(
         md,
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for r in &rows {
         let per_it = r.direct.seconds / r.direct.iterations.max(1) as f64;
         let best_warm = r.warm_s.seconds.min(r.warm_fo.seconds);
         let _ = writeln!(
             md,
-            "| {} | {} | {} ({}) | {} ({}) | {} | {} | {} / {} / {} | {} / {} / {} | {:.2} ({}) | {} | {} | {} | {} | {:.2} | {} / {} | {} / {} | {} | {:.2} | {:.3} |",
+            "| {} | {} | {} ({}) | {} ({}) | {} | {} | {} / {} / {} | {} / {} / {} | {:.2} ({}) | {} | {} | {} | {} | {} | {:.2} | {} / {} | {} / {} | {} | {:.2} | {:.3} |",
             r.name, r.q, r.rod_nodes, r.paper.rod_nodes, r.vertices, r.paper.rod_nodes + r.paper.membrane_nodes, r.dofs,
             ms(r.build), r.cold.iterations, ms(r.cold.seconds), r.cold.stable,
             r.direct.iterations, ms(r.direct.seconds), r.direct.stable,
             r.direct_factors.calls as f64 / r.direct.iterations.max(1) as f64, r.direct_factors.failed, ms(per_it),
-            ms(r.kern.0), ms(r.kern.1), ms(r.kern.2), per_it / r.kern.1,
+            ms(r.kern.0), ms(r.kern.1), ms(r.solve_factor()), ms(r.kern.2), per_it / r.solve_factor(),
             r.warm_fo.iterations, ms(r.warm_fo.seconds), r.warm_s.iterations, ms(r.warm_s.seconds), r.paper.statics_ms,
             1e3 * r.cold.seconds / r.paper.statics_ms, 1e3 * best_warm / r.paper.statics_ms
         );
@@ -345,10 +359,10 @@ fn table1(md: &mut String, quick: bool) -> Vec<Table1Row> {
             r.name,
             npd,
             ms(tpd),
-            tpd / r.kern.1,
+            tpd / r.solve_factor(),
             nin,
             ms(tin),
-            tin / r.kern.1,
+            tin / r.solve_factor(),
             ms(last),
             ms(r.warm_fo.set_design),
             r.warm_fo.factorizations,
@@ -738,7 +752,8 @@ fn goals(t1: &[Table1Row], acc: &[(String, Vec<AccRow>)], _sc: &[ScaleRow]) -> S
             }
         );
         // Every Table 1 row, not Car's alone: the ratio scatters by ±0.5 between runs.
-        let ratio = |r: &Table1Row| r.direct.seconds / r.direct.iterations.max(1) as f64 / r.kern.1;
+        let ratio =
+            |r: &Table1Row| r.direct.seconds / r.direct.iterations.max(1) as f64 / r.solve_factor();
         let others: Vec<String> = t1
             .iter()
             .filter(|r| r.name != "car")
@@ -746,7 +761,7 @@ fn goals(t1: &[Table1Row], acc: &[(String, Vec<AccRow>)], _sc: &[ScaleRow]) -> S
             .collect();
         let worst = t1.iter().map(ratio).fold(0.0, f64::max);
         let per_it = car.direct.seconds / car.direct.iterations.max(1) as f64;
-        let _ = writeln!(s, "| time per Newton iteration ≤ 2× one numeric factorization (every Table 1 row, direct solves) | Car {:.2}× ({} ms vs {} ms; {:.2} factorizations per iteration), {} | {} |", per_it / car.kern.1, ms(per_it), ms(car.kern.1), car.direct_factors.calls as f64 / car.direct.iterations.max(1) as f64, others.join(", "), if worst <= 2.0 { "yes" } else { "no" });
+        let _ = writeln!(s, "| time per Newton iteration ≤ 2× one numeric factorization (every Table 1 row, direct solves) | Car {:.2}× ({} ms vs {} ms; {:.2} factorizations per iteration), {} | {} |", per_it / car.solve_factor(), ms(per_it), ms(car.solve_factor()), car.direct_factors.calls as f64 / car.direct.iterations.max(1) as f64, others.join(", "), if worst <= 2.0 { "yes" } else { "no" });
         let st = car.s_t.total + car.modes_t;
         let _ = writeln!(
             s,
@@ -791,6 +806,16 @@ fn goals(t1: &[Table1Row], acc: &[(String, Vec<AccRow>)], _sc: &[ScaleRow]) -> S
             }
         );
     }
+    let one_percent = acc
+        .iter()
+        .find(|(n, _)| n == "square-frame")
+        .and_then(|(_, rows)| {
+            rows.iter()
+                .filter(|r| r.err.0 > 0.0 && r.err.0 <= 0.01)
+                .map(|r| r.rep.seconds)
+                .min_by(f64::total_cmp)
+        });
+    why(&mut s, t1, one_percent);
     let speed: Vec<String> = t1
         .iter()
         .filter_map(|r| {
@@ -813,6 +838,102 @@ fn goals(t1: &[Table1Row], acc: &[(String, Vec<AccRow>)], _sc: &[ScaleRow]) -> S
     s
 }
 
+/// Why the unmet Car-size goals are not met, from this run's own measurements.
+fn why(s: &mut String, t1: &[Table1Row], one_percent: Option<f64>) {
+    let Some(car) = t1.iter().find(|r| r.name == "car") else {
+        return;
+    };
+    let (asm, fac, sol) = car.kern;
+    let _ = writeln!(
+        s,
+        "\nWhy the unmet goals are not met (this run's numbers):\n"
+    );
+    let w = &car.warm_fo;
+    let per: Vec<String> = w.iterate_seconds.iter().map(|&t| ms(t)).collect();
+    let res: Vec<String> = w.residuals.iter().map(|r| format!("{r:.1e}")).collect();
+    let _ = writeln!(
+        s,
+        "- **Warm statics.** `set_design` takes {} ms (remap, two gradients, one solve with the previous factorization). The solve then takes {} iterations plus the final check ({} iterates: {} ms; residuals {}; {} numeric factorizations). Every iterate needs an assembly ({} ms) and a factorization ({} ms), the last one as the stability certificate (stable = the final Hessian factors), so even a predictor followed by one Newton step costs `set_design` + 2 × (assembly + factorization) = {} ms, {:.1}× the goal. Near convergence the full Newton steps contract slowly here (a soft mode: smallest Hessian eigenvalue {:.1e} in DOF units). Reusing one factorization for several steps (chord steps, tried on 2026-12-21) saved at most one factorization of a warm solve and lengthened cold solves (two-disks 117 → 204 iterations, mask 194 → 243), so it was not kept.",
+        ms(w.set_design),
+        w.iterations,
+        w.iterate_seconds.len(),
+        per.join(", "),
+        res.join(" → "),
+        w.factorizations,
+        ms(asm),
+        ms(fac),
+        ms(w.set_design + 2.0 * (asm + fac)),
+        (w.set_design + 2.0 * (asm + fac)) / 0.075,
+        w.min_eigenvalue
+    );
+    let c = &car.cold;
+    let (levels, fine) = c.history.split_at(c.coarse_records.min(c.history.len()));
+    let coarse_t: f64 = levels.iter().map(|h| h.seconds).sum();
+    let fine_t: f64 = fine.iter().map(|h| h.seconds).sum();
+    let _ = writeln!(
+        s,
+        "- **Cold statics.** {} iterations: {} iterates on the coarse levels ({} ms), {} on the Car mesh ({} ms, the final check included), {} ms for the coarse meshes and seeding. The iteration count comes from the path off the flat layout (a saddle: escapes along negative curvature, then a post-buckling valley the watchdog steps follow), not from the mesh size, which is why the coarse start pays; one Car-mesh iterate costs at least assembly + factorization + solve = {} ms, so 746 ms would allow ≈ {:.0} of them and no coarse levels.",
+        c.iterations,
+        levels.len(),
+        ms(coarse_t),
+        fine.len(),
+        ms(fine_t),
+        ms(c.seconds - coarse_t - fine_t),
+        ms(asm + fac + sol),
+        0.746 / (asm + fac + sol)
+    );
+    let rows: Vec<String> = t1
+        .iter()
+        .map(|r| {
+            let ((_, tpd), (nin, tin), _) = iteration_split(&r.direct);
+            format!(
+                "{} {:.2}× (assembly {:.2}×) positive definite, {:.2}× for the {} regularized",
+                r.name,
+                tpd / r.solve_factor(),
+                r.kern.0 / r.solve_factor(),
+                tin / r.solve_factor(),
+                nin
+            )
+        })
+        .collect();
+    let pd_over: Vec<&str> = t1
+        .iter()
+        .filter(|r| iteration_split(&r.direct).0 .1 > 2.0 * r.solve_factor())
+        .map(|r| r.name.as_str())
+        .collect();
+    let _ = writeln!(
+        s,
+        "- **Time per iteration.** An iteration from a positive definite Hessian is one assembly, one factorization, one solve and the line search's energies; a regularized one adds the failed unregularized attempt (skipped when certified indefinite), the regularization tries and an escape's Lanczos solves. Per iteration ÷ one factorization of the same solve: {}. {}",
+        rows.join("; "),
+        if pd_over.is_empty() {
+            "Positive definite iterations stay within 2× on every row; the regularized ones lift the mean.".to_string()
+        } else {
+            format!("Positive definite iterations alone exceed 2× on {}.", pd_over.join(", "))
+        }
+    );
+    if let Some(one) = one_percent {
+        if one > 0.05 {
+            let _ = writeln!(
+                s,
+                "- **1 % error.** The coarsest square-frame level already reaches it; its solve took {} ms here against {REFERENCE_ONE_PERCENT_MS} ms on {REFERENCE_RUN} (met then): this run's machine speed, below.",
+                ms(one)
+            );
+        }
+    }
+    let st = car.s_t.total + car.modes_t;
+    if st > 1.5 * car.s_t.solve {
+        let _ = writeln!(
+            s,
+            "- **S and modes ÷ solve.** Besides the {}-column solve ({} ms), S needs ∂g/∂p assembled ({} ms) and the modes an SVD ({} ms): together {:.2}× the solve.",
+            4 * car.q,
+            ms(car.s_t.solve),
+            ms(car.s_t.assembly),
+            ms(car.modes_t),
+            st / car.s_t.solve.max(1e-12)
+        );
+    }
+}
+
 /// Each Table 1 row's numeric factorization time (ms) in the reference run: the machine's
 /// speed then, for the report's machine-speed line.
 const REFERENCE_FACTOR_MS: [(&str, f64); 4] = [
@@ -822,3 +943,5 @@ const REFERENCE_FACTOR_MS: [(&str, f64); 4] = [
     ("butterfly", 26.7),
 ];
 const REFERENCE_RUN: &str = "2026-12-15 (commit e5cdada)";
+/// The reference run's time to 1 % error on the square frame (ms).
+const REFERENCE_ONE_PERCENT_MS: f64 = 24.2;

@@ -31,6 +31,21 @@ pub struct SparseCholesky {
 pub struct FactorCounts {
     pub calls: u64,
     pub failed: u64,
+    /// Wall time of the positive definite ones (s): a solve's own factorization cost, for
+    /// ratios measured over the same period as the solve (the machine's speed drifts).
+    pub ok_seconds: f64,
+}
+
+impl FactorCounts {
+    /// Mean wall time of a positive definite factorization (s); NaN before the first.
+    pub fn mean_ok_seconds(&self) -> f64 {
+        let ok = self.calls - self.failed;
+        if ok == 0 {
+            f64::NAN
+        } else {
+            self.ok_seconds / ok as f64
+        }
+    }
 }
 
 impl SparseCholesky {
@@ -97,6 +112,7 @@ impl SparseCholesky {
     /// Numeric factorization. Returns false (not an error) when the matrix is not positive
     /// definite: that is the caller's regularization / stability signal.
     pub fn factorize(&mut self, a: &SparseColMat<usize, f64>) -> bool {
+        let t = std::time::Instant::now();
         let stack = MemStack::new(&mut self.factor_mem);
         let ok = self
             .symbolic
@@ -113,6 +129,9 @@ impl SparseCholesky {
         self.factored = ok;
         self.counts.calls += 1;
         self.counts.failed += u64::from(!ok);
+        if ok {
+            self.counts.ok_seconds += t.elapsed().as_secs_f64();
+        }
         ok
     }
 
@@ -233,5 +252,23 @@ mod tests {
         for v in 0..n * n {
             assert!((x0[v] - x1[number[v]]).abs() <= 1e-12 * x0[v].abs().max(1.0));
         }
+    }
+
+    #[test]
+    fn counts_time_only_the_positive_definite_factorizations() {
+        let n = 12;
+        let natural: Vec<usize> = (0..n * n).collect();
+        let mut a = grid(n, &natural);
+        let mut c = SparseCholesky::analyze(a.mat.symbolic(), Par::Seq).unwrap();
+        assert!(c.factorize(&a.mat) && c.factorize(&a.mat));
+        let after_ok = c.counts;
+        // A negative diagonal entry: not positive definite, counted but not timed.
+        let p = a.diag[0];
+        a.mat.val_mut()[p] = -1.0;
+        assert!(!c.factorize(&a.mat));
+        assert_eq!((c.counts.calls, c.counts.failed), (3, 1));
+        assert!(after_ok.ok_seconds > 0.0 && c.counts.ok_seconds == after_ok.ok_seconds);
+        assert_eq!(c.counts.mean_ok_seconds(), 0.5 * after_ok.ok_seconds);
+        assert!(FactorCounts::default().mean_ok_seconds().is_nan());
     }
 }
