@@ -831,7 +831,7 @@ fn goals(t1: &[Table1Row], acc: &[(String, Vec<AccRow>)], _sc: &[ScaleRow]) -> S
     if !speed.is_empty() {
         let _ = writeln!(
             s,
-            "\nMachine speed: one numeric factorization of each Table 1 Hessian took, in this run against {REFERENCE_RUN} (same factorization code, same machine type): {}. The shared machine's speed varies between days, and not by one factor for every size, so absolute times do not carry over between reports; ratios within one run (iteration ÷ factorization, S ÷ solve) are comparable.",
+            "\nMachine speed: one numeric factorization of each Table 1 Hessian took, in this run against {REFERENCE_RUN} (same factorization code, same machine type): {}. The shared machine's speed varies between days, and not by one factor for every size, so absolute times do not carry over between reports; it drifts within a run too, so the ratios divide times taken over the same period (an iteration by its own solve's factorizations).",
             speed.join("; ")
         );
     }
