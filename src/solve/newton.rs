@@ -354,7 +354,7 @@ impl Solver {
     /// (then `solve_free` solves with it, or with H + ROUNDOFF_SHIFT·D).
     pub fn factor_at(&mut self, model: &Model, st: &State) -> bool {
         model.assemble(st, &mut self.g, &mut self.gabs, Some(&mut self.asm));
-        let (pd, _) = self.factorize_to_roundoff();
+        let (pd, _) = self.factorize_to_roundoff(&mut None);
         self.factored_z = pd.then(|| st.z.clone());
         pd
     }
@@ -432,12 +432,13 @@ impl Solver {
     /// Factorize the assembled H; if it does not factor, whether H + ROUNDOFF_SHIFT·D does
     /// (positive definite to round-off: every eigenvalue of H v = λ D v above −1e-12, within
     /// the factorization's backward error). Returns (positive definite, to round-off only).
-    fn factorize_to_roundoff(&mut self) -> (bool, bool) {
+    /// D is formed into `dscale` unless already there (the caller's regularization reuses it).
+    fn factorize_to_roundoff(&mut self, dscale: &mut Option<Vec<f64>>) -> (bool, bool) {
         if self.chol.factorize(&self.asm.mat) {
             return (true, false);
         }
-        let d = self.regularization_scale();
-        let ok = self.factorize_shifted(ROUNDOFF_SHIFT, &d);
+        let d = dscale.get_or_insert_with(|| self.regularization_scale());
+        let ok = self.factorize_shifted(ROUNDOFF_SHIFT, d);
         (ok, ok)
     }
 
@@ -558,7 +559,7 @@ impl Solver {
             // round-off (a certified-indefinite H, lb > INDEFINITE_CERTIFICATE, is not tried).
             let (pd, roundoff) = match lb {
                 Some(_) => (false, false),
-                None if res <= set.tolerance => self.factorize_to_roundoff(),
+                None if res <= set.tolerance => self.factorize_to_roundoff(&mut dscale),
                 None => (self.chol.factorize(&self.asm.mat), false),
             };
             let lb = lb.unwrap_or(0.0);
