@@ -171,8 +171,9 @@ fn bounding_the_watchdog_rise_only_drops_discarded_iterates() {
 /// disk-spokes reaches residual 1.4e-10 at a point where H itself fails to factor but
 /// H + 1e-12·|diag H| does (a soft mode at round-off): it converges there, stable to round-off
 /// (it used to stop at residual 3.6e-9, "no step decreases the energy"). Reference: solving
-/// again from the result is an equilibrium at once (no iteration, same positions), and the
-/// energy is the old stopping point's to 1e-9 relative.
+/// again from the result is an equilibrium at once (no iteration, same positions). (The energy
+/// was pinned to the old stopping point's until the junction length fix changed every
+/// junction design's equilibrium.)
 #[test]
 fn a_hessian_positive_definite_to_round_off_converges_stable() {
     let d = common::load("disk-spokes");
@@ -182,8 +183,6 @@ fn a_hessian_positive_definite_to_round_off_converges_stable() {
     println!("{}", rep.message);
     assert!(rep.stable && rep.residual <= 1e-9, "{}", rep.message);
     assert!(rep.message.contains("round-off"), "{}", rep.message);
-    // The previous stopping point (residual 3.615e-9) had E = 26.7729140950375 N·mm.
-    assert!((rep.energy - 26.7729140950375).abs() <= 1e-9 * rep.energy);
     let before = s.positions.clone();
     let (again, res) = s.solve(&NewtonSettings::default(), &mut no_progress);
     res.unwrap();

@@ -186,3 +186,30 @@ pub fn tuned(row: &PaperRow, lobes: usize) -> Value {
     set_res(&mut v, rod, (lo * hi).sqrt());
     v
 }
+
+/// The pinned-pinned elastica of the junction-accuracy tests (tests/junction_accuracy.rs):
+/// L = 100 mm, w_n × w_b = 0.3 × 1.5 mm PLA, chord 70 mm (midspan δ = 31.431261 mm). `cut`
+/// makes it two rods meeting in a rigid junction at midspan (same sampling).
+pub fn elastica(cut: bool, rod_edge: f64) -> Value {
+    let rods = if cut {
+        json!([{ "points": [0, 1] }, { "points": [1, 2] }])
+    } else {
+        json!([{ "points": [0, 1, 2] }])
+    };
+    json!({
+        "kps": 1,
+        "name": if cut { "elastica-junction" } else { "elastica" },
+        "control_points": [[0.0, 0.0], [50.0, 0.0], [100.0, 0.0]],
+        "widths": { "normal": 0.3, "binormal": 1.5 },
+        "width_bounds": [0.1, 5.0],
+        "rods": rods,
+        "rod_material": { "young": 3310.0, "poisson": 0.36 },
+        "membrane": null,
+        "resolution": { "rod_edge": rod_edge, "membrane_edge": 2.0 * rod_edge },
+        "anchors": [{ "points": [0] }, { "points": [2], "offset": [-30.0, 0.0, 0.0] }],
+        "initial": { "buckle": "up" }
+    })
+}
+
+/// Exact midspan deflection of [`elastica`] (mm): δ = L k/K(k) with 2E(k)/K(k) − 1 = 0.7.
+pub const ELASTICA_DELTA: f64 = 31.431261296;

@@ -115,6 +115,58 @@ fn ms(x: f64) -> String {
     format!("{:.1}", 1e3 * x)
 }
 
+/// The pinned-pinned elastica as one rod and as two rods meeting in a rigid junction at
+/// midspan: time and midspan-deflection error against the closed form, per `rod_edge`. Returns
+/// the two plot series.
+fn elastica_ladder(md: &mut String, quick: bool) -> Vec<plot::Series> {
+    let levels: &[f64] = if quick {
+        &[2.0, 1.0]
+    } else {
+        &[4.0, 2.0, 1.0, 0.5, 0.25]
+    };
+    let _ = writeln!(
+        md,
+        "### elastica: one rod and through a junction
+"
+    );
+    let _ = writeln!(md, "The pinned-pinned elastica of tests/junction_accuracy.rs (L = 100 mm, 0.3 × 1.5 mm PLA, chord 70 mm), once as one rod and once as two rods meeting in a rigid junction at midspan (same vertices). Error = midspan distance from the pin axis against the closed form δ = L k/K(k) = {:.6} mm, relative (not a surface error: there is no fabric). The one-rod error is second order down to a floor of ≈ 1e-5 set by the rod's axial strain (the closed form is inextensible); the junction must follow it.\n", designs::ELASTICA_DELTA);
+    let _ = writeln!(md, "| rod_edge | vertices | one rod: iterations | solve ms | δ error | junction: iterations | solve ms | δ error |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+    let mut series = [Vec::new(), Vec::new()];
+    for &h in levels {
+        let mut cells = Vec::new();
+        let mut vertices = 0;
+        for (k, cut) in [false, true].into_iter().enumerate() {
+            let mut s = Scene::new(&designs::parse(&designs::elastica(cut, h))).unwrap();
+            let rep = solve(&mut s, 2000);
+            let p = s.positions[s.control_point_vertex(1).unwrap()];
+            let err = p[1].hypot(p[2]) / designs::ELASTICA_DELTA - 1.0;
+            vertices = s.layout.len();
+            cells.push(format!(
+                "{} | {} | {:+.2e}{}",
+                rep.iterations,
+                ms(rep.seconds),
+                err,
+                if rep.stable { "" } else { " (not stable)" }
+            ));
+            series[k].push((rep.seconds, err.abs()));
+        }
+        let _ = writeln!(md, "| {h} | {vertices} | {} | {} |", cells[0], cells[1]);
+    }
+    let _ = writeln!(md);
+    let [one, cut] = series;
+    vec![
+        plot::Series {
+            label: "elastica δ, one rod".into(),
+            points: one,
+        },
+        plot::Series {
+            label: "elastica δ, junction".into(),
+            points: cut,
+        },
+    ]
+}
+
 // ------------------------------------------------------------------------------------------
 
 struct Table1Row {
@@ -504,6 +556,7 @@ fn accuracy(md: &mut String, quick: bool) -> Vec<(String, Vec<AccRow>)> {
         }
         let _ = writeln!(md);
     }
+    let elastica = elastica_ladder(md, quick);
     let series: Vec<plot::Series> = all
         .iter()
         .map(|(n, rows)| plot::Series {
@@ -514,12 +567,13 @@ fn accuracy(md: &mut String, quick: bool) -> Vec<(String, Vec<AccRow>)> {
                 .map(|r| (r.rep.seconds, r.err.0))
                 .collect(),
         })
+        .chain(elastica)
         .collect();
     plot::loglog(
         std::path::Path::new("bench/speed_vs_error.svg"),
         "Cold solve time against RMS shape error",
         "solve time (s)",
-        "RMS error / diameter",
+        "relative error (RMS / diameter; elastica: midspan δ)",
         &series,
     );
     let _ = writeln!(md, "![speed against error](speed_vs_error.svg)\n");

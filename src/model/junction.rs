@@ -40,7 +40,8 @@ pub struct Attachment {
     pub bend: [[f64; 2]; 2],
     /// Twist stiffness `β_J`.
     pub beta: f64,
-    /// `l̄_J = ℓ_v + ℓ̄_end` (typically `2 ℓ̄_end`).
+    /// Bending and twist length `l̄_J` (typically `ℓ̄_end = |ē|`: see
+    /// [`Attachment::from_rest_edge`]).
     pub l_bar: f64,
     /// `[virtual, real]` rest curvatures `(κ̄1, κ̄2)`.
     pub kappa_bar: [[f64; 2]; 2],
@@ -65,9 +66,17 @@ impl Attachment {
     /// Rest attachment of a rigid, clamp-like joint (sheet §4 "Orientation", with `R0 = I`):
     /// `ē = x̄_b − x̄_a` is the planar rest end-edge vector (the rod's edge direction at both
     /// ends), `t_body = ē/|ē|` (3D, z = 0), `d1_body = ẑ × t_body` (the rest end frame, so
-    /// `d2_body = ẑ`), `κ̄ = 0`, `m̄ = 0`, `l̄_J = 2|ē|`. With a junction rest rotation
-    /// `R0 ≠ I` the body vectors would be `R0ᵀ t̄`, `R0ᵀ d̄1`; here `R0 = I` by definition and the
-    /// current `R_prev` carries everything since.
+    /// `d2_body = ẑ`), `κ̄ = 0`, `m̄ = 0`, `l̄_J = |ē|`.
+    ///
+    /// Why `l̄_J = |ē|` and not `2|ē|`: an uncut rod vertex between edges of rest lengths ℓ̄₀, ℓ̄₁
+    /// has `l̄ = ℓ̄₀ + ℓ̄₁` and carries the whole turning angle φ, `E ≈ B φ²/l̄`. Cut by a junction,
+    /// the two attachments carry φ₀ + φ₁ = φ with `E ≈ B φ₀²/l̄_J0 + B φ₁²/l̄_J1`, whose minimum over
+    /// the split is `B φ²/(l̄_J0 + l̄_J1)`: the uncut energy exactly when each `l̄_J` is its own end
+    /// edge's length (the same holds for twist and for any number of rod ends). With `2|ē|` the
+    /// junction vertex is half as stiff, a first-order error in every equilibrium.
+    ///
+    /// With a junction rest rotation `R0 ≠ I` the body vectors would be `R0ᵀ t̄`, `R0ᵀ d̄1`; here
+    /// `R0 = I` by definition and the current `R_prev` carries everything since.
     pub fn from_rest_edge(
         e_bar: &Vector2<f64>,
         first_end: bool,
@@ -81,7 +90,7 @@ impl Attachment {
             d1_body: Vector3::z().cross(&t),
             bend,
             beta,
-            l_bar: 2.0 * l,
+            l_bar: l,
             kappa_bar: [[0.0; 2]; 2],
             m_bar: 0.0,
             first_end,
@@ -311,14 +320,15 @@ pub fn gradient_hessian(y: &V10, att: &Attachment, state: &AttachmentState) -> (
 
 /// Mixed derivative `∂∇_y E_J/∂(ē_x, ē_y)` (10×2) w.r.t. the planar rest end-edge vector, for
 /// an attachment built by [`Attachment::from_rest_edge`]`(ē)` (body frame `t_b = ē/|ē|`,
-/// `d1_b = ẑ × t_b`, `l̄_J = 2|ē|`; κ̄, m̄ held fixed) and `m_ref` following the body frame
-/// continuously ([`AttachmentState::with_body_frame`]).
+/// `d1_b = ẑ × t_b`; κ̄, m̄ held fixed) whose `l̄_J` is proportional to `|ē|` (`l̄_J = |ē|` there),
+/// and `m_ref` following the body frame continuously ([`AttachmentState::with_body_frame`]).
 ///
 /// An in-plane change of ē rotates the body frame about body ẑ by `δα`, `∂α/∂ē = (−ē_y, ē_x)/|ē|²`;
 /// since `R_prev Rot_ẑ(δα) = Rot_n(δα) R_prev` with `n = R_prev ẑ`, this is a re-centred
 /// junction rotation `ω = δα n`. The re-centred (left-trivialised) gradient moves as
 /// `∂g/∂α = H[:, ω] n + (½ n × g_ω in the ω rows)` (the `−½[g]×` term of sheet §4 "At general ω").
-/// The `l̄_J` dependence gives `−(g/l̄_J) ⊗ ∂l̄_J/∂ē`, `∂l̄_J/∂ē = 2 ē/|ē|`.
+/// The `l̄_J` dependence gives `−(g/l̄_J) ⊗ ∂l̄_J/∂ē`, `∂l̄_J/∂ē = l̄_J ē/|ē|²` (`= ē/|ē|` for
+/// `l̄_J = |ē|`).
 pub fn d_gradient_d_rest_edge(
     y: &V10,
     att: &Attachment,
@@ -333,7 +343,7 @@ pub fn d_gradient_d_rest_edge(
     top += n.cross(&gw) * 0.5;
     let l2 = e_bar.norm_squared();
     let da = Vector2::new(-e_bar.y, e_bar.x) / l2;
-    let dl = e_bar * (2.0 / l2.sqrt());
+    let dl = e_bar * (att.l_bar / l2);
     col * da.transpose() - g * dl.transpose() / att.l_bar
 }
 

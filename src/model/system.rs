@@ -322,8 +322,14 @@ impl Model {
                     if m.bending > 0.0 {
                         let (e_eff, nu_eff) = match young {
                             StvkYoung::Isotropic(e) => (*e, *poisson),
-                            // Geometric-mean modulus for the weak bending term of an orthotropic fabric.
-                            StvkYoung::Orthotropic([e1, e2]) => ((e1 * e2).sqrt(), *poisson),
+                            // Orthotropic: the geometric mean √(D11 D22) of the two plate
+                            // stiffnesses E_i t³/(12(1 − ν12 ν21)), i.e. E = √(E1 E2) and
+                            // ν = √(ν12 ν21) (ν21 = ν12 E2/E1). Both are invariant under a
+                            // respelling with the axes swapped (E1 ↔ E2, ν12 → ν21, direction
+                            // + 90°), which is the same material; ν12 alone is not.
+                            StvkYoung::Orthotropic([e1, e2]) => {
+                                ((e1 * e2).sqrt(), poisson.abs() * (e2 / e1).sqrt())
+                            }
                         };
                         hinge_k = m.bending
                             * hinge::plate_bending_stiffness(e_eff, nu_eff.min(0.99), m.thickness);

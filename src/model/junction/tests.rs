@@ -159,19 +159,12 @@ fn junction_mixed_derivatives_vs_fd() {
                 let mut a2 = Attachment::from_rest_edge(v, first, c.att.bend, c.att.beta);
                 a2.kappa_bar = c.att.kappa_bar;
                 a2.m_bar = c.att.m_bar;
-                // l̄_J = 2|ē| from from_rest_edge; the case used a random l̄: keep the same ratio
+                // the case's l̄ is random: keep it proportional to |ē| (as l̄_J = |ē| is)
                 a2.l_bar = c.att.l_bar * v.norm() / c.e_bar.norm();
                 let s2 = c.st.with_body_frame(&a2, &c.y);
                 gradient(&c.y, &a2, &s2)
             };
-            // the case's l̄ is random, so rescale the analytic l̄ term accordingly:
-            // d l̄/dē = l̄ ē/|ē|² here instead of 2ē/|ē|  (the function assumes l̄ = 2|ē|)
-            let g = gradient(&c.y, &c.att, &c.st);
-            let l2 = c.e_bar.norm_squared();
-            let corr = -g
-                * (c.e_bar * (c.att.l_bar / l2) - c.e_bar * (2.0 / l2.sqrt())).transpose()
-                / c.att.l_bar;
-            we.add(fd_jacobian_best(&gfun, &c.e_bar, &(an + corr), &HS_GRAD));
+            we.add(fd_jacobian_best(&gfun, &c.e_bar, &an, &HS_GRAD));
             let sv = SVector::<f64, 5>::new(
                 c.att.bend[0][0],
                 c.att.bend[0][1],
@@ -197,11 +190,11 @@ fn junction_mixed_derivatives_vs_fd() {
     }
 }
 
-/// With the attachment exactly as built by from_rest_edge (l̄_J = 2|ē|), no correction needed.
+/// With the attachment exactly as built by from_rest_edge (l̄_J = |ē|, κ̄ = m̄ = 0).
 #[test]
 fn junction_rest_edge_plain() {
     let mut rng = Rng::new(35);
-    let mut w = Worst::new("junction d_gradient_d_rest_edge (l̄=2|ē|, κ̄=m̄=0)");
+    let mut w = Worst::new("junction d_gradient_d_rest_edge (l̄=|ē|, κ̄=m̄=0)");
     for i in 0..30 {
         let first = i % 2 == 0;
         let mut c = random_case(&mut rng, first, i / 2);
