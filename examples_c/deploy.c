@@ -61,12 +61,17 @@ int main(int argc, char **argv) {
 
     double *xyz = (double *)malloc(3 * info.vertices * sizeof(double));
     if (xyz && kps_scene_positions(scene, xyz, 3 * info.vertices) == KPS_OK) {
-        double zmin = xyz[2], zmax = xyz[2];
-        for (size_t i = 0; i < info.vertices; i++) {
-            if (xyz[3 * i + 2] < zmin) zmin = xyz[3 * i + 2];
-            if (xyz[3 * i + 2] > zmax) zmax = xyz[3 * i + 2];
-        }
-        printf("  deployed height range: %.3f mm (z from %.3f to %.3f)\n", zmax - zmin, zmin, zmax);
+        /* Positions are in the output frame (kps_scene_positions): the shape sits over its
+           layout, upright, so its extents along x, y, z are its footprint and height. */
+        double lo[3], hi[3];
+        for (int k = 0; k < 3; k++) lo[k] = hi[k] = xyz[k];
+        for (size_t i = 0; i < info.vertices; i++)
+            for (int k = 0; k < 3; k++) {
+                if (xyz[3 * i + k] < lo[k]) lo[k] = xyz[3 * i + k];
+                if (xyz[3 * i + k] > hi[k]) hi[k] = xyz[3 * i + k];
+            }
+        printf("  deployed size: footprint %.3f x %.3f mm, height %.3f mm (z from %.3f to %.3f)\n",
+               hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2], lo[2], hi[2]);
     }
     free(xyz);
 

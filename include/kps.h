@@ -366,15 +366,18 @@ enum KpsStatus kps_design_add_rod(struct KpsDesign *design, const struct KpsRodP
 enum KpsStatus kps_design_remove_rod(struct KpsDesign *design, size_t rod);
 
 // Start an edit session on a scene at a converged, stable equilibrium: snapshots x₀, p₀ and S
-// (computed if not cached). The edit refers to its scene; freeing the scene first makes the
-// edit's calls return KPS_ERROR_INVALID_HANDLE. Errors: KPS_ERROR_NOT_CONVERGED (solve first).
+// (computed if not cached). x₀ and S are those of the reported positions (the output frame of
+// `kps_scene_positions`), so goals are given, and targets come back, in the frame the user
+// sees, whichever vertices the solver's gauge holds. The edit refers to its scene; freeing
+// the scene first makes the edit's calls return KPS_ERROR_INVALID_HANDLE. Errors:
+// KPS_ERROR_NOT_CONVERGED (solve first).
 enum KpsStatus kps_edit_new(struct KpsScene *scene, struct KpsEdit **out_edit);
 
 // Release an edit. NULL is a no-op; KPS_ERROR_BUSY (not freed) while it is in use.
 enum KpsStatus kps_edit_free(struct KpsEdit *edit);
 
-// The goal: `n` vertices, their target positions `xyz` (3n, mm, absolute) and soft-selection
-// weights in [0, 1] (W of eq. 7). Replaces the previous goal; on error it stays.
+// The goal: `n` vertices, their target positions `xyz` (3n, mm, absolute, in the frame of
+// `kps_scene_positions` at the snapshot) and soft-selection weights in [0, 1] (W of eq. 7). Replaces the previous goal; on error it stays.
 enum KpsStatus kps_edit_set_goal(struct KpsEdit *edit, const uint32_t *vertices, const double *xyz, const double *weights, size_t n);
 
 // Goal: translate the selection by `d` (3 values, mm).
@@ -387,8 +390,10 @@ enum KpsStatus kps_edit_goal_rotate(struct KpsEdit *edit, const uint32_t *vertic
 // Goal: scale the selection by `factor` about `pivot` (3 values, mm).
 enum KpsStatus kps_edit_goal_scale(struct KpsEdit *edit, const uint32_t *vertices, const double *weights, size_t n, const double *pivot, double factor);
 
-// The first-order target (eq. 7) for the current goal: x* into `xyz_out` (`len` ≥ 3·vertices)
-// and the report. Does not change the scene. The target and its parameters are kept for
+// The first-order target (eq. 7) for the current goal: x* into `xyz_out` (`len` ≥ 3·vertices,
+// x* = x₀ + S Δp in the snapshot's output frame: without anchors the frame's rule keeps the rod
+// network's weighted centroid and best-fit rotation over the layout, so a dragged region lifts
+// relative to the rest) and the report. Does not change the scene. The target and its parameters are kept for
 // `kps_edit_target_parameters` and `kps_edit_result`. Errors: KPS_ERROR_INVALID_ARGUMENT (no
 // goal), KPS_ERROR_INVALID_HANDLE (the scene was freed).
 enum KpsStatus kps_edit_target(struct KpsEdit *edit, double *xyz_out, size_t len, struct KpsTargetReport *target_report);
@@ -470,6 +475,17 @@ enum KpsStatus kps_scene_layout_positions(const struct KpsScene *scene, double *
 // Current deformed positions, mm: `xyz[3i..3i+3]` for vertex i; `n` ≥ 3·vertices. Before
 // any solve this is the flat layout at z = 0 (plus the design's `initial.z` offsets, if any);
 // anchor offsets are applied by the solve.
+//
+// Frame: a part with anchors is in the anchors' frame (the world). A part without anchors
+// is placed where its rod network best overlays its flat layout: the rigid motion (a proper
+// rotation and a translation) that minimizes Σ wᵢ |xᵢ − (layoutᵢ, 0)|² over the part's rod
+// vertices, each weighted by its rest rod length. Its length-weighted rod centroid then sits
+// over the layout's at z = 0, and it is turned as little as possible from the drawing
+// (upright, on the side it buckled to). The rule does not depend on the solver's gauge or the
+// mesh resolution, and it rotates with the layout. Successive states keep the rule, so an
+// edit moves the shape only by what the edit changes. A part whose rods all lie on one line
+// is only translated. `kps_scene_sensitivity`, modes, edit targets and exports use the same
+// frame.
 enum KpsStatus kps_scene_positions(const struct KpsScene *scene, double *xyz, size_t n);
 
 // Fabric triangles as vertex indices, counter-clockwise in the layout: `idx[3t..3t+3]`;
@@ -498,10 +514,11 @@ enum KpsStatus kps_scene_write_svg_layout(const struct KpsScene *scene, const ch
 
 // S = dx/dp at the current equilibrium, dense column-major: `S[i + rows·j]` is the derivative
 // of position coordinate i (vertex i/3, axis i%3) by parameter j (DESIGN.md §8 order). `rows`
-// must be 3·vertices and `cols` the parameter count. Gauge: anchored and gauge-fixed x/y
-// coordinates follow the layout, fixed z coordinates stay (so S is the derivative of what
-// `kps_scene_set_design` + `kps_scene_solve` produce). Computed on first use with one
-// factorization and one multi-right-hand-side solve, cached until the state changes.
+// must be 3·vertices and `cols` the parameter count. S is the derivative of the positions
+// `kps_scene_positions` reports (their frame: see there) after `kps_scene_set_design` +
+// `kps_scene_solve`; anchored coordinates follow their targets (x/y with the layout).
+// Computed on first use with one factorization and one multi-right-hand-side solve, cached
+// until the state changes.
 // Errors: KPS_ERROR_NOT_CONVERGED when the scene is not at a converged, stable equilibrium
 // (solve first); KPS_ERROR_INVALID_ARGUMENT for wrong `rows`/`cols`.
 enum KpsStatus kps_scene_sensitivity(struct KpsScene *scene, double *s, size_t rows, size_t cols);

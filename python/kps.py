@@ -779,7 +779,9 @@ class Scene(_Handle):
         return self._vertex_array(2, "kps_scene_layout_positions")
 
     def positions(self):
-        """Current deformed positions, mm: (V, 3)."""
+        """Current deformed positions, mm: (V, 3). Output frame: a part without anchors sits
+        where its rod network best overlays its flat layout (upright, centred over it at z = 0),
+        a part with anchors in the anchors' frame (``kps_scene_positions``)."""
         return self._vertex_array(3, "kps_scene_positions")
 
     def triangles(self):
@@ -984,7 +986,7 @@ class Scene(_Handle):
             r.clamped, r.seconds)
 
     def sensitivity(self):
-        """S = dx/dp at the current equilibrium (DESIGN.md §6): (3V, P) — numpy array when numpy
+        """S = dx/dp of :meth:`positions` at the current equilibrium: (3V, P) — numpy array when numpy
         is available, else a list of P columns. Raises ERROR_NOT_CONVERGED before a converged,
         stable solve. Cached by the library until the state changes."""
         i = self.info()

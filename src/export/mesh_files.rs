@@ -5,7 +5,7 @@ use super::fields;
 use crate::scene::Scene;
 use std::fmt::Write;
 
-/// Wavefront OBJ: `v` per vertex (mm), `f` per fabric triangle, `l` per design rod (ghost rods
+/// Wavefront OBJ: `v` per vertex (mm, output frame: `Scene::reported_positions`), `f` per fabric triangle, `l` per design rod (ghost rods
 /// included, closed rods repeat their first vertex), grouped by rod id.
 pub fn obj(scene: &Scene) -> String {
     let mut s = String::new();
@@ -15,7 +15,7 @@ pub fn obj(scene: &Scene) -> String {
         env!("CARGO_PKG_VERSION"),
         scene.design.name
     );
-    for p in &scene.positions {
+    for p in &scene.reported_positions() {
         let _ = writeln!(s, "v {:.9} {:.9} {:.9}", p[0], p[1], p[2]);
     }
     if !scene.triangles().is_empty() {
@@ -66,7 +66,7 @@ pub fn ply(scene: &Scene) -> String {
         "element face {}\nproperty list uchar uint vertex_indices\nend_header",
         tris.len()
     );
-    for (i, p) in scene.positions.iter().enumerate() {
+    for (i, p) in scene.reported_positions().iter().enumerate() {
         let _ = writeln!(
             s,
             "{:.9} {:.9} {:.9} {:.9} {:.9} {:.9e}",

@@ -95,8 +95,11 @@ pub struct KpsResultReport {
 }
 
 /// Start an edit session on a scene at a converged, stable equilibrium: snapshots x₀, p₀ and S
-/// (computed if not cached). The edit refers to its scene; freeing the scene first makes the
-/// edit's calls return KPS_ERROR_INVALID_HANDLE. Errors: KPS_ERROR_NOT_CONVERGED (solve first).
+/// (computed if not cached). x₀ and S are those of the reported positions (the output frame of
+/// `kps_scene_positions`), so goals are given, and targets come back, in the frame the user
+/// sees, whichever vertices the solver's gauge holds. The edit refers to its scene; freeing
+/// the scene first makes the edit's calls return KPS_ERROR_INVALID_HANDLE. Errors:
+/// KPS_ERROR_NOT_CONVERGED (solve first).
 #[no_mangle]
 pub extern "C" fn kps_edit_new(scene: *mut KpsScene, out_edit: *mut *mut KpsEdit) -> KpsStatus {
     guard("kps_edit_new", || {
@@ -128,8 +131,8 @@ fn goal_arrays<'a>(
     ))
 }
 
-/// The goal: `n` vertices, their target positions `xyz` (3n, mm, absolute) and soft-selection
-/// weights in [0, 1] (W of eq. 7). Replaces the previous goal; on error it stays.
+/// The goal: `n` vertices, their target positions `xyz` (3n, mm, absolute, in the frame of
+/// `kps_scene_positions` at the snapshot) and soft-selection weights in [0, 1] (W of eq. 7). Replaces the previous goal; on error it stays.
 #[no_mangle]
 pub extern "C" fn kps_edit_set_goal(
     edit: *mut KpsEdit,
@@ -249,8 +252,10 @@ pub extern "C" fn kps_edit_goal_scale(
     })
 }
 
-/// The first-order target (eq. 7) for the current goal: x* into `xyz_out` (`len` ≥ 3·vertices)
-/// and the report. Does not change the scene. The target and its parameters are kept for
+/// The first-order target (eq. 7) for the current goal: x* into `xyz_out` (`len` ≥ 3·vertices,
+/// x* = x₀ + S Δp in the snapshot's output frame: without anchors the frame's rule keeps the rod
+/// network's weighted centroid and best-fit rotation over the layout, so a dragged region lifts
+/// relative to the rest) and the report. Does not change the scene. The target and its parameters are kept for
 /// `kps_edit_target_parameters` and `kps_edit_result`. Errors: KPS_ERROR_INVALID_ARGUMENT (no
 /// goal), KPS_ERROR_INVALID_HANDLE (the scene was freed).
 #[no_mangle]

@@ -121,6 +121,17 @@ pub extern "C" fn kps_scene_layout_positions(
 /// Current deformed positions, mm: `xyz[3i..3i+3]` for vertex i; `n` ≥ 3·vertices. Before
 /// any solve this is the flat layout at z = 0 (plus the design's `initial.z` offsets, if any);
 /// anchor offsets are applied by the solve.
+///
+/// Frame: a part with anchors is in the anchors' frame (the world). A part without anchors
+/// is placed where its rod network best overlays its flat layout: the rigid motion (a proper
+/// rotation and a translation) that minimizes Σ wᵢ |xᵢ − (layoutᵢ, 0)|² over the part's rod
+/// vertices, each weighted by its rest rod length. Its length-weighted rod centroid then sits
+/// over the layout's at z = 0, and it is turned as little as possible from the drawing
+/// (upright, on the side it buckled to). The rule does not depend on the solver's gauge or the
+/// mesh resolution, and it rotates with the layout. Successive states keep the rule, so an
+/// edit moves the shape only by what the edit changes. A part whose rods all lie on one line
+/// is only translated. `kps_scene_sensitivity`, modes, edit targets and exports use the same
+/// frame.
 #[no_mangle]
 pub extern "C" fn kps_scene_positions(
     scene: *const KpsScene,
@@ -130,7 +141,7 @@ pub extern "C" fn kps_scene_positions(
     guard("kps_scene_positions", || {
         with_scene(scene, |s| {
             let o = out_slice(xyz, n, 3 * s.positions.len(), "xyz")?;
-            for (c, p) in o.chunks_exact_mut(3).zip(&s.positions) {
+            for (c, p) in o.chunks_exact_mut(3).zip(&s.reported_positions()) {
                 c.copy_from_slice(p);
             }
             Ok(())

@@ -22,10 +22,11 @@ fn with_modes<R>(
 
 /// S = dx/dp at the current equilibrium, dense column-major: `S[i + rows·j]` is the derivative
 /// of position coordinate i (vertex i/3, axis i%3) by parameter j (DESIGN.md §8 order). `rows`
-/// must be 3·vertices and `cols` the parameter count. Gauge: anchored and gauge-fixed x/y
-/// coordinates follow the layout, fixed z coordinates stay (so S is the derivative of what
-/// `kps_scene_set_design` + `kps_scene_solve` produce). Computed on first use with one
-/// factorization and one multi-right-hand-side solve, cached until the state changes.
+/// must be 3·vertices and `cols` the parameter count. S is the derivative of the positions
+/// `kps_scene_positions` reports (their frame: see there) after `kps_scene_set_design` +
+/// `kps_scene_solve`; anchored coordinates follow their targets (x/y with the layout).
+/// Computed on first use with one factorization and one multi-right-hand-side solve, cached
+/// until the state changes.
 /// Errors: KPS_ERROR_NOT_CONVERGED when the scene is not at a converged, stable equilibrium
 /// (solve first); KPS_ERROR_INVALID_ARGUMENT for wrong `rows`/`cols`.
 #[no_mangle]
@@ -48,9 +49,8 @@ pub extern "C" fn kps_scene_sensitivity(
             if s.is_null() {
                 return Err(FfiError::null("S"));
             }
-            let sens = sc.sensitivity()?;
             let o = out_slice(s, rows * cols, rows * cols, "S")?;
-            sens.write_positions_column_major(nv, o);
+            sc.write_reported_sensitivity(o)?;
             Ok(())
         })
     })

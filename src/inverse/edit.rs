@@ -12,20 +12,19 @@
 //! error ≈ eps·λ_max is far below that cut), and damped by `TARGET_DAMPING` (Tikhonov). The eigendecomposition depends only on the goal's
 //! vertices and weights and is cached, so moving the goal positions costs two small products.
 //!
-//! Rigid motions: the equilibrium is defined up to a rigid motion and the 3-2-1 gauge pins a few
-//! coordinates (in the gauge frame a gauge vertex could not be dragged, and any edit would
-//! carry the gauge's arbitrary choice). Without anchors the target therefore works in the
-//! centroid frame: the six rigid modes of x₀ (orthonormal basis T) are projected out of S,
-//! S' = (I − T Tᵀ) S, so shape changes are pure deformations with no net translation or rotation,
-//! and x* = x₀ + S' Δp: dragging a region lifts it relative to the rest (the centroid frame
-//! stays), whichever vertices the gauge pins. (Free rigid unknowns were tried and rejected: a
-//! dragged region is then matched exactly by translating the whole shape.) A goal that itself
-//! contains a rigid motion (e.g. another equilibrium in its gauge frame) is matched to first
+//! Frame: the snapshot x₀ and S are those of the reported positions (the output frame,
+//! `model::output_frame`: without anchors each part is placed where its rod network best
+//! overlays its flat layout; with anchors the world), so goals, x* and the user's view share one
+//! frame, whichever vertices the solver's gauge pins. The frame's own rule fixes the rigid
+//! motion of x*: a dragged region lifts relative to the rest (whose rod centroid and best-fit
+//! rotation stay put), instead of the whole shape translating after it. A goal that itself
+//! contains a rigid motion (e.g. another equilibrium in another frame) is matched to first
 //! order up to that motion; the result optimization compares shapes after rigid alignment and
-//! recovers it. With anchors the frame is physical and S is used as is.
+//! recovers it. With anchors the frame is physical.
 
 use crate::design::Design;
 use crate::error::{Error, Result};
+use crate::model::output_frame::FrameJacobian;
 use crate::scene::Scene;
 use crate::sensitivity::modes::{column_scaling, projector, rigid_q_rows, row_space_basis};
 use faer::{Mat, Side};
@@ -142,9 +141,8 @@ pub struct Edit {
     d: Vec<f64>,
     /// Projection onto the free parameter directions (np × np).
     p_tilde: Mat<f64>,
-    /// Orthonormal rigid modes of x₀ (3V × 6; 3V × 0 with anchors) and Tᵀ S (6 × np).
-    rigid: Mat<f64>,
-    rigid_s: Mat<f64>,
+    /// The output-frame derivative: S_out = d(reported positions)/dp from `dz`.
+    frame: FrameJacobian,
     /// Rigid motions are free (no anchors: anchors fix the frame physically).
     pub rigid_free: bool,
     pub goal: Goal,
@@ -159,6 +157,7 @@ impl Edit {
         let design0 = scene.design.clone();
         let nq = design0.control_points.len();
         let dz = scene.sensitivity()?.dz.clone();
+        let frame = scene.frame_jacobian()?.clone();
         let p0 = design0.parameters();
         let [lo, hi] = design0.width_bounds;
         let map = ParamMap {
@@ -168,7 +167,9 @@ impl Edit {
         };
         let ph0 = map.to_hat(&p0);
         let jac = map.jacobian(&ph0);
-        let s_hat = Mat::<f64>::from_fn(3 * nv, 4 * nq, |i, j| dz[(i, j)] * jac[j]);
+        let s_hat = Mat::<f64>::from_fn(3 * nv, 4 * nq, |i, j| {
+            frame.entry(i, j, |r| dz[(r, j)]) * jac[j]
+        });
         let d = column_scaling(s_hat.as_ref(), nq);
         let c: Vec<f64> = jac.iter().zip(&d).map(|(a, b)| a * b).collect();
         let mut cv: Vec<usize> = design0
@@ -180,14 +181,13 @@ impl Edit {
             .collect();
         cv.sort_unstable();
         cv.dedup();
-        let x0: Vec<f64> = scene.positions.iter().flatten().copied().collect();
+        let x0: Vec<f64> = scene
+            .reported_positions()
+            .iter()
+            .flatten()
+            .copied()
+            .collect();
         let rigid_free = scene.anchors.is_empty();
-        let rigid = if rigid_free {
-            rigid_modes(&x0)
-        } else {
-            Mat::zeros(3 * nv, 0)
-        };
-        let rigid_s = rigid.transpose() * dz.as_ref().subrows(0, 3 * nv);
         let mut edit = Edit {
             p0,
             x0,
@@ -198,8 +198,7 @@ impl Edit {
             c,
             d,
             p_tilde: Mat::zeros(0, 0),
-            rigid,
-            rigid_s,
+            frame,
             rigid_free,
             goal: Goal::default(),
             factor: None,
@@ -224,13 +223,9 @@ impl Edit {
         Ok(edit)
     }
 
-    /// Entry (row, j) of S' = (I − T Tᵀ) S (positions).
+    /// Entry (row, j) of S_out, the derivative of the reported positions.
     fn s_prime(&self, row: usize, j: usize) -> f64 {
-        let mut v = self.dz[(row, j)];
-        for m in 0..self.rigid.ncols() {
-            v -= self.rigid[(row, m)] * self.rigid_s[(m, j)];
-        }
-        v
+        self.frame.entry(row, j, |r| self.dz[(r, j)])
     }
 
     /// Set the goal (validated; on error the previous goal stays).
@@ -354,16 +349,13 @@ impl Edit {
         let dpm = Mat::<f64>::from_fn(np, 1, |j, _| dp_lin[j]);
         let dzv = &self.dz * &dpm;
         let nv3 = 3 * self.n_vertices;
-        // x* = x₀ + S' Δp = x₀ + S Δp − T (Tᵀ S Δp).
-        let tsd = &self.rigid_s * &dpm;
-        let x_star: Vec<f64> = (0..nv3)
-            .map(|i| {
-                let rigid: f64 = (0..self.rigid.ncols())
-                    .map(|m| self.rigid[(i, m)] * tsd[(m, 0)])
-                    .sum();
-                self.x0[i] + dzv[(i, 0)] - rigid
-            })
-            .collect();
+        // x* = x₀ + S_out Δp (the output-frame change of the solver's S Δp).
+        let dzv_pos: Vec<f64> = (0..nv3).map(|i| dzv[(i, 0)]).collect();
+        let mut x_star = vec![0.0; nv3];
+        self.frame.combine(&dp_lin, &dzv_pos, &mut x_star);
+        for (x, x0) in x_star.iter_mut().zip(&self.x0) {
+            *x += x0;
+        }
         let mut err2 = 0.0;
         for (k, &v) in g.vertices.iter().enumerate() {
             for c in 0..3 {

@@ -9,6 +9,7 @@ pub mod frames;
 pub mod gauge;
 pub mod junction;
 pub mod materials;
+pub mod output_frame;
 pub mod rod_bend_twist;
 pub mod rod_stretch;
 pub mod system;

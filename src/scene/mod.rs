@@ -7,6 +7,7 @@ use crate::error::Result;
 use crate::mesh::harmonic::Harmonic;
 use crate::mesh::{self, FabricMesh, MeshSettings};
 use crate::model::gauge;
+use crate::model::output_frame::{FrameJacobian, OutputFrame};
 use crate::model::system::{Model, State};
 use crate::sensitivity::rest_map::RestJacobian;
 use crate::sensitivity::Sensitivity;
@@ -84,6 +85,10 @@ pub struct Scene {
     /// Use z + S Δp as the warm start of same-topology edits when S is cached (default true;
     /// the benchmark switches it off to measure the warm start without S).
     pub use_sensitivity_predictor: bool,
+    /// The output-frame rule (reported positions, S, modes, targets; `output_frame`).
+    frame: OutputFrame,
+    /// The output-frame derivative of the reported positions at the cached S.
+    frame_jacobian: Option<FrameJacobian>,
 }
 
 impl Scene {
@@ -133,6 +138,7 @@ impl Scene {
             .any(|(v, t)| (0..3).any(|k| t[k] != if k < 2 { layout[*v][k] } else { 0.0 }));
         let state = model.initial_state(&positions);
         let fixed = gauge::fixed_dofs(&model, &positions, &anchors, gauge::Pick::FirstFit);
+        let frame = output_frame_of(&model, &layout, &anchors);
         Ok(Scene {
             design: design.clone(),
             sampling,
@@ -155,7 +161,81 @@ impl Scene {
             sensitivity: None,
             use_sensitivity_predictor: true,
             sensitivity_buffers: None,
+            frame,
+            frame_jacobian: None,
         })
+    }
+
+    /// Positions in the output frame (`model::output_frame`): every anchor-free component
+    /// placed where its rod network best overlays its flat layout, anchored components as
+    /// solved. What the C API reports and exports write; `positions` is the solver's gauge
+    /// frame.
+    pub fn reported_positions(&self) -> Vec<[f64; 3]> {
+        // Before a solve: the layout itself (plus `initial.z`), as documented, not its
+        // round-off-rotated overlay.
+        let untouched = self
+            .positions
+            .iter()
+            .zip(&self.layout)
+            .all(|(p, l)| p[0] == l[0] && p[1] == l[1]);
+        if !self.frame.moves_anything() || untouched {
+            return self.positions.clone();
+        }
+        let pl = self.frame.place(&self.positions, &self.layout);
+        self.frame.apply(&pl, &self.positions)
+    }
+
+    /// The output-frame derivative of the reported positions at the current equilibrium
+    /// (computed from S on first use, cached with it): S_out = d(reported positions)/dp.
+    pub fn frame_jacobian(&mut self) -> Result<&FrameJacobian> {
+        if self.frame_jacobian.is_none() {
+            self.sensitivity()?;
+            let s = self.sensitivity.as_ref().expect("just computed");
+            let rj = self
+                .rest_jacobian
+                .as_ref()
+                .expect("S builds the rest Jacobian");
+            let pl = self.frame.place(&self.positions, &self.layout);
+            let x_out = self.frame.apply(&pl, &self.positions);
+            let dz = s.dz.as_ref();
+            let fj = self.frame.jacobian(
+                &pl,
+                &x_out,
+                &self.layout,
+                dz.ncols(),
+                &|r, j| dz[(r, j)],
+                &|v, emit| {
+                    rj.for_each_weight(v, |i, w| {
+                        emit(crate::sensitivity::mixed::col_q(i, 0), [w, 0.0]);
+                        emit(crate::sensitivity::mixed::col_q(i, 1), [0.0, w]);
+                    })
+                },
+            );
+            self.frame_jacobian = Some(fj);
+        }
+        Ok(self.frame_jacobian.as_ref().expect("just computed"))
+    }
+
+    /// S_out (3V × 4Q): the derivative of the reported positions, column-major into `out`.
+    pub fn write_reported_sensitivity(&mut self, out: &mut [f64]) -> Result<()> {
+        let nv3 = 3 * self.layout.len();
+        self.frame_jacobian()?;
+        let fj = self.frame_jacobian.as_ref().expect("just computed");
+        let dz = &self.sensitivity.as_ref().expect("computed with it").dz;
+        for (j, chunk) in out.chunks_exact_mut(nv3).enumerate() {
+            let col = &dz.col(j).try_as_col_major().expect("contiguous").as_slice()[..nv3];
+            fj.column(j, col, chunk);
+        }
+        Ok(())
+    }
+
+    /// S_out as a dense matrix (3V × 4Q).
+    pub fn reported_sensitivity(&mut self) -> Result<faer::Mat<f64>> {
+        let nv3 = 3 * self.layout.len();
+        let np = 4 * self.design.control_points.len();
+        let mut buf = vec![0.0; nv3 * np];
+        self.write_reported_sensitivity(&mut buf)?;
+        Ok(faer::Mat::from_fn(nv3, np, |i, j| buf[i + nv3 * j]))
     }
 
     /// The state is the flat layout (every vertex at z = 0).
@@ -214,14 +294,16 @@ impl Scene {
         cv.sort_unstable();
         cv.dedup();
         let q = self.design.control_points.clone();
-        let s = self.sensitivity()?;
-        crate::sensitivity::modes::compute(s.dz.as_ref().subrows(0, 3 * nv), &q, &cv, k)
+        // In the output frame: the modes' shape changes are what the user would see.
+        let s = self.reported_sensitivity()?;
+        crate::sensitivity::modes::compute(s.as_ref().subrows(0, 3 * nv), &q, &cv, k)
     }
 
     /// Invalidate the cached S, keeping its storage for the next computation (S and the solve's
     /// right-hand sides are dense n_dofs × 4Q: first-touching them costs ~40 ms each at Car
     /// size).
     fn drop_sensitivity(&mut self) {
+        self.frame_jacobian = None;
         if let Some(s) = self.sensitivity.take() {
             self.sensitivity_buffers = Some(s.into_buffers());
         }
@@ -656,6 +738,7 @@ impl Scene {
                         gauge::Pick::Pivoted,
                     );
                     self.solver = None;
+                    self.frame = output_frame_of(&model, &layout, &anchors);
                 }
                 if let Some(s) = self.solver.as_mut() {
                     s.forget_factored_state(); // it is the old model's
@@ -1029,6 +1112,16 @@ impl Scene {
 }
 
 /// Rod-vertex widths (w_n, w_b) from the control-point widths through the H basis.
+/// The output-frame rule of a model: weights from `layout`, anchored components as solved.
+fn output_frame_of(
+    model: &Model,
+    layout: &[[f64; 2]],
+    anchors: &[(usize, [f64; 3])],
+) -> OutputFrame {
+    let anchored: Vec<usize> = anchors.iter().map(|a| a.0).collect();
+    OutputFrame::new(model, layout, &anchored)
+}
+
 pub fn rod_widths(d: &Design, s: &Sampling) -> (Vec<f64>, Vec<f64>) {
     let q = d.control_points.len();
     let wn = d.width_normal.expand(q);

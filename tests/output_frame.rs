@@ -1,0 +1,331 @@
+//! The output frame through the C ABI (`kps_scene_positions`, its documented rule): a part
+//! without anchors is placed where its rod network best overlays its flat layout, whichever
+//! vertices the solver's gauge holds. References are computed here from what the ABI returns:
+//! the rule's optimality conditions, a rotated layout, a best rigid alignment, a finer mesh.
+
+mod common;
+use kps::ffi::*;
+use nalgebra::{Matrix3, Vector3};
+use std::ffi::CString;
+
+struct CScene(*mut KpsScene);
+
+impl Drop for CScene {
+    fn drop(&mut self) {
+        assert_eq!(kps_scene_free(self.0), KpsStatus::KPS_OK);
+    }
+}
+
+fn c_design(d: &kps::Design) -> *mut KpsDesign {
+    let json = CString::new(kps::design::to_json(d)).unwrap();
+    let mut dh: *mut KpsDesign = std::ptr::null_mut();
+    let len = json.as_bytes().len();
+    assert_eq!(
+        kps_design_from_json(json.as_ptr(), len, &mut dh),
+        KpsStatus::KPS_OK
+    );
+    dh
+}
+
+fn scene(d: &kps::Design) -> CScene {
+    let dh = c_design(d);
+    let mut c: *mut KpsScene = std::ptr::null_mut();
+    assert_eq!(kps_scene_new(dh, &mut c), KpsStatus::KPS_OK);
+    assert_eq!(kps_design_free(dh), KpsStatus::KPS_OK);
+    CScene(c)
+}
+
+impl CScene {
+    fn info(&self) -> KpsSceneInfo {
+        let mut i = KpsSceneInfo::default();
+        assert_eq!(kps_scene_info(self.0, &mut i), KpsStatus::KPS_OK);
+        i
+    }
+
+    fn solve(&self) -> KpsSolveReport {
+        let mut o = std::mem::MaybeUninit::<KpsSolveOptions>::uninit();
+        assert_eq!(kps_solve_options_default(o.as_mut_ptr()), KpsStatus::KPS_OK);
+        // SAFETY: initialized by kps_solve_options_default.
+        let o = unsafe { o.assume_init() };
+        let mut r = std::mem::MaybeUninit::<KpsSolveReport>::uninit();
+        assert_eq!(
+            kps_scene_solve(self.0, &o, r.as_mut_ptr()),
+            KpsStatus::KPS_OK
+        );
+        // SAFETY: written on KPS_OK.
+        let r = unsafe { r.assume_init() };
+        assert!(r.stable);
+        r
+    }
+
+    fn positions(&self) -> Vec<Vector3<f64>> {
+        let n = self.info().vertices;
+        let mut x = vec![0.0; 3 * n];
+        assert_eq!(
+            kps_scene_positions(self.0, x.as_mut_ptr(), 3 * n),
+            KpsStatus::KPS_OK
+        );
+        x.chunks_exact(3)
+            .map(|p| Vector3::new(p[0], p[1], p[2]))
+            .collect()
+    }
+
+    fn layout(&self) -> Vec<Vector3<f64>> {
+        let n = self.info().vertices;
+        let mut x = vec![0.0; 2 * n];
+        assert_eq!(
+            kps_scene_layout_positions(self.0, x.as_mut_ptr(), 2 * n),
+            KpsStatus::KPS_OK
+        );
+        x.chunks_exact(2)
+            .map(|p| Vector3::new(p[0], p[1], 0.0))
+            .collect()
+    }
+
+    fn triangles(&self) -> Vec<[usize; 3]> {
+        let n = self.info().triangles;
+        let mut t = vec![0u32; 3 * n];
+        assert_eq!(
+            kps_scene_triangles(self.0, t.as_mut_ptr(), 3 * n),
+            KpsStatus::KPS_OK
+        );
+        t.chunks_exact(3)
+            .map(|c| [c[0] as usize, c[1] as usize, c[2] as usize])
+            .collect()
+    }
+
+    fn rod_chain(&self, rod: usize) -> Vec<usize> {
+        let mut n = 0usize;
+        assert_eq!(
+            kps_scene_rod_vertices(self.0, rod, std::ptr::null_mut(), 0, &mut n),
+            KpsStatus::KPS_OK
+        );
+        let mut v = vec![0u32; n];
+        assert_eq!(
+            kps_scene_rod_vertices(self.0, rod, v.as_mut_ptr(), n, &mut n),
+            KpsStatus::KPS_OK
+        );
+        v.into_iter().map(|i| i as usize).collect()
+    }
+
+    fn set_design(&self, d: &kps::Design) {
+        let dh = c_design(d);
+        assert_eq!(kps_scene_set_design(self.0, dh), KpsStatus::KPS_OK);
+        assert_eq!(kps_design_free(dh), KpsStatus::KPS_OK);
+    }
+}
+
+/// Rod weights of the documented rule (rest rod length per vertex: half of each incident
+/// simulated rod edge, in the layout) and the connected parts (rod edges and triangles).
+fn weights_and_parts(s: &CScene, d: &kps::Design) -> (Vec<f64>, Vec<Vec<usize>>) {
+    let l = s.layout();
+    let n = l.len();
+    let mut w = vec![0.0; n];
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn find(p: &mut [usize], a: usize) -> usize {
+        let mut r = a;
+        while p[r] != r {
+            r = p[r];
+        }
+        p[a] = r;
+        r
+    }
+    let join = |a: usize, b: usize, p: &mut [usize]| {
+        let (ra, rb) = (find(p, a), find(p, b));
+        p[ra] = rb;
+    };
+    for (r, rod) in d.rods.iter().enumerate() {
+        let c = s.rod_chain(r);
+        let m = if rod.closed { c.len() } else { c.len() - 1 };
+        for k in 0..m {
+            let (a, b) = (c[k], c[(k + 1) % c.len()]);
+            join(a, b, &mut parent);
+            if !rod.ghost {
+                let e = (l[a] - l[b]).norm();
+                w[a] += 0.5 * e;
+                w[b] += 0.5 * e;
+            }
+        }
+    }
+    for t in s.triangles() {
+        join(t[0], t[1], &mut parent);
+        join(t[1], t[2], &mut parent);
+    }
+    let mut parts: Vec<Vec<usize>> = Vec::new();
+    let mut id = vec![usize::MAX; n];
+    for v in 0..n {
+        let r = find(&mut parent, v);
+        if id[r] == usize::MAX {
+            id[r] = parts.len();
+            parts.push(Vec::new());
+        }
+        parts[id[r]].push(v);
+    }
+    (w, parts)
+}
+
+/// The design with its layout (control points and hole seeds) turned by 90° about z, exactly:
+/// (x, y) → (−y, x), so the mesh is the same up to the rotation.
+fn rotate_90(d: &kps::Design) -> kps::Design {
+    let mut r = d.clone();
+    let turn = |p: &mut [f64; 2]| *p = [-p[1], p[0]];
+    r.control_points.iter_mut().for_each(turn);
+    if let Some(m) = r.membrane.as_mut() {
+        m.holes.iter_mut().for_each(turn);
+    }
+    assert!(r.anchors.is_empty());
+    r
+}
+
+fn max_dist(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| (p - q).norm())
+        .fold(0.0, f64::max)
+}
+
+/// The documented rule, checked by its optimality conditions on the reported positions X of
+/// each part: the rod-length-weighted centroid over the layout's (at z = 0), and zero net
+/// moment Σ w (X − c) × (L − c) (the derivative of Σ w |X − L|² along a rotation). Bounds:
+/// 1e-9 of the design diameter and of Σ w |X − c| |L − c|, far below any placement error a
+/// gauge would leave (the gauge frame was tilted up to 47°). Two-disks has two parts, each
+/// placed on its own.
+#[test]
+fn unanchored_parts_overlay_their_layout() {
+    for name in ["square-frame", "disk-cross", "two-disks"] {
+        let d = common::load(name);
+        let s = scene(&d);
+        s.solve();
+        let (x, l) = (s.positions(), s.layout());
+        let (w, parts) = weights_and_parts(&s, &d);
+        let diam = l.iter().map(|p| p.norm()).fold(0.0, f64::max) * 2.0;
+        for (k, part) in parts.iter().enumerate() {
+            let ws: f64 = part.iter().map(|&v| w[v]).sum();
+            let cx = part.iter().map(|&v| x[v] * w[v]).sum::<Vector3<f64>>() / ws;
+            let cl = part.iter().map(|&v| l[v] * w[v]).sum::<Vector3<f64>>() / ws;
+            let (mut m, mut scale) = (Vector3::zeros(), 0.0);
+            let mut cov = Matrix3::zeros();
+            for &v in part {
+                m += w[v] * (x[v] - cx).cross(&(l[v] - cl));
+                scale += w[v] * (x[v] - cx).norm() * (l[v] - cl).norm();
+                cov += w[v] * (x[v] - cx) * (x[v] - cx).transpose();
+            }
+            // The best-fit plane of the rod network (for the report, not the rule).
+            let eig = cov.symmetric_eigen();
+            let kmin = (0..3).min_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+            let n = eig.eigenvectors.column(kmin.unwrap()).into_owned();
+            let z: Vec<f64> = part.iter().map(|&v| x[v].z).collect();
+            let (zlo, zhi) = z
+                .iter()
+                .fold((f64::MAX, f64::MIN), |a, &b| (a.0.min(b), a.1.max(b)));
+            eprintln!(
+                "{name} part {k}: centroid {:.2e} from the layout's, net moment {:.2e} of {scale:.2e}, best-fit plane {:.2}° from level, height {:.3} mm",
+                (cx - cl).norm(),
+                m.norm(),
+                n.z.abs().min(1.0).acos().to_degrees(),
+                zhi - zlo
+            );
+            assert!(
+                (cx - cl).norm() <= 1e-9 * diam,
+                "{name}: centroid {cx} vs {cl}"
+            );
+            assert!(m.norm() <= 1e-9 * scale, "{name}: net moment {m}");
+        }
+    }
+}
+
+/// Rotating the whole layout by 90° about z (exactly: (x, y) → (−y, x), so the mesh is the same)
+/// rotates the reported shape by 90° about z, to solver tolerance: the gauge holds other
+/// vertices of the shape, the output frame does not see it. Bound 1e-6 mm (the solves reach
+/// residual 1e-9 relative; positions agree to ≈ 1e-8 mm in the warm re-solves of
+/// test_sensitivity.c); before the output frame, positions differed by the gauge's tilt.
+#[test]
+fn a_rotated_layout_gives_the_rotated_shape() {
+    for name in ["disk-cross", "square-with-hole"] {
+        let d = common::load(name);
+        let a = scene(&d);
+        let b = scene(&rotate_90(&d));
+        a.solve();
+        b.solve();
+        let rz = Matrix3::new(0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0);
+        let xa: Vec<Vector3<f64>> = a.positions().iter().map(|p| rz * p).collect();
+        let dev = max_dist(&xa, &b.positions());
+        eprintln!("{name}: rotated by 90°, max deviation {dev:.2e} mm");
+        assert!(dev < 1e-6, "{name}: {dev} mm");
+    }
+}
+
+/// Frame continuity: after a 1 mm control-point move and a warm re-solve, no vertex moves by
+/// more than twice what the best rigid alignment of the two shapes leaves (the rule uses rod
+/// weights, the alignment all vertices equally, so they differ a little; a rigid jump of the
+/// frame would not be bounded at all).
+#[test]
+fn a_small_edit_moves_the_shape_only_by_the_edit() {
+    for (name, cp) in [("disk-cross", 3usize), ("square-frame", 2)] {
+        let d = common::load(name);
+        let s = scene(&d);
+        s.solve();
+        let x0 = s.positions();
+        let mut e = d.clone();
+        e.control_points[cp][0] += 1.0;
+        s.set_design(&e);
+        s.solve();
+        let x1 = s.positions();
+        let flat = |x: &[Vector3<f64>]| x.iter().flat_map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>();
+        let al = common::aligned(&flat(&x1), &flat(&x0));
+        let al: Vec<Vector3<f64>> = al
+            .chunks_exact(3)
+            .map(|p| Vector3::new(p[0], p[1], p[2]))
+            .collect();
+        let (moved, aligned) = (max_dist(&x1, &x0), max_dist(&al, &x0));
+        eprintln!("{name}: 1 mm edit of control point {cp}: max move {moved:.4} mm, after best alignment {aligned:.4} mm");
+        assert!(
+            moved <= 2.0 * aligned + 1e-6,
+            "{name}: {moved} vs {aligned}"
+        );
+    }
+}
+
+/// Two resolutions of one design that reach the same state are placed alike: without any
+/// alignment, the control-point vertices (present at both resolutions) of disk-cross with one
+/// control point pulled out by 12 mm (no symmetry left to make this easy), at rod edge 2 /
+/// membrane edge 4 mm and at 1.5 / 3 mm, agree to the discretization error: within 1.5× of what
+/// their best rigid alignment leaves, plus 1e-3 of the diameter (the shape error between such
+/// resolutions, bench/REPORT.md speed against error: 1e-3–3e-3 at these edges).
+#[test]
+fn two_resolutions_give_the_same_frame() {
+    let mut d = common::load("disk-cross");
+    d.control_points[0][0] += 12.0;
+    let mut cps = Vec::new();
+    let mut diam = 0.0f64;
+    for (rod, mem) in [(2.0, 4.0), (1.5, 3.0)] {
+        let mut e = d.clone();
+        e.resolution.rod_edge = rod;
+        e.resolution.membrane_edge = mem;
+        let s = scene(&e);
+        s.solve();
+        let x = s.positions();
+        diam = diam.max(s.layout().iter().map(|p| p.norm()).fold(0.0, f64::max) * 2.0);
+        let pts: Vec<Vector3<f64>> = (0..d.control_points.len())
+            .map(|i| {
+                let mut v = 0u32;
+                assert_eq!(
+                    kps_scene_control_point_vertex(s.0, i, &mut v),
+                    KpsStatus::KPS_OK
+                );
+                x[v as usize]
+            })
+            .collect();
+        eprintln!("disk-cross (pulled) {rod}/{mem}: {} vertices", x.len());
+        cps.push(pts);
+    }
+    let flat = |x: &[Vector3<f64>]| x.iter().flat_map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>();
+    let al = common::aligned(&flat(&cps[1]), &flat(&cps[0]));
+    let al: Vec<Vector3<f64>> = al
+        .chunks_exact(3)
+        .map(|p| Vector3::new(p[0], p[1], p[2]))
+        .collect();
+    let (raw, aligned) = (max_dist(&cps[1], &cps[0]), max_dist(&al, &cps[0]));
+    eprintln!("control points: {raw:.4} mm apart as reported, {aligned:.4} mm after best alignment (diameter {diam:.0} mm)");
+    assert!(raw <= 1.5 * aligned + 1e-3 * diam, "{raw} vs {aligned}");
+}
