@@ -93,28 +93,31 @@ int main(int argc, char **argv) {
     r = 0.3 * diam;
     {
         double *goal = (double *)xmalloc(3 * nv * sizeof(double));
+        /* The goal: a soft region around the corner (weights 1 - d/r), lifted. The rest is
+           not in the goal; the result keeps it in place with KpsResultOptions.rest_weight. */
         for (i = 0; i < nv; i++) {
             double dx = xy[2 * i] - xy[2 * corner], dy = xy[2 * i + 1] - xy[2 * corner + 1];
             double dd = sqrt(dx * dx + dy * dy);
-            sel[i] = (uint32_t)i;
-            for (k = 0; k < 3; k++) goal[3 * i + k] = x0[3 * i + k];
             if (dd < r) {
-                w[i] = fmax(0.2, 1.0 - dd / r);
-                goal[3 * i + 2] += move[2];
+                sel[n] = (uint32_t)i;
+                w[n] = 1.0 - dd / r;
+                for (k = 0; k < 3; k++) goal[3 * n + k] = x0[3 * i + k];
+                goal[3 * n + 2] += move[2];
                 n++;
-            } else {
-                w[i] = 0.2;
             }
         }
-        printf("drag: %zu vertices around control point %u (vertex %u) up by %.1f mm, the rest kept (weight 0.2)\n",
-               n, cp, corner, dz);
+        printf("drag: %zu vertices around control point %u (vertex %u) up by %.1f mm\n", n, cp, corner, dz);
         TRY(kps_edit_new(s, &e));
-        TRY(kps_edit_set_goal(e, sel, goal, w, nv));
+        TRY(kps_edit_set_goal(e, sel, goal, w, n));
         free(goal);
     }
     TRY(kps_edit_target(e, xt, 3 * nv, &tr));
-    printf("target (eq. 7): predicted error %.3e mm, force %.3e N (residual %.2e), %.2f ms + force %.2f ms\n",
-           tr.predicted_error, tr.force_norm, tr.force_residual, 1e3 * tr.seconds, 1e3 * tr.force_seconds);
+    printf("target (eq. 7): goal distance %.3f -> %.3f mm predicted (%.0f %% closed, step %.2f%s%s), "
+           "force %.3e N (residual %.2e), %.2f ms + force %.2f ms\n",
+           tr.initial_error, tr.predicted_error, 100 * tr.goal_fraction, tr.step_fraction,
+           (tr.limits & KPS_TARGET_LIMIT_TRUST_REGION) ? ", trust region" : "",
+           (tr.limits & KPS_TARGET_LIMIT_INVALID_DESIGN) ? ", design validity" : "", tr.force_norm,
+           tr.force_residual, 1e3 * tr.seconds, 1e3 * tr.force_seconds);
     {
         size_t np = info.parameters, j;
         double *p0 = (double *)xmalloc(np * sizeof(double)), *p1 = (double *)xmalloc(np * sizeof(double));
@@ -132,12 +135,18 @@ int main(int argc, char **argv) {
     memset(&rr, 0, sizeof rr);
     TRY(kps_result_options_default(&ro));
     ro.progress = on_progress;
+    ro.rest_weight = 0.04; /* keep the rest where it is, at 0.2² of a fully selected vertex */
     {
         KpsStatus st = kps_edit_result(e, &ro, &rr);
-        printf("result (eq. 8): %s — %u iterations, %u equilibrium solves, objective %.4e -> %.4e mm², "
-               "%.2f s, stable %d\n",
-               kps_status_name((int32_t)st), rr.iterations, rr.solves, rr.initial_objective, rr.objective,
-               rr.seconds, (int)rr.stable);
+        printf("result (eq. 8): %s — goal distance %.3f -> %.3f mm (%.0f %% closed), %u iterations, "
+               "%u equilibrium solves, %.2f s, stable %d\n",
+               kps_status_name((int32_t)st), rr.goal_distance_before, rr.goal_distance_after,
+               100 * rr.goal_fraction, rr.iterations, rr.solves, rr.seconds, (int)rr.stable);
+        if (st != KPS_OK) {
+            char msg[512];
+            kps_last_error_message(msg, sizeof msg);
+            printf("  (%s)\n", msg);
+        }
         if (st != KPS_OK && st != KPS_ERROR_NOT_CONVERGED) return fail("kps_edit_result", st);
     }
     TRY(kps_scene_positions(s, x1, 3 * nv));

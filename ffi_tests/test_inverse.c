@@ -202,7 +202,7 @@ static void infeasible_drag_and_cancel(void) {
     KpsResultReport rr;
     Progress prog = {0, 0, 0.0, 0};
     uint32_t v;
-    double weight = 1.0, last = 0, dz[3] = {0, 0, 0}, *xs, *before, *after;
+    double weight = 1.0, last = 0, last_step = 1.0, first_limited = 0, dz[3] = {0, 0, 0}, *xs, *before, *after;
     const double drags[3] = {2.0, 5.0, 10.0};
     char json0[1 << 16], json1[1 << 16];
     size_t len, nv;
@@ -219,10 +219,22 @@ static void infeasible_drag_and_cancel(void) {
         dz[2] = drags[k];
         CHECK_OK(kps_edit_goal_translate(e, &v, &weight, 1, dz));
         CHECK_OK(kps_edit_target(e, xs, 3 * nv, &tr));
-        printf("drag %.0f mm: force %.3e N (residual %.2e), predicted error %.2e mm, %.2f ms\n", drags[k],
-               tr.force_norm, tr.force_residual, tr.predicted_error, 1e3 * tr.seconds);
-        CHECK(tr.force_norm > last);
+        printf("drag %.0f mm: force %.3e N (residual %.2e), predicted error %.2e mm, step %.3f (limits %u), "
+               "%.2f ms\n",
+               drags[k], tr.force_norm, tr.force_residual, tr.predicted_error, tr.step_fraction, tr.limits,
+               1e3 * tr.seconds);
+        /* The force grows with the drag until the target's trust region holds the step on its
+           boundary; from then on the force stays there and the step fraction falls. */
+        if (tr.limits == 0) {
+            CHECK(tr.force_norm > last && tr.step_fraction == 1.0 && first_limited == 0);
+        } else {
+            if (first_limited == 0) first_limited = tr.force_norm;
+            CHECK(fabs(tr.force_norm - first_limited) <= 0.1 * first_limited);
+            CHECK(tr.step_fraction < last_step);
+            CHECK(tr.limits & KPS_TARGET_LIMIT_TRUST_REGION);
+        }
         last = tr.force_norm;
+        last_step = tr.step_fraction;
     }
     {
         double axis[3] = {1, 0, 0}, pivot[3] = {0, 0, 0};

@@ -17,6 +17,12 @@
 #include <stddef.h>
 #include <stdint.h>
 
+// `KpsTargetReport::limits` bit: the step was shortened to the target's trust region.
+#define KPS_TARGET_LIMIT_TRUST_REGION 1
+
+// `KpsTargetReport::limits` bit: the step was shortened until the design it implies validates.
+#define KPS_TARGET_LIMIT_INVALID_DESIGN 2
+
 // `KpsPrintOptions.format`: RepRap/Marlin G-code (G21, G90, M82; E restarts at 0 every layer).
 #define KPS_PRINT_GCODE 0
 
@@ -115,7 +121,61 @@ typedef struct KpsTargetReport {
   double seconds;
   // Time of the force evaluation, s.
   double force_seconds;
+  // ‖W(x̃ − x₀)‖: the goal's weighted distance from the snapshot, mm.
+  double initial_error;
+  // Fraction of that distance the target closes: 1 − predicted_error / initial_error.
+  double goal_fraction;
+  // Fraction of the unlimited first-order step the target takes (1 unless `limits` ≠ 0).
+  double step_fraction;
+  // Why the step was shortened: `KPS_TARGET_LIMIT_TRUST_REGION` (a control point would move
+  // more than 10 % of the design diameter, or a width by more than 50 %) and/or
+  // `KPS_TARGET_LIMIT_INVALID_DESIGN` (halved until the design validates and keeps the mesh:
+  // rods would cross, a triangle would invert); 0 when it was not.
+  uint32_t limits;
 } KpsTargetReport;
+
+// Progress callback: called at every iterate — before each Newton iteration and once more at
+// the final state, so `iterations + 1` times — with the number of iterations done so far in
+// this call, the dimensionless residual and the energy (N·mm); a non-zero return cancels the solve
+// (KPS_ERROR_CANCELLED; the scene keeps the last accepted iterate). Called on the solving
+// thread; it must not call kps functions on the same scene (that returns KPS_ERROR_BUSY).
+typedef int32_t (*KpsProgressFn)(uint32_t iteration, double residual, double energy, void *user_data);
+
+// Options of `kps_scene_solve`; fill with `kps_solve_options_default`.
+typedef struct KpsSolveOptions {
+  // Dimensionless residual target ‖g‖/‖Σ|g_e|‖ over free DOFs (default 1e-9).
+  double tolerance;
+  // Newton iteration limit (default 500; each iteration is one factorization).
+  uint32_t max_iterations;
+  // Optional progress/cancel callback (NULL for none).
+  KpsProgressFn progress;
+  // Passed unchanged to `progress`.
+  void *user_data;
+  // A solve from the flat layout of a scene with at least this many vertices and no
+  // anchors first solves the design at twice the edge lengths (recursively) and starts
+  // from that shape; 0 = never. Iterations, budget and progress numbers include the coarse
+  // levels. Default 2000 (Table 1 sizes: 2–3× faster cold; the result can be a different,
+  // equally stable equilibrium than the direct solve's).
+  uint32_t coarse_start_vertices;
+} KpsSolveOptions;
+
+// What `kps_edit_advance` did (written whenever it ran).
+typedef struct KpsAdvanceReport {
+  // ‖W(x̃ − X)‖ over the goal at the edit's snapshot, mm (X as `kps_scene_positions`).
+  double goal_distance_before;
+  // The same at the new equilibrium (= before when no step was kept).
+  double goal_distance_after;
+  // Fraction of the target's parameter step applied: 1, ½, … 1/32 (0 when none was kept).
+  double step_fraction;
+  // Equilibrium solves (one per step fraction tried).
+  uint32_t solves;
+  // Their Newton iterations in all.
+  uint32_t iterations;
+  // Wall time of the call (solves and the new snapshot's S), seconds.
+  double seconds;
+  // The call's status (same as its return value).
+  enum KpsStatus status;
+} KpsAdvanceReport;
 
 // Progress callback of `kps_edit_result`: called before every SQP iteration with the
 // iteration number and the current objective (mm²); non-zero cancels.
@@ -130,10 +190,15 @@ typedef struct KpsResultOptions {
   uint32_t max_iterations;
   // Weight of the constraint penalty ½k‖c(x)‖² relative to the target term (default 100).
   double constraint_weight;
-  // 0 (default): optimize towards the first-order target x* (eq. 8). 1: towards the goal
-  // positions themselves at goal vertices (weighted by their soft-selection weights) and x*
-  // elsewhere — a feasible goal is then recovered exactly. Values in between blend.
+  // b of the objective, in [0, 1]. 1 (default): the goal itself at goal vertices, each
+  // weighted by its soft-selection weight squared, which a feasible goal reaches exactly.
+  // 0: the paper's eq. 8, the first-order target x* at every vertex (it carries the
+  // linearization's error, and after a large edit it can lead away from the goal). Values in
+  // between blend the two objectives: ½(1 − b)‖X − x*‖² + ½b Σ wᵢ²|Xᵢ − x̃ᵢ|².
   double goal_blend;
+  // "Keep the rest where it is": weight ρ of ½ρ Σ |X − x₀|² over the vertices not in the goal
+  // (relative to a goal vertex of weight 1; default 0, the rest is free).
+  double rest_weight;
   // Optional progress/cancel callback (NULL for none).
   KpsResultProgressFn progress;
   // Passed unchanged to `progress`.
@@ -144,7 +209,7 @@ typedef struct KpsResultOptions {
 typedef struct KpsResultReport {
   // Accepted SQP iterations.
   uint32_t iterations;
-  // ½‖x₀ − x*‖² + ½k‖c‖² at the start, mm².
+  // The objective (see `KpsResultOptions::goal_blend`, plus ½k‖c‖²) at the start, mm².
   double initial_objective;
   // The objective at the scene's final (best accepted) state.
   double objective;
@@ -156,6 +221,13 @@ typedef struct KpsResultReport {
   bool stable;
   // The call's status (same as its return value).
   enum KpsStatus status;
+  // ‖W(x̃ − X)‖ over the goal vertices at the start, mm, with X the positions
+  // `kps_scene_positions` reports (output frame) and W the soft-selection weights.
+  double goal_distance_before;
+  // The same at the scene's final state; never more than `goal_distance_before`.
+  double goal_distance_after;
+  // Fraction of the goal distance closed: 1 − after / before (1 when there was none).
+  double goal_fraction;
 } KpsResultReport;
 
 // Settings of `kps_scene_write_print_paths`; fill with `kps_print_options_default`. Lengths mm,
@@ -240,31 +312,6 @@ typedef struct KpsSceneInfo {
   // Design parameters (4 per control point).
   size_t parameters;
 } KpsSceneInfo;
-
-// Progress callback: called at every iterate — before each Newton iteration and once more at
-// the final state, so `iterations + 1` times — with the number of iterations done so far in
-// this call, the dimensionless residual and the energy (N·mm); a non-zero return cancels the solve
-// (KPS_ERROR_CANCELLED; the scene keeps the last accepted iterate). Called on the solving
-// thread; it must not call kps functions on the same scene (that returns KPS_ERROR_BUSY).
-typedef int32_t (*KpsProgressFn)(uint32_t iteration, double residual, double energy, void *user_data);
-
-// Options of `kps_scene_solve`; fill with `kps_solve_options_default`.
-typedef struct KpsSolveOptions {
-  // Dimensionless residual target ‖g‖/‖Σ|g_e|‖ over free DOFs (default 1e-9).
-  double tolerance;
-  // Newton iteration limit (default 500; each iteration is one factorization).
-  uint32_t max_iterations;
-  // Optional progress/cancel callback (NULL for none).
-  KpsProgressFn progress;
-  // Passed unchanged to `progress`.
-  void *user_data;
-  // A solve from the flat layout of a scene with at least this many vertices and no
-  // anchors first solves the design at twice the edge lengths (recursively) and starts
-  // from that shape; 0 = never. Iterations, budget and progress numbers include the coarse
-  // levels. Default 2000 (Table 1 sizes: 2–3× faster cold; the result can be a different,
-  // equally stable equilibrium than the direct solve's).
-  uint32_t coarse_start_vertices;
-} KpsSolveOptions;
 
 // What a step or solve did. Written whenever the solver ran, also when it returns
 // KPS_ERROR_NOT_CONVERGED, KPS_ERROR_CANCELLED or KPS_ERROR_NUMERICAL (then `status` says so).
@@ -393,19 +440,37 @@ enum KpsStatus kps_edit_goal_scale(struct KpsEdit *edit, const uint32_t *vertice
 // The first-order target (eq. 7) for the current goal: x* into `xyz_out` (`len` ≥ 3·vertices,
 // x* = x₀ + S Δp in the snapshot's output frame: without anchors the frame's rule keeps the rod
 // network's weighted centroid and best-fit rotation over the layout, so a dragged region lifts
-// relative to the rest) and the report. Does not change the scene. The target and its parameters are kept for
-// `kps_edit_target_parameters` and `kps_edit_result`. Errors: KPS_ERROR_INVALID_ARGUMENT (no
-// goal), KPS_ERROR_INVALID_HANDLE (the scene was freed).
+// relative to the rest) and the report. The step stays where the linearization can hold: it
+// is shortened to a trust region and until the design it implies validates (see
+// `KpsTargetReport::limits`), so a well-formed goal never yields an invalid design; a large
+// edit is then reached by `kps_edit_advance`. Does not change the scene. The target and its
+// parameters are kept for `kps_edit_target_parameters` and `kps_edit_result`. Errors:
+// KPS_ERROR_INVALID_ARGUMENT (no goal), KPS_ERROR_INVALID_HANDLE (the scene was freed).
 enum KpsStatus kps_edit_target(struct KpsEdit *edit, double *xyz_out, size_t len, struct KpsTargetReport *target_report);
+
+// A progressive step (paper §5.3): apply the last target's parameters to the scene, solve
+// the equilibrium (warm) and re-snapshot the edit there (x₀, p₀, S recomputed), keeping its
+// goal. Then `kps_edit_target` continues from the new state: alternating the two reaches a
+// large drag whose first-order target the trust region or the force residual limits. The step
+// is kept only if the re-solved shape is closer to the goal; otherwise it is halved (down to
+// 1/32, the scene restored in between). `options` may be NULL (defaults). On KPS_OK the scene
+// holds the new equilibrium and the edit its snapshot; on KPS_ERROR_NOT_CONVERGED (no
+// fraction brought the shape closer) both are unchanged. Errors: KPS_ERROR_INVALID_ARGUMENT
+// (no target yet, or the scene was changed since the snapshot), KPS_ERROR_INVALID_HANDLE.
+enum KpsStatus kps_edit_advance(struct KpsEdit *edit, const struct KpsSolveOptions *options, struct KpsAdvanceReport *report);
 
 // The parameters p₀ + Δp of the last target (`n` ≥ parameter count; widths within bounds).
 enum KpsStatus kps_edit_target_parameters(const struct KpsEdit *edit, double *p, size_t n);
 
-// Default result options (tolerance 1e-9, 30 iterations, constraint weight 100, no callback).
+// Default result options (tolerance 1e-9, 30 iterations, constraint weight 100, goal blend 1,
+// rest weight 0, no callback).
 enum KpsStatus kps_result_options_default(struct KpsResultOptions *options);
 
-// The nonlinear result optimization (eq. 8, SQP) towards the last target x*: on KPS_OK the
-// scene's design and state are the optimized result. On KPS_ERROR_NOT_CONVERGED (iteration
+// The nonlinear result optimization (eq. 8, SQP; objective: `KpsResultOptions::goal_blend`)
+// from the edit's snapshot, towards the goal and/or the last target x*: on KPS_OK (it
+// converged) the scene's design and state are the optimized result, and the report says how
+// close to the goal it got (in the frame of `kps_scene_positions`); it never ends farther
+// from the goal than it started. On KPS_ERROR_NOT_CONVERGED (iteration
 // limit, or no step decreases the objective), KPS_ERROR_CANCELLED or another failure the scene
 // is at the best accepted iterate — the state before the call if no iterate was accepted.
 // `options` may be NULL (defaults); `result_report` (may be NULL) is written whenever it ran.

@@ -174,6 +174,10 @@ class _TargetReport(ctypes.Structure):
         ("force_residual", c_double),
         ("seconds", c_double),
         ("force_seconds", c_double),
+        ("initial_error", c_double),
+        ("goal_fraction", c_double),
+        ("step_fraction", c_double),
+        ("limits", c_uint32),
     ]
 
 
@@ -186,6 +190,7 @@ class _ResultOptions(ctypes.Structure):
         ("max_iterations", c_uint32),
         ("constraint_weight", c_double),
         ("goal_blend", c_double),
+        ("rest_weight", c_double),
         ("progress", _ResultProgressFn),
         ("user_data", c_void_p),
     ]
@@ -199,6 +204,21 @@ class _ResultReport(ctypes.Structure):
         ("solves", c_uint32),
         ("seconds", c_double),
         ("stable", c_bool),
+        ("status", c_int32),
+        ("goal_distance_before", c_double),
+        ("goal_distance_after", c_double),
+        ("goal_fraction", c_double),
+    ]
+
+
+class _AdvanceReport(ctypes.Structure):
+    _fields_ = [
+        ("goal_distance_before", c_double),
+        ("goal_distance_after", c_double),
+        ("step_fraction", c_double),
+        ("solves", c_uint32),
+        ("iterations", c_uint32),
+        ("seconds", c_double),
         ("status", c_int32),
     ]
 
@@ -257,10 +277,17 @@ _PRINT_FORMATS = {"gcode": PRINT_GCODE, "polylines": PRINT_POLYLINES}
 
 #: What :meth:`Edit.target` reports (``KpsTargetReport``).
 TargetReport = collections.namedtuple(
-    "TargetReport", "predicted_error force_norm force_residual seconds force_seconds")
+    "TargetReport", "predicted_error force_norm force_residual seconds force_seconds "
+    "initial_error goal_fraction step_fraction limits")
 #: What :meth:`Edit.result` reports (``KpsResultReport``).
 ResultReport = collections.namedtuple(
-    "ResultReport", "iterations initial_objective objective solves seconds stable status")
+    "ResultReport", "iterations initial_objective objective solves seconds stable status "
+    "goal_distance_before goal_distance_after goal_fraction")
+
+#: What :meth:`Edit.advance` reports (``KpsAdvanceReport``).
+AdvanceReport = collections.namedtuple(
+    "AdvanceReport", "goal_distance_before goal_distance_after step_fraction solves iterations "
+    "seconds status")
 
 #: Sizes of a scene (``KpsSceneInfo``).
 SceneInfo = collections.namedtuple(
@@ -336,6 +363,7 @@ _DECLS = {
     "kps_edit_target_parameters": (_st, [_H, POINTER(c_double), c_size_t]),
     "kps_result_options_default": (_st, [POINTER(_ResultOptions)]),
     "kps_edit_result": (_st, [_H, POINTER(_ResultOptions), POINTER(_ResultReport)]),
+    "kps_edit_advance": (_st, [_H, POINTER(_SolveOptions), POINTER(_AdvanceReport)]),
 }
 
 #: Every C function these bindings know of.
@@ -1132,6 +1160,23 @@ class Edit(_Handle):
         _call("kps_edit_target", self._c(), ptr, 3 * self._vertices, byref(rep))
         return _result(buf, 3), TargetReport(*(getattr(rep, f) for f, _ in _TargetReport._fields_))
 
+    def advance(self, check=True):
+        """Progressive step (paper §5.3): apply the last target's parameters, solve, and
+        re-snapshot the edit there with the same goal; returns an :data:`AdvanceReport` (goal
+        distance before and after, mm). Call :meth:`target` again afterwards. With ``check`` a
+        status other than OK raises :class:`KpsError` (report in ``.report``)."""
+        rep = _AdvanceReport()
+        st = _lib().kps_edit_advance(self._c(), None, byref(rep))
+        try:
+            status = Status(rep.status)
+        except ValueError:
+            status = rep.status
+        report = AdvanceReport(rep.goal_distance_before, rep.goal_distance_after,
+                               rep.step_fraction, rep.solves, rep.iterations, rep.seconds, status)
+        if st == Status.OK or not check:
+            return report
+        raise _error(st, "kps_edit_advance", report)
+
     def target_parameters(self):
         """The parameters of the last target (1-D)."""
         buf, ptr = _out_array(c_double, self._parameters)
@@ -1139,9 +1184,10 @@ class Edit(_Handle):
         return _result(buf, None)
 
     def result(self, tolerance=None, max_iterations=None, constraint_weight=None, goal_blend=None,
-               progress=None, check=True):
-        """Nonlinear result optimization (eq. 8) towards the last target; returns a
-        :data:`ResultReport`. ``progress(iteration, objective)`` returning true cancels. With
+               rest_weight=None, progress=None, check=True):
+        """Nonlinear result optimization (eq. 8; ``goal_blend`` 1 = towards the goal itself,
+        0 = towards the last target; ``rest_weight`` keeps the other vertices in place); returns
+        a :data:`ResultReport` with the goal distance before and after (mm). ``progress(iteration, objective)`` returning true cancels. With
         ``check`` a status other than OK raises :class:`KpsError` (report in ``.report``)."""
         lib = _lib()
         opts = _ResultOptions()
@@ -1149,7 +1195,7 @@ class Edit(_Handle):
         if st != Status.OK:
             raise _error(st, "kps_result_options_default")
         for name, value in (("tolerance", tolerance), ("constraint_weight", constraint_weight),
-                            ("goal_blend", goal_blend)):
+                            ("goal_blend", goal_blend), ("rest_weight", rest_weight)):
             if value is not None:
                 setattr(opts, name, float(value))
         if max_iterations is not None:
@@ -1174,7 +1220,8 @@ class Edit(_Handle):
         except ValueError:
             status = rep.status
         report = ResultReport(rep.iterations, rep.initial_objective, rep.objective, rep.solves, rep.seconds,
-                              bool(rep.stable), status)
+                              bool(rep.stable), status, rep.goal_distance_before,
+                              rep.goal_distance_after, rep.goal_fraction)
         if st == Status.OK or not check:
             return report
         raise _error(st, "kps_edit_result", report)

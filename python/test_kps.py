@@ -630,6 +630,33 @@ class EditTest(Base):
                 r = e.result(max_iterations=1, check=False, progress=lambda it, f: it >= 1)
                 self.assertIn(r.status, (Status.OK, Status.ERROR_NOT_CONVERGED, Status.ERROR_CANCELLED))
                 self.assertLessEqual(r.objective, r.initial_objective)
+                # The report's goal distances are the distances of the positions the scene
+                # reports (the struct layout matches the header).
+                x1 = s.positions()
+                g = [x0[v][0], x0[v][1], x0[v][2] + 2.0]
+                d1 = sum((g[k] - x1[v][k]) ** 2 for k in range(3)) ** 0.5
+                self.assertAlmostEqual(r.goal_distance_before, 2.0, delta=1e-9)
+                self.assertAlmostEqual(r.goal_distance_after, d1, delta=1e-9)
+                self.assertLessEqual(r.goal_distance_after, r.goal_distance_before)
+
+    def test_advance(self):
+        with kps.Scene.from_file(DISK) as s:
+            s.solve()
+            x0 = s.positions()
+            v = s.control_point_vertex(0)
+            with kps.Edit(s) as e:
+                e.translate([v], [1.0], (0.0, 0.0, 0.5))
+                _, rep = e.target()
+                self.assertEqual(rep.limits, 0)
+                self.assertAlmostEqual(rep.initial_error, 0.5, delta=1e-9)
+                a = e.advance(check=False)
+                self.assertIn(a.status, (Status.OK, Status.ERROR_NOT_CONVERGED))
+                x1 = s.positions()
+                d1 = sum(((x0[v][k] + (0.5 if k == 2 else 0.0)) - x1[v][k]) ** 2
+                         for k in range(3)) ** 0.5
+                self.assertAlmostEqual(a.goal_distance_after, d1, delta=1e-9)
+                if a.status == Status.OK:
+                    self.assertLess(a.goal_distance_after, a.goal_distance_before)
 
 
 class ForwardEditTest(Base):

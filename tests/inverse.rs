@@ -15,8 +15,9 @@ fn solved(d: &kps::Design) -> Scene {
     s
 }
 
+/// The reported positions (output frame: where goals and targets live).
 fn flat(s: &Scene) -> Vec<f64> {
-    s.positions.iter().flatten().copied().collect()
+    s.reported_positions().iter().flatten().copied().collect()
 }
 
 /// 2D points (x, y, …) as 3D (z = 0).
@@ -115,6 +116,10 @@ fn feasible(anchored: bool) {
     }
 }
 
+/// The force indicator grows with the drag while the target takes the full first-order step;
+/// past the target's trust region the step is shortened instead (`limits`), so the force stays
+/// where the trust region holds it (steps on the trust boundary: within 10 % of the first
+/// limited one) and the fraction of the step taken falls as the drag grows.
 #[test]
 fn force_indicator_grows_with_an_infeasible_drag() {
     let d0 = common::load("disk-cross");
@@ -122,19 +127,33 @@ fn force_indicator_grows_with_an_infeasible_drag() {
     let mut e = Edit::new(&mut s).unwrap();
     let v = s.control_point_vertex(0).unwrap();
     let x0 = flat(&s);
-    let mut last = 0.0;
-    for dz in [2.0, 5.0, 10.0] {
+    let (mut last, mut last_step, mut limited) = (0.0, 1.0, None);
+    for dz in [0.05, 0.2, 0.5, 2.0, 5.0, 10.0] {
         let target = [x0[3 * v], x0[3 * v + 1], x0[3 * v + 2] + dz];
         e.set_goal(&[v as u32], &target, &[1.0]).unwrap();
         let t = e.target(&mut s).unwrap();
         eprintln!(
-            "drag {dz}: force {:.3e} residual {:.3e} predicted error {:.3e} ({:.2} ms)",
+            "drag {dz}: force {:.3e} residual {:.3e} predicted error {:.3e}, step {:.3} (limits {}) ({:.2} ms)",
             t.force_norm,
             t.force_residual,
             t.predicted_error,
+            t.step_fraction,
+            t.limits,
             1e3 * t.seconds
         );
-        assert!(t.force_norm > last);
+        if t.limits == 0 {
+            assert!(limited.is_none() && t.step_fraction == 1.0);
+            assert!(t.force_norm > last);
+        } else {
+            let first: f64 = *limited.get_or_insert(t.force_norm);
+            assert!((t.force_norm - first).abs() <= 0.1 * first);
+            assert!(t.step_fraction < last_step);
+        }
         last = t.force_norm;
+        last_step = t.step_fraction;
     }
+    assert!(
+        limited.is_some(),
+        "a 10 mm drag of a disk-cross control point is beyond the trust region"
+    );
 }

@@ -46,7 +46,27 @@ pub struct KpsTargetReport {
     pub seconds: f64,
     /// Time of the force evaluation, s.
     pub force_seconds: f64,
+    /// ‖W(x̃ − x₀)‖: the goal's weighted distance from the snapshot, mm.
+    pub initial_error: f64,
+    /// Fraction of that distance the target closes: 1 − predicted_error / initial_error.
+    pub goal_fraction: f64,
+    /// Fraction of the unlimited first-order step the target takes (1 unless `limits` ≠ 0).
+    pub step_fraction: f64,
+    /// Why the step was shortened: `KPS_TARGET_LIMIT_TRUST_REGION` (a control point would move
+    /// more than 10 % of the design diameter, or a width by more than 50 %) and/or
+    /// `KPS_TARGET_LIMIT_INVALID_DESIGN` (halved until the design validates and keeps the mesh:
+    /// rods would cross, a triangle would invert); 0 when it was not.
+    pub limits: u32,
 }
+
+/// `KpsTargetReport::limits` bit: the step was shortened to the target's trust region.
+pub const KPS_TARGET_LIMIT_TRUST_REGION: u32 = 1;
+/// `KpsTargetReport::limits` bit: the step was shortened until the design it implies validates.
+pub const KPS_TARGET_LIMIT_INVALID_DESIGN: u32 = 2;
+const _: () = assert!(
+    KPS_TARGET_LIMIT_TRUST_REGION == crate::inverse::edit::LIMIT_TRUST_REGION
+        && KPS_TARGET_LIMIT_INVALID_DESIGN == crate::inverse::edit::LIMIT_INVALID_DESIGN
+);
 
 /// Progress callback of `kps_edit_result`: called before every SQP iteration with the
 /// iteration number and the current objective (mm²); non-zero cancels.
@@ -64,10 +84,15 @@ pub struct KpsResultOptions {
     pub max_iterations: u32,
     /// Weight of the constraint penalty ½k‖c(x)‖² relative to the target term (default 100).
     pub constraint_weight: f64,
-    /// 0 (default): optimize towards the first-order target x* (eq. 8). 1: towards the goal
-    /// positions themselves at goal vertices (weighted by their soft-selection weights) and x*
-    /// elsewhere — a feasible goal is then recovered exactly. Values in between blend.
+    /// b of the objective, in [0, 1]. 1 (default): the goal itself at goal vertices, each
+    /// weighted by its soft-selection weight squared, which a feasible goal reaches exactly.
+    /// 0: the paper's eq. 8, the first-order target x* at every vertex (it carries the
+    /// linearization's error, and after a large edit it can lead away from the goal). Values in
+    /// between blend the two objectives: ½(1 − b)‖X − x*‖² + ½b Σ wᵢ²|Xᵢ − x̃ᵢ|².
     pub goal_blend: f64,
+    /// "Keep the rest where it is": weight ρ of ½ρ Σ |X − x₀|² over the vertices not in the goal
+    /// (relative to a goal vertex of weight 1; default 0, the rest is free).
+    pub rest_weight: f64,
     /// Optional progress/cancel callback (NULL for none).
     pub progress: KpsResultProgressFn,
     /// Passed unchanged to `progress`.
@@ -80,7 +105,7 @@ pub struct KpsResultOptions {
 pub struct KpsResultReport {
     /// Accepted SQP iterations.
     pub iterations: u32,
-    /// ½‖x₀ − x*‖² + ½k‖c‖² at the start, mm².
+    /// The objective (see `KpsResultOptions::goal_blend`, plus ½k‖c‖²) at the start, mm².
     pub initial_objective: f64,
     /// The objective at the scene's final (best accepted) state.
     pub objective: f64,
@@ -92,6 +117,13 @@ pub struct KpsResultReport {
     pub stable: bool,
     /// The call's status (same as its return value).
     pub status: KpsStatus,
+    /// ‖W(x̃ − X)‖ over the goal vertices at the start, mm, with X the positions
+    /// `kps_scene_positions` reports (output frame) and W the soft-selection weights.
+    pub goal_distance_before: f64,
+    /// The same at the scene's final state; never more than `goal_distance_before`.
+    pub goal_distance_after: f64,
+    /// Fraction of the goal distance closed: 1 − after / before (1 when there was none).
+    pub goal_fraction: f64,
 }
 
 /// Start an edit session on a scene at a converged, stable equilibrium: snapshots x₀, p₀ and S
@@ -255,9 +287,12 @@ pub extern "C" fn kps_edit_goal_scale(
 /// The first-order target (eq. 7) for the current goal: x* into `xyz_out` (`len` ≥ 3·vertices,
 /// x* = x₀ + S Δp in the snapshot's output frame: without anchors the frame's rule keeps the rod
 /// network's weighted centroid and best-fit rotation over the layout, so a dragged region lifts
-/// relative to the rest) and the report. Does not change the scene. The target and its parameters are kept for
-/// `kps_edit_target_parameters` and `kps_edit_result`. Errors: KPS_ERROR_INVALID_ARGUMENT (no
-/// goal), KPS_ERROR_INVALID_HANDLE (the scene was freed).
+/// relative to the rest) and the report. The step stays where the linearization can hold: it
+/// is shortened to a trust region and until the design it implies validates (see
+/// `KpsTargetReport::limits`), so a well-formed goal never yields an invalid design; a large
+/// edit is then reached by `kps_edit_advance`. Does not change the scene. The target and its
+/// parameters are kept for `kps_edit_target_parameters` and `kps_edit_result`. Errors:
+/// KPS_ERROR_INVALID_ARGUMENT (no goal), KPS_ERROR_INVALID_HANDLE (the scene was freed).
 #[no_mangle]
 pub extern "C" fn kps_edit_target(
     edit: *mut KpsEdit,
@@ -279,12 +314,100 @@ pub extern "C" fn kps_edit_target(
                     force_residual: t.force_residual,
                     seconds: t.seconds,
                     force_seconds: t.force_seconds,
+                    initial_error: t.initial_error,
+                    goal_fraction: t.goal_fraction,
+                    step_fraction: t.step_fraction,
+                    limits: t.limits,
                 };
             }
             e.last_target = Some(t);
             Ok(())
         })
     })
+}
+
+/// What `kps_edit_advance` did (written whenever it ran).
+#[repr(C)]
+#[derive(Clone, Copy, Debug)]
+pub struct KpsAdvanceReport {
+    /// ‖W(x̃ − X)‖ over the goal at the edit's snapshot, mm (X as `kps_scene_positions`).
+    pub goal_distance_before: f64,
+    /// The same at the new equilibrium (= before when no step was kept).
+    pub goal_distance_after: f64,
+    /// Fraction of the target's parameter step applied: 1, ½, … 1/32 (0 when none was kept).
+    pub step_fraction: f64,
+    /// Equilibrium solves (one per step fraction tried).
+    pub solves: u32,
+    /// Their Newton iterations in all.
+    pub iterations: u32,
+    /// Wall time of the call (solves and the new snapshot's S), seconds.
+    pub seconds: f64,
+    /// The call's status (same as its return value).
+    pub status: KpsStatus,
+}
+
+/// A progressive step (paper §5.3): apply the last target's parameters to the scene, solve
+/// the equilibrium (warm) and re-snapshot the edit there (x₀, p₀, S recomputed), keeping its
+/// goal. Then `kps_edit_target` continues from the new state: alternating the two reaches a
+/// large drag whose first-order target the trust region or the force residual limits. The step
+/// is kept only if the re-solved shape is closer to the goal; otherwise it is halved (down to
+/// 1/32, the scene restored in between). `options` may be NULL (defaults). On KPS_OK the scene
+/// holds the new equilibrium and the edit its snapshot; on KPS_ERROR_NOT_CONVERGED (no
+/// fraction brought the shape closer) both are unchanged. Errors: KPS_ERROR_INVALID_ARGUMENT
+/// (no target yet, or the scene was changed since the snapshot), KPS_ERROR_INVALID_HANDLE.
+#[no_mangle]
+pub extern "C" fn kps_edit_advance(
+    edit: *mut KpsEdit,
+    options: *const super::solve::KpsSolveOptions,
+    report: *mut KpsAdvanceReport,
+) -> KpsStatus {
+    let mut rep_copy: Option<KpsAdvanceReport> = None;
+    let status = guard("kps_edit_advance", || {
+        // SAFETY: a non-NULL `options` points to a valid KpsSolveOptions (API contract).
+        let set = match unsafe { options.as_ref() } {
+            Some(o) => super::solve::settings(o)?,
+            None => crate::solve::newton::NewtonSettings::default(),
+        };
+        with_edit(edit, |e| {
+            let target_p = e
+                .last_target
+                .as_ref()
+                .ok_or_else(|| FfiError::invalid("no target yet: call kps_edit_target first"))?
+                .parameters
+                .clone();
+            let scene = e.scene as *mut KpsScene;
+            let (rep, res) = with_scene(scene, |s| {
+                Ok(crate::inverse::advance::advance(
+                    &mut e.edit,
+                    s,
+                    &target_p,
+                    &set,
+                ))
+            })?;
+            if res.is_ok() {
+                e.last_target = None; // the snapshot moved: a new target is needed
+            }
+            let status = match &res {
+                Ok(()) => KpsStatus::KPS_OK,
+                Err(err) => FfiError::from(err.clone()).status,
+            };
+            rep_copy = Some(KpsAdvanceReport {
+                goal_distance_before: rep.goal_distance_before,
+                goal_distance_after: rep.goal_distance_after,
+                step_fraction: rep.step_fraction,
+                solves: rep.solves,
+                iterations: rep.iterations,
+                seconds: rep.seconds,
+                status,
+            });
+            res.map_err(FfiError::from)
+        })
+    });
+    // SAFETY: a non-NULL `report` points to writable storage (API contract).
+    if let (Some(r), Some(o)) = (rep_copy, unsafe { report.as_mut() }) {
+        *o = KpsAdvanceReport { status, ..r };
+    }
+    status
 }
 
 /// The parameters p₀ + Δp of the last target (`n` ≥ parameter count; widths within bounds).
@@ -307,7 +430,8 @@ pub extern "C" fn kps_edit_target_parameters(
     })
 }
 
-/// Default result options (tolerance 1e-9, 30 iterations, constraint weight 100, no callback).
+/// Default result options (tolerance 1e-9, 30 iterations, constraint weight 100, goal blend 1,
+/// rest weight 0, no callback).
 #[no_mangle]
 pub extern "C" fn kps_result_options_default(options: *mut KpsResultOptions) -> KpsStatus {
     guard("kps_result_options_default", || {
@@ -318,6 +442,7 @@ pub extern "C" fn kps_result_options_default(options: *mut KpsResultOptions) -> 
             max_iterations: d.max_iterations,
             constraint_weight: d.constraint_weight,
             goal_blend: d.goal_blend,
+            rest_weight: d.rest_weight,
             progress: None,
             user_data: std::ptr::null_mut(),
         };
@@ -325,8 +450,11 @@ pub extern "C" fn kps_result_options_default(options: *mut KpsResultOptions) -> 
     })
 }
 
-/// The nonlinear result optimization (eq. 8, SQP) towards the last target x*: on KPS_OK the
-/// scene's design and state are the optimized result. On KPS_ERROR_NOT_CONVERGED (iteration
+/// The nonlinear result optimization (eq. 8, SQP; objective: `KpsResultOptions::goal_blend`)
+/// from the edit's snapshot, towards the goal and/or the last target x*: on KPS_OK (it
+/// converged) the scene's design and state are the optimized result, and the report says how
+/// close to the goal it got (in the frame of `kps_scene_positions`); it never ends farther
+/// from the goal than it started. On KPS_ERROR_NOT_CONVERGED (iteration
 /// limit, or no step decreases the objective), KPS_ERROR_CANCELLED or another failure the scene
 /// is at the best accepted iterate — the state before the call if no iterate was accepted.
 /// `options` may be NULL (defaults); `result_report` (may be NULL) is written whenever it ran.
@@ -361,11 +489,17 @@ pub extern "C" fn kps_edit_result(
         if !(opts.goal_blend >= 0.0 && opts.goal_blend <= 1.0) {
             return Err(FfiError::invalid("options.goal_blend: must be in [0, 1]"));
         }
+        if !(opts.rest_weight >= 0.0 && opts.rest_weight.is_finite()) {
+            return Err(FfiError::invalid(
+                "options.rest_weight: must be a finite number ≥ 0",
+            ));
+        }
         let set = ResultSettings {
             tolerance: opts.tolerance,
             max_iterations: opts.max_iterations,
             constraint_weight: opts.constraint_weight,
             goal_blend: opts.goal_blend,
+            rest_weight: opts.rest_weight,
             ..Default::default()
         };
         with_edit(edit, |e| {
@@ -397,6 +531,12 @@ pub extern "C" fn kps_edit_result(
                 seconds: rep.seconds,
                 stable: rep.stable,
                 status,
+                goal_distance_before: rep.goal_distance_before,
+                goal_distance_after: rep.goal_distance_after,
+                goal_fraction: crate::inverse::edit::fraction_closed(
+                    rep.goal_distance_before,
+                    rep.goal_distance_after,
+                ),
             });
             res.map_err(|err: Error| {
                 FfiError::new(

@@ -93,7 +93,7 @@ pub extern "C" fn kps_solve_options_default(options: *mut KpsSolveOptions) -> Kp
     })
 }
 
-fn settings(o: &KpsSolveOptions) -> Result<NewtonSettings, FfiError> {
+pub(crate) fn settings(o: &KpsSolveOptions) -> Result<NewtonSettings, FfiError> {
     if !(o.tolerance.is_finite() && o.tolerance > 0.0) {
         return Err(FfiError::invalid(format!(
             "options.tolerance: must be a positive finite number, got {}",

@@ -17,10 +17,9 @@
 //! overlays its flat layout; with anchors the world), so goals, x* and the user's view share one
 //! frame, whichever vertices the solver's gauge pins. The frame's own rule fixes the rigid
 //! motion of x*: a dragged region lifts relative to the rest (whose rod centroid and best-fit
-//! rotation stay put), instead of the whole shape translating after it. A goal that itself
-//! contains a rigid motion (e.g. another equilibrium in another frame) is matched to first
-//! order up to that motion; the result optimization compares shapes after rigid alignment and
-//! recovers it. With anchors the frame is physical.
+//! rotation stay put), instead of the whole shape translating after it. The result
+//! optimization measures the goal in the same frame (src/inverse/result.rs). With anchors the
+//! frame is physical.
 
 use crate::design::Design;
 use crate::error::{Error, Result};
@@ -35,6 +34,21 @@ use std::time::Instant;
 /// 10 mm drag of a disk-cross rim region asked for control-point moves of hundreds of mm (a
 /// design beyond the mesh size limit) to gain a fraction of a millimetre of fit.
 pub const TARGET_DAMPING: f64 = 1e-6;
+
+/// Trust region of the first-order target: the largest control-point move, as a fraction of
+/// the design diameter (0.1). Beyond it the linearization of a buckled network is rarely
+/// valid (measured: a 6 mm lift on a 100 mm star asked for 17.6 mm moves and +210 % widths,
+/// and the re-solved shape ended farther from the goal than the start).
+pub const TARGET_TRUST_FRACTION: f64 = 0.1;
+
+/// Trust region of the target's widths: the largest change, as a fraction of each width (0.5).
+pub const TARGET_TRUST_WIDTH: f64 = 0.5;
+
+/// The target step was shortened to the trust region (`TargetResult::limits`).
+pub const LIMIT_TRUST_REGION: u32 = 1;
+/// The target step was shortened until the design validates and keeps the mesh (rods would
+/// cross, a triangle would invert or degenerate).
+pub const LIMIT_INVALID_DESIGN: u32 = 2;
 
 /// The bound mapping of the width parameters.
 #[derive(Clone, Debug)]
@@ -101,9 +115,11 @@ pub struct Goal {
 struct GoalFactor {
     vertices: Vec<usize>,
     weights: Vec<f64>,
-    /// Eigenvectors (np × r) and eigenvalues kept by the truncation.
+    /// Eigenvectors (np × r) and eigenvalues kept by the truncation (undamped).
     v: Mat<f64>,
     lambda: Vec<f64>,
+    /// The Tikhonov damping `TARGET_DAMPING`·λ_max.
+    damping: f64,
 }
 
 /// What `target` computed.
@@ -124,6 +140,15 @@ pub struct TargetResult {
     pub seconds: f64,
     /// Time of the force evaluation, s.
     pub force_seconds: f64,
+    /// ‖W Δx̃‖: the goal's distance from the snapshot (mm).
+    pub initial_error: f64,
+    /// Fraction of the goal distance the target closes: 1 − predicted_error/initial_error.
+    pub goal_fraction: f64,
+    /// Size of the step taken relative to the unlimited first-order step (scaled parameter
+    /// norm; 1 unless `limits` ≠ 0).
+    pub step_fraction: f64,
+    /// Why the step was shortened: `LIMIT_TRUST_REGION` | `LIMIT_INVALID_DESIGN` (0: it was not).
+    pub limits: u32,
 }
 
 pub struct Edit {
@@ -143,8 +168,6 @@ pub struct Edit {
     p_tilde: Mat<f64>,
     /// The output-frame derivative: S_out = d(reported positions)/dp from `dz`.
     frame: FrameJacobian,
-    /// Rigid motions are free (no anchors: anchors fix the frame physically).
-    pub rigid_free: bool,
     pub goal: Goal,
     factor: Option<GoalFactor>,
     pub n_vertices: usize,
@@ -187,7 +210,6 @@ impl Edit {
             .flatten()
             .copied()
             .collect();
-        let rigid_free = scene.anchors.is_empty();
         let mut edit = Edit {
             p0,
             x0,
@@ -199,7 +221,6 @@ impl Edit {
             d,
             p_tilde: Mat::zeros(0, 0),
             frame,
-            rigid_free,
             goal: Goal::default(),
             factor: None,
             n_vertices: nv,
@@ -304,7 +325,8 @@ impl Edit {
             vertices: g.vertices.clone(),
             weights: g.weights.clone(),
             v,
-            lambda: keep.iter().map(|&i| lam[i] + damping).collect(),
+            lambda: keep.iter().map(|&i| lam[i]).collect(),
+            damping,
         });
         Ok(())
     }
@@ -338,14 +360,84 @@ impl Edit {
         }
         let atb = Mat::<f64>::from_fn(n, 1, |i, _| atb[i]);
         let atb = &self.p_tilde * &atb;
-        let coef = f.v.transpose() * &atb;
-        let coef = Mat::<f64>::from_fn(coef.nrows(), 1, |i, _| coef[(i, 0)] / f.lambda[i]);
-        let y = &self.p_tilde * (&f.v * &coef);
-        let dp_lin: Vec<f64> = (0..np).map(|j| self.c[j] * y[(j, 0)]).collect();
-        let ph: Vec<f64> = (0..np)
-            .map(|j| self.ph0[j] + self.d[j] * y[(j, 0)])
-            .collect();
-        let parameters = self.map.from_hat(&ph);
+        let vt_atb = f.v.transpose() * &atb;
+        // The damped least-squares step in scaled coordinates for damping μ:
+        // y(μ) = P̃ V diag(1/(λ + μ)) Vᵀ Aᵀb (cheap: the eigendecomposition is cached).
+        let step = |mu: f64| -> Vec<f64> {
+            let coef = Mat::<f64>::from_fn(vt_atb.nrows(), 1, |i, _| {
+                vt_atb[(i, 0)] / (f.lambda[i] + mu)
+            });
+            let y = &self.p_tilde * (&f.v * &coef);
+            (0..np).map(|j| y[(j, 0)]).collect()
+        };
+        // The step stays where the linearization can hold. Trust region (Levenberg-Marquardt):
+        // the damping grows until no control point moves more than TARGET_TRUST_FRACTION of
+        // the diameter and no width changes by more than TARGET_TRUST_WIDTH of itself — the
+        // best step of that size, not a shortened copy of the undamped one (whose direction,
+        // dominated by weakly determined parameters, is poor when it is large). Then the step
+        // is halved until the design it implies validates and keeps the mesh, so a
+        // well-formed goal never yields an invalid design (at worst the step is zero).
+        let nq2 = self.map.n_positions;
+        let trust_q = TARGET_TRUST_FRACTION * scene.diameter();
+        let excess = |y: &[f64]| -> f64 {
+            let mut e: f64 = 0.0;
+            for i in 0..nq2 / 2 {
+                let m = (self.c[2 * i] * y[2 * i]).hypot(self.c[2 * i + 1] * y[2 * i + 1]);
+                e = e.max(m / trust_q);
+            }
+            for j in nq2..np {
+                e = e.max((self.c[j] * y[j]).abs() / (TARGET_TRUST_WIDTH * self.p0[j]));
+            }
+            e
+        };
+        let y_free = step(f.damping);
+        let mut y = y_free.clone();
+        let mut limits = 0;
+        if excess(&y) > 1.0 {
+            limits |= LIMIT_TRUST_REGION;
+            let lmax = f.lambda.iter().copied().fold(0.0, f64::max).max(1e-300);
+            let (mut lo, mut hi) = (f.damping.max(1e-300).ln(), (lmax * 1e12).ln());
+            // The step's size falls monotonically with μ: bisect ln μ for the trust boundary.
+            for _ in 0..60 {
+                let mid = 0.5 * (lo + hi);
+                if excess(&step(mid.exp())) > 1.0 {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            y = step(hi.exp());
+        }
+        let norm = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>().sqrt();
+        let mut alpha: f64 = 1.0;
+        let y = Mat::<f64>::from_fn(np, 1, |j, _| y[j]);
+        let full: Vec<f64> = (0..np).map(|j| self.c[j] * y[(j, 0)]).collect();
+        let params_at = |a: f64| {
+            let ph: Vec<f64> = (0..np)
+                .map(|j| self.ph0[j] + a * self.d[j] * y[(j, 0)])
+                .collect();
+            self.map.from_hat(&ph)
+        };
+        let mut halvings = 0;
+        let (parameters, design) = loop {
+            let p = params_at(alpha);
+            let ok = match self.design0.with_parameters(&p) {
+                Ok(d) => scene.warm_layout(&d)?.is_some().then_some(d),
+                Err(_) => None,
+            };
+            if let Some(d) = ok {
+                break (p, d);
+            }
+            limits |= LIMIT_INVALID_DESIGN;
+            halvings += 1;
+            alpha = if halvings >= 30 { 0.0 } else { 0.5 * alpha };
+        };
+        let dp_lin: Vec<f64> = full.iter().map(|v| alpha * v).collect();
+        let step_fraction = if norm(&y_free) > 0.0 {
+            alpha * norm(y.col(0).try_as_col_major().expect("column").as_slice()) / norm(&y_free)
+        } else {
+            1.0
+        };
         let dpm = Mat::<f64>::from_fn(np, 1, |j, _| dp_lin[j]);
         let dzv = &self.dz * &dpm;
         let nv3 = 3 * self.n_vertices;
@@ -356,13 +448,8 @@ impl Edit {
         for (x, x0) in x_star.iter_mut().zip(&self.x0) {
             *x += x0;
         }
-        let mut err2 = 0.0;
-        for (k, &v) in g.vertices.iter().enumerate() {
-            for c in 0..3 {
-                let e = g.weights[k] * (g.targets[k][c] - x_star[3 * v + c]);
-                err2 += e * e;
-            }
-        }
+        let err2 = self.goal_distance(&x_star).powi(2);
+        let initial_error = self.goal_distance(&self.x0);
         let seconds = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
         let z_star: Vec<f64> = self
@@ -371,7 +458,6 @@ impl Edit {
             .enumerate()
             .map(|(i, z)| z + dzv[(i, 0)])
             .collect();
-        let design = self.design0.with_parameters(&parameters)?;
         let (force_norm, force_residual) = scene.force_at(&design, &z_star)?;
         Ok(TargetResult {
             x_star,
@@ -381,7 +467,34 @@ impl Edit {
             force_residual,
             seconds,
             force_seconds: t1.elapsed().as_secs_f64(),
+            initial_error,
+            goal_fraction: fraction_closed(initial_error, err2.sqrt()),
+            step_fraction,
+            limits,
         })
+    }
+
+    /// ‖W(x̃ − x)‖ over the goal vertices (mm): the weighted distance of positions `x` (3 per
+    /// vertex, output frame) from the goal.
+    pub fn goal_distance(&self, x: &[f64]) -> f64 {
+        let g = &self.goal;
+        let mut e2 = 0.0;
+        for (k, &v) in g.vertices.iter().enumerate() {
+            for c in 0..3 {
+                let e = g.weights[k] * (g.targets[k][c] - x[3 * v + c]);
+                e2 += e * e;
+            }
+        }
+        e2.sqrt()
+    }
+}
+
+/// 1 − after/before: the fraction of a distance closed (1 when there was nothing to close).
+pub fn fraction_closed(before: f64, after: f64) -> f64 {
+    if before > 0.0 {
+        1.0 - after / before
+    } else {
+        1.0
     }
 }
 

@@ -1,5 +1,7 @@
 //! Inverse design (paper §5.3; DESIGN.md §7): edit sessions with the interactive first-order
-//! target (eq. 7) and the nonlinear result optimization (eq. 8, SQP).
+//! target (eq. 7), progressive steps towards a goal and the nonlinear result optimization
+//! (eq. 8, SQP).
 
+pub mod advance;
 pub mod edit;
 pub mod result;

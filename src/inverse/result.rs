@@ -1,23 +1,30 @@
 //! Result optimization (paper §5.3, eq. 8; DESIGN.md §7): SQP on
-//! F(p) = ½‖x(p) − x*‖² + ½k‖c(x(p))‖², x(p) the equilibrium, c the design constraints
-//! (constraint vertices stay at their snapshot positions), subject to the width bounds.
-//! Without anchors the equilibrium is defined up to a rigid motion (the 3-2-1 gauge fixes one),
-//! and the target term is measured after the best rigid alignment of x(p) onto x* (Kabsch;
-//! by the envelope theorem its gradient is Sᵀ Rᵀ ρ, ρ the aligned residual).
+//! F(p) = ½ Σ_v (1 − b)|X_v − x*_v|² + ½ Σ_goal b w_i² |X_i − x̃_i|² + ½ ρ Σ_rest |X_v − x₀_v|²
+//!      + ½ k Σ_c |X_c − x₀_c|²,
+//! X(p) the reported positions of the equilibrium (the output frame, `model::output_frame`, in
+//! which the goal x̃ and the snapshot x₀ were given), subject to the width bounds: b =
+//! `goal_blend` blends the paper's eq. 8 (b = 0: towards the first-order target x* everywhere)
+//! with the user's goal itself (b = 1, the default: the weighted goal at goal vertices, which
+//! does not inherit the linearization's error); ρ = `rest_weight` keeps the other vertices
+//! where they are; c are the design's constraint vertices. S_out = dX/dp is the Jacobian.
 //!
-//! Each iteration: the Gauss-Newton Hessian SᵀS + k S_cᵀS_c (exact first-order part) plus a
+//! Each iteration: the Gauss-Newton Hessian Σ ω_v S_vᵀS_v (exact first-order part) plus a
 //! structured secant (Dennis-Gay-Welsch, Nocedal & Wright §10.3) correction A for the
 //! second-order part, dropped when H would not be positive definite; Levenberg-Marquardt
 //! damping λ·diag(H_GN) adapted between iterations; the bound- and trust-constrained QP solved by
 //! clarabel; every trial step is an equilibrium solve (warm, first-order predictor) and is
-//! accepted only if it decreases F (Armijo), else λ grows ×10 and the QP is re-solved (up to
-//! `max_trials`); the objective never increases.
+//! accepted only if it decreases F (Armijo) and does not end farther from the goal than the
+//! start, else λ grows ×10 and the QP is re-solved (up to `max_trials`); the objective never
+//! increases and the goal distance never exceeds its initial value.
 //!
 //! Stop rules: (1) converged — the bound-projected gradient fell below `tolerance` times its
-//! initial value, or F ≤ 1e-20·(1 + F₀); (2) no trial of the line search decreases F — converged
+//! initial value, or F ≤ 1e-20·(1 + F₀), or an accepted iteration lowered F by less than
+//! `objective_tolerance` of itself, or the goal is within `goal_tolerance` of the diameter
+//! (RMS) while the objective stalls; (2) no trial of the line search decreases F — converged
 //! if the projected gradient is within 1e-6 of its initial value (round-off), else not
 //! converged; (3) the iteration limit (not converged); (4) cancel by the progress callback.
-//! In every case the scene ends at the best accepted iterate (the start if none was).
+//! In every case the scene ends at the best accepted iterate (the start if none was), and the
+//! report gives the goal distance before and after.
 
 use super::edit::Edit;
 use crate::error::{Error, ErrorKind, Result};
@@ -35,6 +42,20 @@ use std::time::Instant;
 pub struct ResultSettings {
     /// Relative reduction of the bound-projected gradient that counts as converged (1e-9).
     pub tolerance: f64,
+    /// An accepted iteration that lowers the objective by less than this fraction of itself
+    /// counts as converged (1e-6): the optimizer is at a stationary point to that tolerance
+    /// (a goal that cannot be reached exactly leaves a nonzero objective, where the gradient
+    /// test alone would run to the iteration limit: measured, a 6 mm lift on a star network
+    /// gained 1e-5 of its objective per iteration for the last ten of 30).
+    pub objective_tolerance: f64,
+    /// A goal whose weighted RMS distance ‖W(x̃ − X)‖/‖w‖ is below this fraction of the design
+    /// diameter counts as reached once the objective stalls (less than halved over three
+    /// accepted iterations) (1e-6: 0.1 µm on a 100 mm design, far below any print accuracy).
+    /// Why: near the equilibria's own resolution the objective only creeps (measured,
+    /// recovering a perturbed disk-cross reached 5e-6 mm RMS after 10 iterations, then gained
+    /// 5 % per iteration from solve noise until the iteration limit), while a converging
+    /// Gauss-Newton run falls by orders of magnitude per iteration and is not stopped early.
+    pub goal_tolerance: f64,
     /// SQP iteration limit (30).
     pub max_iterations: u32,
     /// Weight k of the constraint penalty relative to the target term (100; the paper: "larger
@@ -48,10 +69,15 @@ pub struct ResultSettings {
     /// Trial steps (equilibrium solves) per iteration before giving up (8); each rejected
     /// trial multiplies the damping by 10.
     pub max_trials: u32,
-    /// Target of the objective: 0 (default) = the first-order target x* (eq. 8); 1 = each goal
-    /// vertex's own goal position, blended by its weight (t = x* + b·w·(x̃ − x*)): a feasible
-    /// goal is then recovered exactly, where x* alone carries the linearization's O(Δp²) error.
+    /// b of the objective (module doc): 1 (default) = the user's goal, weighted, at goal
+    /// vertices (a feasible goal is recovered exactly); 0 = the paper's eq. 8, the first-order
+    /// target x* at every vertex (which carries the linearization's error and, for a large
+    /// edit, can lead away from the goal); values in between blend the two.
     pub goal_blend: f64,
+    /// ρ of the objective: weight of "keep the other vertices where they are" (every vertex
+    /// not in the goal pulled towards its snapshot position), relative to a goal vertex of
+    /// weight 1 (default 0: the rest is free).
+    pub rest_weight: f64,
     /// Newton settings of the equilibrium solves (tolerance 1e-11: the objective compares
     /// equilibria to ~1e-6 of an edit; at most 100 iterations: a trial that needs more is a step
     /// too far and is rejected like one that does not decrease F).
@@ -62,11 +88,14 @@ impl Default for ResultSettings {
     fn default() -> Self {
         ResultSettings {
             tolerance: 1e-9,
+            objective_tolerance: 1e-6,
+            goal_tolerance: 1e-6,
             max_iterations: 30,
             constraint_weight: 100.0,
             trust_fraction: 0.05,
             trust_width_fraction: 0.25,
-            goal_blend: 0.0,
+            goal_blend: 1.0,
+            rest_weight: 0.0,
             max_trials: 8,
             newton: NewtonSettings {
                 tolerance: 1e-11,
@@ -93,6 +122,9 @@ pub struct ResultReport {
     pub parameters: Vec<Vec<f64>>,
     /// Equilibrium solves (line-search trials).
     pub solves: u32,
+    /// ‖W(x̃ − X)‖ over the goal vertices at the start and at the end (mm, output frame).
+    pub goal_distance_before: f64,
+    pub goal_distance_after: f64,
     pub message: String,
 }
 
@@ -101,87 +133,87 @@ struct Iterate {
     design: crate::design::Design,
     state: crate::model::system::State,
     f: f64,
-    /// Gradient of F and the positions block of S at this iterate.
+    /// Gradient of F, S_out (3V × np) and the weighted residual q (3V) at this iterate.
     grad: Vec<f64>,
     s: Mat<f64>,
-    residual: Vec<f64>,
-    /// Alignment rotation (identity with anchors).
-    rot: nalgebra::Matrix3<f64>,
+    q: Vec<f64>,
+    /// Goal distance ‖W(x̃ − X)‖ (mm).
+    goal_d: f64,
 }
 
-/// F, ∇F, the positions block of S, the residual vector (aligned x − t, then √k (x_c − x0_c))
-/// and the alignment rotation at the scene's equilibrium.
-fn evaluate(
-    scene: &mut Scene,
-    target: &[f64],
-    x0: &[f64],
-    cvert: &[usize],
-    k: f64,
-    align: bool,
-) -> Result<Eval> {
+/// The objective of one run (module doc), per vertex: the terms' weights and targets.
+struct Objective {
+    /// 1 − b, on every vertex towards x*.
+    star_w: f64,
+    x_star: Vec<f64>,
+    /// Per vertex: b w_i² and the goal (goal vertices), or ρ towards x₀ (the rest).
+    own_w: Vec<f64>,
+    own_t: Vec<f64>,
+    /// Per vertex: k on constraint vertices, towards x₀.
+    c_w: Vec<f64>,
+    x0: Vec<f64>,
+}
+
+impl Objective {
+    fn new(edit: &Edit, x_star: &[f64], cvert: &[usize], set: &ResultSettings) -> Self {
+        let nv = x_star.len() / 3;
+        let b = set.goal_blend.clamp(0.0, 1.0);
+        let mut own_w = vec![set.rest_weight.max(0.0); nv];
+        let mut own_t = edit.x0.clone();
+        for (i, &v) in edit.goal.vertices.iter().enumerate() {
+            own_w[v] = b * edit.goal.weights[i].powi(2);
+            own_t[3 * v..3 * v + 3].copy_from_slice(&edit.goal.targets[i]);
+        }
+        let mut c_w = vec![0.0; nv];
+        for &v in cvert {
+            c_w[v] = set.constraint_weight;
+        }
+        Objective {
+            star_w: 1.0 - b,
+            x_star: x_star.to_vec(),
+            own_w,
+            own_t,
+            c_w,
+            x0: edit.x0.clone(),
+        }
+    }
+
+    /// Gauss-Newton weight of vertex v.
+    fn omega(&self, v: usize) -> f64 {
+        self.star_w + self.own_w[v] + self.c_w[v]
+    }
+}
+
+/// F, ∇F = S_outᵀ q, S_out and q (per vertex Σ weight·(X − target)) at the scene's equilibrium,
+/// with the goal distance.
+fn evaluate(scene: &mut Scene, obj: &Objective, edit: &Edit) -> Result<Eval> {
     let nv = scene.layout.len();
-    let mut s = scene
-        .sensitivity()?
-        .dz
-        .as_ref()
-        .subrows(0, 3 * nv)
-        .to_owned();
-    let x: Vec<f64> = scene.positions.iter().flatten().copied().collect();
-    if align {
-        // The alignment absorbs rigid motions: the residual's Jacobian is S' = (I − T Tᵀ) S
-        // (T the rigid modes of x), which Gauss-Newton must use (SᵀS would credit parameter
-        // directions that only move the shape rigidly).
-        let t = super::edit::rigid_modes(&x);
-        let ts = t.transpose() * &s;
-        s -= &t * &ts;
-    }
-    let (rot, ca, cb) = if align {
-        crate::align::kabsch(&x, target)
-    } else {
-        (nalgebra::Matrix3::identity(), [0.0; 3], [0.0; 3])
-    };
-    let mut r = vec![0.0; 3 * nv];
-    let mut back = vec![0.0; 3 * nv]; // Rᵀ ρ
+    let s = scene.reported_sensitivity()?;
+    let x: Vec<f64> = scene
+        .reported_positions()
+        .iter()
+        .flatten()
+        .copied()
+        .collect();
+    let mut f = 0.0;
+    let mut q = vec![0.0; 3 * nv];
     for v in 0..nv {
-        let a =
-            nalgebra::Vector3::new(x[3 * v] - ca[0], x[3 * v + 1] - ca[1], x[3 * v + 2] - ca[2]);
-        let ra = rot * a;
-        let rho = nalgebra::Vector3::new(
-            ra.x + cb[0] - target[3 * v],
-            ra.y + cb[1] - target[3 * v + 1],
-            ra.z + cb[2] - target[3 * v + 2],
-        );
-        let b = rot.transpose() * rho;
         for c in 0..3 {
-            r[3 * v + c] = rho[c];
-            back[3 * v + c] = b[c];
+            let i = 3 * v + c;
+            let (a, b, d) = (x[i] - obj.x_star[i], x[i] - obj.own_t[i], x[i] - obj.x0[i]);
+            f += 0.5 * (obj.star_w * a * a + obj.own_w[v] * b * b + obj.c_w[v] * d * d);
+            q[i] = obj.star_w * a + obj.own_w[v] * b + obj.c_w[v] * d;
         }
     }
-    let sk = k.sqrt();
-    for &v in cvert {
-        for c in 0..3 {
-            r.push(sk * (x[3 * v + c] - x0[3 * v + c]));
-        }
-    }
-    let f = 0.5 * r.iter().map(|v| v * v).sum::<f64>();
-    let np = s.ncols();
-    let bm = Mat::<f64>::from_fn(3 * nv, 1, |i, _| back[i]);
-    let g0 = s.transpose() * &bm;
-    let mut grad: Vec<f64> = (0..np).map(|j| g0[(j, 0)]).collect();
-    for (ci, &v) in cvert.iter().enumerate() {
-        for c in 0..3 {
-            let rc = r[3 * nv + 3 * ci + c];
-            for (j, gj) in grad.iter_mut().enumerate() {
-                *gj += sk * s[(3 * v + c, j)] * rc;
-            }
-        }
-    }
+    let qm = Mat::<f64>::from_fn(3 * nv, 1, |i, _| q[i]);
+    let g = s.transpose() * &qm;
+    let grad = (0..s.ncols()).map(|j| g[(j, 0)]).collect();
     Ok(Eval {
         f,
         grad,
         s,
-        residual: r,
-        rot,
+        q,
+        goal_d: edit.goal_distance(&x),
     })
 }
 
@@ -190,25 +222,16 @@ struct Eval {
     f: f64,
     grad: Vec<f64>,
     s: Mat<f64>,
-    residual: Vec<f64>,
-    rot: nalgebra::Matrix3<f64>,
+    q: Vec<f64>,
+    goal_d: f64,
 }
 
-/// The Gauss-Newton matrix SᵀS + k S_cᵀS_c.
-fn gauss_newton(s: &Mat<f64>, cvert: &[usize], k: f64) -> Mat<f64> {
-    let mut h = s.transpose() * s;
-    let np = s.ncols();
-    for &v in cvert {
-        for c in 0..3 {
-            for i in 0..np {
-                let a = k * s[(3 * v + c, i)];
-                for j in 0..np {
-                    h[(i, j)] += a * s[(3 * v + c, j)];
-                }
-            }
-        }
-    }
-    h
+/// The Gauss-Newton matrix Σ_v ω_v S_vᵀ S_v.
+fn gauss_newton(s: &Mat<f64>, obj: &Objective) -> Mat<f64> {
+    let ws = Mat::<f64>::from_fn(s.nrows(), s.ncols(), |i, j| {
+        obj.omega(i / 3).sqrt() * s[(i, j)]
+    });
+    ws.transpose() * &ws
 }
 
 /// Bound-projected gradient norm: components at an active bound that push outward are zero.
@@ -334,24 +357,20 @@ fn run(
         .collect();
     cvert.sort_unstable();
     cvert.dedup();
-    let k = set.constraint_weight;
-    let x0 = &edit.x0;
-    let align = edit.rigid_free;
-    // The objective's target: x*, or blended towards the goal positions (see `goal_blend`).
-    let mut target = x_star.to_vec();
-    if set.goal_blend != 0.0 {
-        for (i, &v) in edit.goal.vertices.iter().enumerate() {
-            let w = set.goal_blend * edit.goal.weights[i];
-            for c in 0..3 {
-                target[3 * v + c] += w * (edit.goal.targets[i][c] - x_star[3 * v + c]);
-            }
-        }
-    }
-    let x_star = &target[..];
-    let tr_pos = set.trust_fraction * scene.diameter();
+    let obj = Objective::new(edit, x_star, &cvert, set);
+    let diameter = scene.diameter();
+    let goal_norm_w = edit
+        .goal
+        .weights
+        .iter()
+        .map(|w| w * w)
+        .sum::<f64>()
+        .sqrt()
+        .max(1e-300);
+    let tr_pos = set.trust_fraction * diameter;
     let tr_w = set.trust_width_fraction * (wu - wl);
 
-    let e = evaluate(scene, x_star, x0, &cvert, k, align)?;
+    let e = evaluate(scene, &obj, edit)?;
     let f = e.f;
     let mut best = Iterate {
         p: design0.parameters(),
@@ -360,9 +379,12 @@ fn run(
         f: e.f,
         grad: e.grad,
         s: e.s,
-        residual: e.residual,
-        rot: e.rot,
+        q: e.q,
+        goal_d: e.goal_d,
     };
+    let goal_d0 = best.goal_d;
+    rep.goal_distance_before = goal_d0;
+    rep.goal_distance_after = goal_d0;
     rep.initial_objective = f;
     rep.objective = f;
     rep.objectives.push(f);
@@ -383,6 +405,17 @@ fn run(
             break;
         }
         let gp = projected_norm(&best.grad, &best.p, &lo, &hi);
+        let goal_rms = best.goal_d / goal_norm_w;
+        let n_obj = rep.objectives.len();
+        let stalled = n_obj >= 4 && rep.objectives[n_obj - 1] >= 0.5 * rep.objectives[n_obj - 4];
+        if stalled && goal_rms <= set.goal_tolerance * diameter {
+            rep.message = format!(
+                "converged: the goal is reached to {goal_rms:.2e} mm RMS ({:.1e} of the diameter) and the objective stalls at the equilibria's resolution",
+                goal_rms / diameter
+            );
+            result = Ok(());
+            break;
+        }
         if gp <= set.tolerance * g0 || best.f <= 1e-20 * (1.0 + rep.initial_objective) {
             rep.message = format!(
                 "converged: projected gradient {:.2e} of its initial value, objective {:.3e}",
@@ -395,7 +428,7 @@ fn run(
         // H = Gauss-Newton + secant correction (dropped if not PD) + Levenberg-Marquardt damping
         // λ·diag(H_GN) (adapted: ÷3 after a full success, ×10 after a rejected trial) + a tiny
         // ridge for strict convexity in parameter directions with no effect.
-        let hgn = gauss_newton(&best.s, &cvert, k);
+        let hgn = gauss_newton(&best.s, &obj);
         let tr = (0..np).map(|i| hgn[(i, i)]).sum::<f64>() / np as f64;
         let mut h0 = &hgn + &a_corr;
         if !is_pd(&h0) {
@@ -464,8 +497,10 @@ fn run(
                 lambda *= 10.0;
                 continue;
             }
-            let e = evaluate(scene, x_star, x0, &cvert, k, align)?;
-            if e.f < best.f && e.f <= best.f + 1e-4 * slope.min(0.0) {
+            let e = evaluate(scene, &obj, edit)?;
+            // (the goal distance may trade against other terms, never beyond its start)
+            let closer = e.goal_d <= goal_d0 * (1.0 + 1e-12);
+            if e.f < best.f && e.f <= best.f + 1e-4 * slope.min(0.0) && closer {
                 accepted = Some(Iterate {
                     p,
                     design: d,
@@ -473,8 +508,8 @@ fn run(
                     f: e.f,
                     grad: e.grad,
                     s: e.s,
-                    residual: e.residual,
-                    rot: e.rot,
+                    q: e.q,
+                    goal_d: e.goal_d,
                 });
                 lambda = (lambda / 3.0).max(1e-9);
                 break;
@@ -500,31 +535,12 @@ fn run(
         // Structured secant update of the second-order part (Dennis-Gay-Welsch).
         let sv: Vec<f64> = (0..np).map(|j| next.p[j] - best.p[j]).collect();
         let y: Vec<f64> = (0..np).map(|j| next.grad[j] - best.grad[j]).collect();
-        // y# = (J₊ − J)ᵀ r₊ with J the residual Jacobian (S rows, √k S_c rows).
-        let rn = &next.residual;
-        let (mut bn, mut bo) = (vec![0.0; 3 * nv], vec![0.0; 3 * nv]);
-        for v in 0..nv {
-            let rho = nalgebra::Vector3::new(rn[3 * v], rn[3 * v + 1], rn[3 * v + 2]);
-            let (a, b) = (next.rot.transpose() * rho, best.rot.transpose() * rho);
-            for c in 0..3 {
-                bn[3 * v + c] = a[c];
-                bo[3 * v + c] = b[c];
-            }
-        }
+        // y# = (J₊ − J)ᵀ r₊ with J the residual Jacobian: Σ_v (S₊ − S)_vᵀ q₊_v.
         let mut ysharp = vec![0.0; np];
-        for j in 0..np {
-            let mut acc = 0.0;
-            for i in 0..3 * nv {
-                acc += next.s[(i, j)] * bn[i] - best.s[(i, j)] * bo[i];
-            }
-            for (ci, &v) in cvert.iter().enumerate() {
-                for c in 0..3 {
-                    let row = 3 * v + c;
-                    acc +=
-                        k.sqrt() * (next.s[(row, j)] - best.s[(row, j)]) * rn[3 * nv + 3 * ci + c];
-                }
-            }
-            ysharp[j] = acc;
+        for (j, yj) in ysharp.iter_mut().enumerate() {
+            *yj = (0..3 * nv)
+                .map(|i| (next.s[(i, j)] - best.s[(i, j)]) * next.q[i])
+                .sum();
         }
         let ys: f64 = y.iter().zip(&sv).map(|(a, b)| a * b).sum();
         if ys
@@ -544,11 +560,23 @@ fn run(
                 }
             }
         }
+        let gain = best.f - next.f;
         best = next;
         rep.iterations += 1;
         rep.objective = best.f;
+        rep.goal_distance_after = best.goal_d;
         rep.objectives.push(best.f);
         rep.parameters.push(best.p.clone());
+        if gain <= set.objective_tolerance * (best.f + gain) {
+            rep.message = format!(
+                "converged: the objective fell by {:.1e} of itself in the last iteration (≤ {:.0e}), objective {:.3e}",
+                gain / (best.f + gain),
+                set.objective_tolerance,
+                best.f
+            );
+            result = Ok(());
+            break;
+        }
     }
     // The scene holds the best accepted iterate (every rejected trial was restored).
     if scene.design != best.design {
@@ -557,6 +585,29 @@ fn run(
     if rep.message.is_empty() {
         if let Err(e) = &result {
             rep.message = e.message.clone();
+        }
+    }
+    // Say what limits the edit where it did not reach the goal.
+    if best.goal_d > 1e-6 * goal_d0.max(1e-300) {
+        let at_bound = (2 * nq..np)
+            .filter(|&j| best.p[j] <= lo[j] * (1.0 + 1e-9) || best.p[j] >= hi[j] * (1.0 - 1e-9))
+            .count();
+        rep.message.push_str(&format!(
+            "; goal distance {:.4} → {:.4} mm ({:.1} % closed)",
+            goal_d0,
+            best.goal_d,
+            100.0 * super::edit::fraction_closed(goal_d0, best.goal_d)
+        ));
+        if at_bound > 0 {
+            rep.message
+                .push_str(&format!("; {at_bound} widths at their bounds [{wl}, {wu}]"));
+        }
+        if !cvert.is_empty() {
+            rep.message.push_str(&format!(
+                "; {} constraint vertices held (weight {})",
+                cvert.len(),
+                set.constraint_weight
+            ));
         }
     }
     result

@@ -1,0 +1,379 @@
+//! Inverse edits as users make them, through the C ABI: goals in the frame of
+//! `kps_scene_positions`, drags beyond the linear range, and reports that say how close the
+//! result got. Every distance is recomputed here from the positions the ABI reports after the
+//! result (not taken from the optimizer), and statuses are checked against those distances.
+
+mod common;
+use kps::ffi::*;
+use serde_json::json;
+use std::ffi::CString;
+
+struct CScene(*mut KpsScene);
+impl Drop for CScene {
+    fn drop(&mut self) {
+        assert_eq!(kps_scene_free(self.0), KpsStatus::KPS_OK);
+    }
+}
+struct CEdit(*mut KpsEdit);
+impl Drop for CEdit {
+    fn drop(&mut self) {
+        assert_eq!(kps_edit_free(self.0), KpsStatus::KPS_OK);
+    }
+}
+
+fn c_design(d: &kps::Design) -> *mut KpsDesign {
+    let json = CString::new(kps::design::to_json(d)).unwrap();
+    let mut dh: *mut KpsDesign = std::ptr::null_mut();
+    let len = json.as_bytes().len();
+    assert_eq!(
+        kps_design_from_json(json.as_ptr(), len, &mut dh),
+        KpsStatus::KPS_OK
+    );
+    dh
+}
+
+fn solved(d: &kps::Design) -> CScene {
+    let dh = c_design(d);
+    let mut c: *mut KpsScene = std::ptr::null_mut();
+    assert_eq!(kps_scene_new(dh, &mut c), KpsStatus::KPS_OK);
+    assert_eq!(kps_design_free(dh), KpsStatus::KPS_OK);
+    let mut r = std::mem::MaybeUninit::<KpsSolveReport>::uninit();
+    assert_eq!(
+        kps_scene_solve(c, std::ptr::null(), r.as_mut_ptr()),
+        KpsStatus::KPS_OK
+    );
+    CScene(c)
+}
+
+fn nverts(s: &CScene) -> usize {
+    let mut i = KpsSceneInfo::default();
+    assert_eq!(kps_scene_info(s.0, &mut i), KpsStatus::KPS_OK);
+    i.vertices
+}
+
+fn positions(s: &CScene) -> Vec<f64> {
+    let n = nverts(s);
+    let mut x = vec![0.0; 3 * n];
+    assert_eq!(
+        kps_scene_positions(s.0, x.as_mut_ptr(), 3 * n),
+        KpsStatus::KPS_OK
+    );
+    x
+}
+
+fn layout(s: &CScene) -> Vec<[f64; 2]> {
+    let n = nverts(s);
+    let mut x = vec![0.0; 2 * n];
+    assert_eq!(
+        kps_scene_layout_positions(s.0, x.as_mut_ptr(), 2 * n),
+        KpsStatus::KPS_OK
+    );
+    x.chunks_exact(2).map(|p| [p[0], p[1]]).collect()
+}
+
+fn cp_vertex(s: &CScene, i: usize) -> usize {
+    let mut v = 0u32;
+    assert_eq!(
+        kps_scene_control_point_vertex(s.0, i, &mut v),
+        KpsStatus::KPS_OK
+    );
+    v as usize
+}
+
+fn last_error() -> String {
+    let n = kps_last_error_message(std::ptr::null_mut(), 0);
+    let mut buf = vec![0u8; n];
+    kps_last_error_message(buf.as_mut_ptr() as *mut _, n);
+    String::from_utf8_lossy(&buf[..n.saturating_sub(1)]).into_owned()
+}
+
+/// ‖W(x̃ − x)‖ over the goal, computed here.
+fn goal_distance(x: &[f64], verts: &[u32], goal: &[f64], w: &[f64]) -> f64 {
+    let mut e = 0.0;
+    for (i, &v) in verts.iter().enumerate() {
+        for c in 0..3 {
+            e += (w[i] * (goal[3 * i + c] - x[3 * v as usize + c])).powi(2);
+        }
+    }
+    e.sqrt()
+}
+
+struct Outcome {
+    target: KpsTargetReport,
+    x_target: Vec<f64>,
+    status: KpsStatus,
+    report: KpsResultReport,
+    before: f64,
+    after: f64,
+    message: String,
+}
+
+/// Edit session on `s` with the goal; target, then the result with `rest_weight`.
+fn drag(s: &CScene, verts: &[u32], goal: &[f64], w: &[f64], rest_weight: f64) -> Outcome {
+    let x0 = positions(s);
+    let mut e: *mut KpsEdit = std::ptr::null_mut();
+    assert_eq!(kps_edit_new(s.0, &mut e), KpsStatus::KPS_OK);
+    let e = CEdit(e);
+    assert_eq!(
+        kps_edit_set_goal(e.0, verts.as_ptr(), goal.as_ptr(), w.as_ptr(), verts.len()),
+        KpsStatus::KPS_OK
+    );
+    let n = x0.len();
+    let mut xt = vec![0.0; n];
+    let mut tr = KpsTargetReport::default();
+    let st = kps_edit_target(e.0, xt.as_mut_ptr(), n, &mut tr);
+    assert_eq!(st, KpsStatus::KPS_OK, "target: {}", last_error());
+    let mut o = std::mem::MaybeUninit::<KpsResultOptions>::uninit();
+    assert_eq!(
+        kps_result_options_default(o.as_mut_ptr()),
+        KpsStatus::KPS_OK
+    );
+    // SAFETY: initialized by kps_result_options_default.
+    let mut o = unsafe { o.assume_init() };
+    o.rest_weight = rest_weight;
+    let mut rr = std::mem::MaybeUninit::<KpsResultReport>::uninit();
+    let status = kps_edit_result(e.0, &o, rr.as_mut_ptr());
+    let message = if status == KpsStatus::KPS_OK {
+        String::new()
+    } else {
+        last_error()
+    };
+    // SAFETY: written whenever the optimization ran (it did: the arguments are valid).
+    let report = unsafe { rr.assume_init() };
+    let x1 = positions(s);
+    Outcome {
+        target: tr,
+        x_target: xt,
+        status,
+        report,
+        before: goal_distance(&x0, verts, goal, w),
+        after: goal_distance(&x1, verts, goal, w),
+        message,
+    }
+}
+
+/// What every outcome must satisfy: the report's distances are the ones measured here from
+/// the reported positions (1e-9 mm), the result never ends farther from the goal than it
+/// started, and a status that is not OK comes with a message that says why.
+fn check_truthful(name: &str, o: &Outcome) {
+    eprintln!(
+        "{name}: target {:.3} → {:.3} mm predicted ({:.0} % closed, step {:.2}, limits {}), force residual {:.2e}; result {:?}: {:.3} → {:.3} mm ({:.0} %), {} iterations, {} solves, {:.2} s {}",
+        o.target.initial_error,
+        o.target.predicted_error,
+        100.0 * o.target.goal_fraction,
+        o.target.step_fraction,
+        o.target.limits,
+        o.target.force_residual,
+        o.status,
+        o.before,
+        o.after,
+        100.0 * o.report.goal_fraction,
+        o.report.iterations,
+        o.report.solves,
+        o.report.seconds,
+        o.message
+    );
+    assert!((o.report.goal_distance_before - o.before).abs() <= 1e-9 * (1.0 + o.before));
+    assert!((o.report.goal_distance_after - o.after).abs() <= 1e-9 * (1.0 + o.before));
+    assert!(
+        o.after <= o.before * (1.0 + 1e-12),
+        "{name}: farther from the goal"
+    );
+    assert!((o.target.initial_error - o.before).abs() <= 1e-9 * (1.0 + o.before));
+    if o.status != KpsStatus::KPS_OK {
+        assert!(!o.message.is_empty());
+    }
+}
+
+/// The 100 mm star network: hexagon loop (radius 50 mm) and three spokes to the centre.
+fn star() -> kps::Design {
+    let r = 50.0;
+    let mut cps: Vec<[f64; 2]> = (0..6)
+        .map(|k| {
+            let a = std::f64::consts::PI / 3.0 * k as f64;
+            [r * a.cos(), r * a.sin()]
+        })
+        .collect();
+    cps.push([0.0, 0.0]);
+    let j = json!({
+        "kps": 1, "name": "star",
+        "control_points": cps,
+        "widths": {"normal": 0.6, "binormal": 3.0}, "width_bounds": [0.1, 5.0],
+        "rods": [
+            {"points": [0, 1, 2, 3, 4, 5], "closed": true},
+            {"points": [6, 0]}, {"points": [6, 2]}, {"points": [6, 4]}
+        ],
+        "rod_material": {"young": 3310.0, "poisson": 0.36},
+        "membrane": {"stretch": 1.3, "thickness": 0.5,
+                     "material": {"model": "stvk", "young": 0.0472, "poisson": 0.3},
+                     "bending": 1.0},
+        "resolution": {"rod_edge": 2.0, "membrane_edge": 4.0}
+    });
+    kps::design::from_json(&j.to_string()).unwrap()
+}
+
+/// A soft region of radius `r` around control point `cp` (weights 1 − d/r) lifted by `dz`:
+/// (vertices, goal positions, weights), from the reported positions.
+fn soft_lift(s: &CScene, cp: usize, r: f64, dz: f64) -> (Vec<u32>, Vec<f64>, Vec<f64>) {
+    let (x0, l) = (positions(s), layout(s));
+    let c = l[cp_vertex(s, cp)];
+    let (mut verts, mut goal, mut w) = (Vec::new(), Vec::new(), Vec::new());
+    for (v, p) in l.iter().enumerate() {
+        let dd = (p[0] - c[0]).hypot(p[1] - c[1]);
+        if dd < r {
+            verts.push(v as u32);
+            w.push(1.0 - dd / r);
+            goal.extend_from_slice(&[x0[3 * v], x0[3 * v + 1], x0[3 * v + 2] + dz]);
+        }
+    }
+    (verts, goal, w)
+}
+
+/// The paper's progressive loop through `kps_edit_advance` on the star's 6 mm soft lift:
+/// target, advance, target, … Every kept step brings the re-solved shape (the reported
+/// positions, measured here) closer to the goal, the report says so, and a step that would
+/// not is refused with the scene unchanged.
+#[test]
+fn progressive_steps_approach_a_large_drag() {
+    let s = solved(&star());
+    let (verts, goal, w) = soft_lift(&s, 1, 15.0, 6.0);
+    let mut e: *mut KpsEdit = std::ptr::null_mut();
+    assert_eq!(kps_edit_new(s.0, &mut e), KpsStatus::KPS_OK);
+    let e = CEdit(e);
+    assert_eq!(
+        kps_edit_set_goal(e.0, verts.as_ptr(), goal.as_ptr(), w.as_ptr(), verts.len()),
+        KpsStatus::KPS_OK
+    );
+    // No target yet: a clear error.
+    let mut ar = std::mem::MaybeUninit::<KpsAdvanceReport>::uninit();
+    assert_eq!(
+        kps_edit_advance(e.0, std::ptr::null(), ar.as_mut_ptr()),
+        KpsStatus::KPS_ERROR_INVALID_ARGUMENT
+    );
+    assert!(last_error().contains("kps_edit_target"));
+    let n = 3 * nverts(&s);
+    let mut xt = vec![0.0; n];
+    let mut d = goal_distance(&positions(&s), &verts, &goal, &w);
+    let start = d;
+    for step in 0..4 {
+        let mut tr = KpsTargetReport::default();
+        assert_eq!(
+            kps_edit_target(e.0, xt.as_mut_ptr(), n, &mut tr),
+            KpsStatus::KPS_OK
+        );
+        let mut ar = std::mem::MaybeUninit::<KpsAdvanceReport>::uninit();
+        let st = kps_edit_advance(e.0, std::ptr::null(), ar.as_mut_ptr());
+        // SAFETY: written whenever it ran.
+        let ar = unsafe { ar.assume_init() };
+        let now = goal_distance(&positions(&s), &verts, &goal, &w);
+        eprintln!(
+            "step {step}: target {:.3} → {:.3} mm predicted (step {:.2}, force residual {:.1e}); advance {:?}: {:.3} → {:.3} mm (β {}, {} solves, {} iterations, {:.2} s)",
+            tr.initial_error, tr.predicted_error, tr.step_fraction, tr.force_residual, st,
+            ar.goal_distance_before, ar.goal_distance_after, ar.step_fraction, ar.solves, ar.iterations, ar.seconds
+        );
+        assert!((ar.goal_distance_before - d).abs() <= 1e-9 * (1.0 + d));
+        assert!((ar.goal_distance_after - now).abs() <= 1e-9 * (1.0 + d));
+        if st == KpsStatus::KPS_OK {
+            assert!(now < d, "a kept step must come closer: {now} vs {d}");
+        } else {
+            assert_eq!(st, KpsStatus::KPS_ERROR_NOT_CONVERGED);
+            assert!(
+                (now - d).abs() <= 1e-12 * (1.0 + d),
+                "a refused step changes nothing"
+            );
+            break;
+        }
+        d = now;
+    }
+    assert!(
+        d < 0.5 * start,
+        "four progressive steps closed less than half: {d} of {start}"
+    );
+}
+
+/// square-frame, control point 2 (a vertex the 3-2-1 gauge held, whose goal was silently
+/// unreachable: the result left it at 0.000 of 3 mm while another vertex moved 10.5 mm)
+/// lifted by 3 mm, nothing else selected. Now the target lifts it (most of the way: the rest
+/// of the frame is free to follow, in the output frame a lift is relative to the rod centroid)
+/// and the result closes at least half of the distance, measured on the reported positions.
+#[test]
+fn lifting_a_former_gauge_vertex_moves_it() {
+    let d = common::load("square-frame");
+    let s = solved(&d);
+    let v = cp_vertex(&s, 2);
+    let x0 = positions(&s);
+    let goal = [x0[3 * v], x0[3 * v + 1], x0[3 * v + 2] + 3.0];
+    let o = drag(&s, &[v as u32], &goal, &[1.0], 0.0);
+    check_truthful("square-frame cp 2 +3 mm", &o);
+    let lift_target = o.x_target[3 * v + 2] - x0[3 * v + 2];
+    eprintln!("target lifts the vertex by {lift_target:.3} mm");
+    assert!(lift_target > 1.5, "target lift {lift_target}");
+    assert!(o.after <= 0.5 * o.before, "{} of {}", o.after, o.before);
+}
+
+/// A 100 mm star (hexagon loop, three spokes to the centre): a soft region of radius 15 mm
+/// around boundary control point 1 (weights 1 − d/15) lifted by 6 mm, nothing else selected.
+/// Before: the target moved control points by 17.6 mm and widths by +210 %, and the result
+/// ended 40.9 mm from the goal against 19.6 mm at the start, with KPS_OK. Now the target
+/// stays in its trust region with a valid design, and the result ends closer than it started.
+#[test]
+fn a_large_soft_drag_never_ends_farther_from_the_goal() {
+    let s = solved(&star());
+    let (verts, goal, w) = soft_lift(&s, 1, 15.0, 6.0);
+    let o = drag(&s, &verts, &goal, &w, 0.0);
+    check_truthful("star soft lift 6 mm", &o);
+    assert!(o.after < o.before);
+}
+
+/// A goal on every vertex from the equilibrium of the same design with control point 1 moved
+/// 1.5 mm and two widths changed by +20 % and +25 % (same mesh, via kps_scene_set_design): a
+/// feasible goal. Before, the linear step left the valid design space ("rods[0] and rods[1]
+/// cross", KPS_ERROR_INVALID_DESIGN). Now the target validates, and the result recovers the
+/// goal to ≤ 1e-3 RMS relative to the design's diameter (aligned rigidly: the goal was
+/// taken in the perturbed scene's own frame).
+#[test]
+fn a_perturbed_equilibrium_is_recovered() {
+    let d = common::load("disk-cross");
+    let s = solved(&d);
+    let mut e = d.clone();
+    e.control_points[1][0] += 1.5;
+    let q = e.control_points.len();
+    let mut wb = vec![3.0; q];
+    wb[2] *= 1.2;
+    wb[5] *= 1.25;
+    e.width_binormal = kps::design::Widths::PerPoint(wb);
+    let t = solved(&d);
+    let dh = c_design(&e);
+    assert_eq!(kps_scene_set_design(t.0, dh), KpsStatus::KPS_OK);
+    assert_eq!(kps_design_free(dh), KpsStatus::KPS_OK);
+    let mut r = std::mem::MaybeUninit::<KpsSolveReport>::uninit();
+    assert_eq!(
+        kps_scene_solve(t.0, std::ptr::null(), r.as_mut_ptr()),
+        KpsStatus::KPS_OK
+    );
+    let goal = positions(&t);
+    let n = goal.len() / 3;
+    let verts: Vec<u32> = (0..n as u32).collect();
+    let w = vec![1.0; n];
+    let o = drag(&s, &verts, &goal, &w, 0.0);
+    check_truthful("disk-cross recovery", &o);
+    let x1 = positions(&s);
+    let al = common::aligned(&x1, &goal);
+    let rms = (al
+        .iter()
+        .zip(&goal)
+        .map(|(a, b)| (a - b).powi(2))
+        .sum::<f64>()
+        / n as f64)
+        .sqrt();
+    let diam = layout(&s)
+        .iter()
+        .map(|p| p[0].hypot(p[1]))
+        .fold(0.0, f64::max)
+        * 2.0;
+    eprintln!(
+        "recovered to RMS {rms:.3e} mm ({:.2e} of the diameter)",
+        rms / diam
+    );
+    assert!(rms <= 1e-3 * diam, "RMS {rms}");
+}
