@@ -210,13 +210,15 @@ fn inverse_row(s: &mut Scene) -> Option<InverseRow> {
     let r = 0.3 * s.diameter();
     let mut goal = Vec::with_capacity(3 * nv);
     let mut w = Vec::with_capacity(nv);
+    // Goals are in the frame of the reported positions (the output frame).
+    let x0 = s.reported_positions();
     for v in 0..nv {
         let (dx, dy) = (
             s.layout[v][0] - s.layout[c][0],
             s.layout[v][1] - s.layout[c][1],
         );
         let d = dx.hypot(dy);
-        let p = s.positions[v];
+        let p = x0[v];
         if d < r {
             goal.extend([p[0], p[1], p[2] + 2.0]);
             w.push((1.0 - d / r).max(0.2));
@@ -442,22 +444,25 @@ fn table1(md: &mut String, quick: bool) -> Vec<Table1Row> {
         );
     }
     let _ = writeln!(md, "\n### Inverse design at Table 1 sizes\n");
-    let _ = writeln!(md, "Edit: lift the layout region around control point 0 (radius 30% of the diameter, soft weights) by 2 mm, every other vertex kept with weight 0.2. Edit snapshot (S cached from the row above), first-order target (eq. 7) and its force evaluation, then the result optimization (eq. 8) capped at 10 SQP iterations (default 8 trial solves per iteration, each capped at 100 Newton iterations) to bound the benchmark's time. Paper: target 5–146 ms, result 3.3–8.1 s; goals: target ≤ 10 ms at 88 control points, result ≤ 1 s.\n");
-    let _ = writeln!(md, "| design | Q | edit snapshot ms | target ms | force eval ms | predicted error mm | force residual | result: it / solves / s | objective start → end | outcome | paper target ms | paper result s |");
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "Edit: lift the layout region around control point 0 (radius 30% of the diameter, soft weights) by 2 mm, every other vertex kept with weight 0.2. Goal in the frame of the reported positions. Edit snapshot (S cached from the row above), first-order target (eq. 7, within its trust region) and its force evaluation, then the result optimization (eq. 8, default objective: the goal itself, weighted) capped at 10 SQP iterations (default 8 trial solves per iteration, each capped at 100 Newton iterations) to bound the benchmark's time. Paper: target 5–146 ms, result 3.3–8.1 s; goals: target ≤ 10 ms at 88 control points, result ≤ 1 s.\n");
+    let _ = writeln!(md, "| design | Q | edit snapshot ms | target ms | force eval ms | goal distance mm: start → target (predicted; step fraction) | force residual | result: it / solves / s | goal distance after result mm (closed) | objective start → end | outcome | paper target ms | paper result s |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for r in &rows {
         if let Some(i) = &r.inv {
             let _ = writeln!(
                 md,
-                "| {} | {} | {} | {} | {} | {:.3} | {:.2e} | {} / {} / {:.2} | {:.3e} → {:.3e} | {} | {} | {} |",
-                r.name, r.q, ms(i.edit_new), ms(i.target.seconds), ms(i.target.force_seconds), i.target.predicted_error,
+                "| {} | {} | {} | {} | {} | {:.3} → {:.3} ({:.2}) | {:.2e} | {} / {} / {:.2} | {:.3} ({:.0} %) | {:.3e} → {:.3e} | {} | {} | {} |",
+                r.name, r.q, ms(i.edit_new), ms(i.target.seconds), ms(i.target.force_seconds),
+                i.target.initial_error, i.target.predicted_error, i.target.step_fraction,
                 i.target.force_residual, i.result.iterations, i.result.solves, i.result.seconds,
+                i.result.goal_distance_after,
+                100.0 * kps::inverse::edit::fraction_closed(i.result.goal_distance_before, i.result.goal_distance_after),
                 i.result.initial_objective, i.result.objective, i.status, r.paper.target_ms, r.paper.result_s
             );
         } else {
             let _ = writeln!(
                 md,
-                "| {} | {} | (edit failed) | | | | | | | | | |",
+                "| {} | {} | (edit failed) | | | | | | | | | | |",
                 r.name, r.q
             );
         }
