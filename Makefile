@@ -1,6 +1,7 @@
 # kps — build, run the main job, test.
 #   make deploy   deploy a bundled design through the C API (examples_c/deploy.c)
-#   make test     every test: Rust unit/integration, C harness (gcc), Python ctypes
+#   make test     every test: Rust unit/integration, C harness (gcc), Python ctypes; installs
+#                 the Debian packages the tests need when missing (tools/test-deps.sh)
 #   make header   regenerate include/kps.h from src/ffi with cbindgen
 #   make install  install into PREFIX (default /usr/local; DESTDIR honoured): the shared library
 #                 with its soname links, the static library, the header, kps.pc and the CMake
@@ -39,6 +40,7 @@ deploy: $(OUT)/deploy
 	./$(OUT)/deploy $(DESIGN) $(OUT)
 
 test:
+	@bash tools/test-deps.sh
 	$(CARGO) test --release
 
 header:
@@ -103,13 +105,14 @@ $(OUT)/plugin_host: examples_c/plugin_host.c include/kps.h
 	$(CC) -std=c11 -O2 -Wall -Wextra -Werror -Iinclude $< -ldl -o $@
 
 # modes: the dominant design-space modes of a design as OBJ files and a PNG strip.
-$(OUT)/modes: examples_c/modes.c examples_c/render.h include/kps.h lib
+# (the program is $(OUT)/modes_explore: $(OUT)/modes is the output folder)
+$(OUT)/modes_explore: examples_c/modes.c examples_c/render.h include/kps.h lib
 	@mkdir -p $(OUT)
 	$(CC) -std=c11 -O2 -Wall -Wextra -Werror -Iinclude $< -L$(LIBDIR) -lkps -lm -Wl,-rpath,$(LIBDIR) -o $@
 
-modes: $(OUT)/modes
+modes: $(OUT)/modes_explore
 	@mkdir -p $(OUT)/modes
-	./$(OUT)/modes designs/disk-cross.json $(OUT)/modes 4
+	./$(OUT)/modes_explore designs/disk-cross.json $(OUT)/modes 4
 
 # inverse_edit: drag a corner of the square frame up by 10 mm (target + result, OBJ + PNG).
 $(OUT)/inverse_edit: examples_c/inverse_edit.c examples_c/render.h include/kps.h lib
@@ -120,7 +123,7 @@ inverse: $(OUT)/inverse_edit
 	@mkdir -p $(OUT)/inverse
 	./$(OUT)/inverse_edit designs/square-frame.json $(OUT)/inverse 10
 
-examples: $(OUT)/deploy $(OUT)/plugin_host $(OUT)/modes $(OUT)/inverse_edit
+examples: $(OUT)/deploy $(OUT)/plugin_host $(OUT)/modes_explore $(OUT)/inverse_edit
 
 # The Python module's test suite alone (make test runs it through tests/packaging.rs).
 python-test: lib

@@ -337,7 +337,9 @@ typedef struct KpsSolveReport {
 extern "C" {
 #endif // __cplusplus
 
-// Parse and validate a design from `len` bytes of UTF-8 JSON at `json` (no NUL needed).
+// Parse and validate a design from `len` bytes of UTF-8 JSON at `json` (no NUL needed; one
+// trailing NUL within `len` is accepted, so the length `kps_design_to_json` reports, which
+// counts its NUL, can be passed back as is).
 // On success `*out_design` receives a new handle owned by the caller (free it with
 // `kps_design_free`).
 // Errors: KPS_ERROR_NULL_ARGUMENT, KPS_ERROR_PARSE (invalid UTF-8 or JSON, with line and
@@ -541,7 +543,10 @@ enum KpsStatus kps_scene_layout_positions(const struct KpsScene *scene, double *
 // any solve this is the flat layout at z = 0 (plus the design's `initial.z` offsets, if any);
 // anchor offsets are applied by the solve.
 //
-// Frame: a part with anchors is in the anchors' frame (the world). A part without anchors
+// Frame: a part with anchors is in the anchors' frame (the world); if its anchors all lie on
+// one non-vertical line (two pins, say) it could still turn about that line, and is turned so
+// that its rod centroid lies straight above the line (below for `initial: down`; on the side
+// it was solved to for `initial.z`). A part without anchors
 // is placed where its rod network best overlays its flat layout: the rigid motion (a proper
 // rotation and a translation) that minimizes Σ wᵢ |xᵢ − (layoutᵢ, 0)|² over the part's rod
 // vertices, each weighted by its rest rod length. Its length-weighted rod centroid then sits

@@ -58,6 +58,21 @@ impl CScene {
         r
     }
 
+    /// A solve to residual 1e-11 (the round-off floor is ≈ 2e-12 here): positions to ≈ 1e-9 mm,
+    /// so that central differences of re-solved equilibria resolve S.
+    fn solve_tight(&self) {
+        let mut o = std::mem::MaybeUninit::<KpsSolveOptions>::uninit();
+        assert_eq!(kps_solve_options_default(o.as_mut_ptr()), KpsStatus::KPS_OK);
+        // SAFETY: initialized by kps_solve_options_default.
+        let mut o = unsafe { o.assume_init() };
+        o.tolerance = 1e-11;
+        let mut r = std::mem::MaybeUninit::<KpsSolveReport>::uninit();
+        assert_eq!(
+            kps_scene_solve(self.0, &o, r.as_mut_ptr()),
+            KpsStatus::KPS_OK
+        );
+    }
+
     fn positions(&self) -> Vec<Vector3<f64>> {
         let n = self.info().vertices;
         let mut x = vec![0.0; 3 * n];
@@ -328,4 +343,87 @@ fn two_resolutions_give_the_same_frame() {
     let (raw, aligned) = (max_dist(&cps[1], &cps[0]), max_dist(&al, &cps[0]));
     eprintln!("control points: {raw:.4} mm apart as reported, {aligned:.4} mm after best alignment (diameter {diam:.0} mm)");
     assert!(raw <= 1.5 * aligned + 1e-3 * diam, "{raw} vs {aligned}");
+}
+
+/// A part whose anchors leave one turn free (two pins: the pinned-pinned elastica) is turned
+/// about the pin line so that its rod centroid lies straight above it (`initial: up`): the
+/// midspan's y is 0 to round-off and its z is the full deflection, whatever turn the solve
+/// stopped at (it used to stop turned: midspan y −1.9 or +4.2 mm at some resolutions). The pins
+/// stay where they are. S of the reported positions against central differences of re-solved
+/// equilibria (a control point and a width), to 1e-5 relative as in test_sensitivity.c: the
+/// derivative includes the turn.
+#[test]
+fn pinned_rod_is_reported_upright_and_s_is_its_derivative() {
+    for edge in [1.0, 1.7, 2.3] {
+        let mut d = common::load("elastica");
+        d.resolution.rod_edge = edge;
+        let s = scene(&d);
+        s.solve();
+        let x = s.positions();
+        let (mut mid, mut pins) = (0usize, (0u32, 0u32));
+        assert_eq!(
+            kps_scene_control_point_vertex(s.0, 1, &mut pins.0),
+            KpsStatus::KPS_OK
+        );
+        mid = mid.max(pins.0 as usize);
+        assert_eq!(
+            kps_scene_control_point_vertex(s.0, 0, &mut pins.0),
+            KpsStatus::KPS_OK
+        );
+        assert_eq!(
+            kps_scene_control_point_vertex(s.0, 2, &mut pins.1),
+            KpsStatus::KPS_OK
+        );
+        let (c, y_max) = (
+            x.iter().fold(Vector3::zeros(), |a, p| a + p) / x.len() as f64,
+            x.iter().map(|p| p.y.abs()).fold(0.0, f64::max),
+        );
+        eprintln!(
+            "elastica rod_edge {edge}: midspan ({:.3e}, {:.6}) mm, max |y| {y_max:.2e}, centroid y {:.2e}",
+            x[mid].y, x[mid].z, c.y
+        );
+        assert!(y_max < 1e-9, "rod_edge {edge}: max |y| {y_max}");
+        assert!(x[mid].z > 30.0);
+        assert!((x[pins.0 as usize] - Vector3::zeros()).norm() < 1e-12);
+        assert!((x[pins.1 as usize] - Vector3::new(50.0, 0.0, 0.0)).norm() < 1e-12);
+    }
+    // S against re-solved reported positions.
+    let d = common::load("elastica");
+    let s = scene(&d);
+    s.solve_tight();
+    let n = s.info().vertices;
+    let np = s.info().parameters;
+    let mut sm = vec![0.0; 3 * n * np];
+    assert_eq!(
+        kps_scene_sensitivity(s.0, sm.as_mut_ptr(), 3 * n, np),
+        KpsStatus::KPS_OK
+    );
+    let p0 = d.parameters();
+    for j in [3usize, 6 + 4] {
+        // control point 1's y (moves the arch sideways in the layout), w_b of control point 1
+        // Fourth-order central differences with h = 1e-2 (as test_sensitivity.c): truncation
+        // ∝ h⁴ and solve noise ≈ 1e-9 mm / h both far below the bound.
+        let h = 1e-2;
+        let at = |dp: f64| {
+            let mut p = p0.clone();
+            p[j] += dp;
+            let t = scene(&d);
+            t.solve_tight();
+            t.set_design(&d.with_parameters(&p).unwrap());
+            t.solve_tight();
+            t.positions()
+        };
+        let xs = [at(2.0 * h), at(h), at(-h), at(-2.0 * h)];
+        let (mut err, mut scale) = (0.0f64, 0.0f64);
+        for v in 0..n {
+            for k in 0..3 {
+                let fd = (-xs[0][v][k] + 8.0 * xs[1][v][k] - 8.0 * xs[2][v][k] + xs[3][v][k])
+                    / (12.0 * h);
+                err = err.max((fd - sm[3 * v + k + 3 * n * j]).abs());
+                scale = scale.max(fd.abs());
+            }
+        }
+        eprintln!("elastica S column {j}: max error {err:.2e} of {scale:.2e}");
+        assert!(err <= 1e-5 * scale, "column {j}: {err} of {scale}");
+    }
 }

@@ -212,13 +212,12 @@ fn inverse_row(s: &mut Scene) -> Option<InverseRow> {
     let mut w = Vec::with_capacity(nv);
     // Goals are in the frame of the reported positions (the output frame).
     let x0 = s.reported_positions();
-    for v in 0..nv {
+    for (v, &p) in x0.iter().enumerate() {
         let (dx, dy) = (
             s.layout[v][0] - s.layout[c][0],
             s.layout[v][1] - s.layout[c][1],
         );
         let d = dx.hypot(dy);
-        let p = x0[v];
         if d < r {
             goal.extend([p[0], p[1], p[2] + 2.0]);
             w.push((1.0 - d / r).max(0.2));

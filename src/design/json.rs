@@ -268,12 +268,16 @@ pub fn from_json(text: &str) -> Result<Design> {
         ));
     }
     let v: Value = serde_json::from_str(text).map_err(|e| {
+        // serde_json's message ends with its own " at line L column C": say the position once.
+        let msg = e.to_string();
+        let suffix = format!(" at line {} column {}", e.line(), e.column());
         Error::new(
             crate::error::ErrorKind::Parse,
             format!(
-                "JSON syntax error at line {}, column {}: {e}",
+                "JSON syntax error at line {}, column {}: {}",
                 e.line(),
-                e.column()
+                e.column(),
+                msg.strip_suffix(&suffix).unwrap_or(&msg)
             ),
         )
     })?;

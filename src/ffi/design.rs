@@ -25,7 +25,9 @@ pub(crate) fn with_design<R>(
     DESIGNS.with(h as usize, "design", f)
 }
 
-/// Parse and validate a design from `len` bytes of UTF-8 JSON at `json` (no NUL needed).
+/// Parse and validate a design from `len` bytes of UTF-8 JSON at `json` (no NUL needed; one
+/// trailing NUL within `len` is accepted, so the length `kps_design_to_json` reports, which
+/// counts its NUL, can be passed back as is).
 /// On success `*out_design` receives a new handle owned by the caller (free it with
 /// `kps_design_free`).
 /// Errors: KPS_ERROR_NULL_ARGUMENT, KPS_ERROR_PARSE (invalid UTF-8 or JSON, with line and
@@ -39,6 +41,7 @@ pub extern "C" fn kps_design_from_json(
 ) -> KpsStatus {
     guard("kps_design_from_json", || {
         let bytes = slice(json as *const u8, len, "json")?;
+        let bytes = bytes.strip_suffix(&[0u8]).unwrap_or(bytes);
         let o = out(out_design, "out_design")?;
         let text = std::str::from_utf8(bytes).map_err(|e| {
             FfiError::new(

@@ -122,7 +122,10 @@ pub extern "C" fn kps_scene_layout_positions(
 /// any solve this is the flat layout at z = 0 (plus the design's `initial.z` offsets, if any);
 /// anchor offsets are applied by the solve.
 ///
-/// Frame: a part with anchors is in the anchors' frame (the world). A part without anchors
+/// Frame: a part with anchors is in the anchors' frame (the world); if its anchors all lie on
+/// one non-vertical line (two pins, say) it could still turn about that line, and is turned so
+/// that its rod centroid lies straight above the line (below for `initial: down`; on the side
+/// it was solved to for `initial.z`). A part without anchors
 /// is placed where its rod network best overlays its flat layout: the rigid motion (a proper
 /// rotation and a translation) that minimizes Σ wᵢ |xᵢ − (layoutᵢ, 0)|² over the part's rod
 /// vertices, each weighted by its rest rod length. Its length-weighted rod centroid then sits

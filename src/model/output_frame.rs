@@ -18,7 +18,8 @@
 //! rotates with it). It is smooth in the shape, so successive states (edits, steps) move only by
 //! what the shape changes, and S in this frame is the derivative of what is reported.
 //!
-//! Components with an anchor are reported as solved: the anchors' frame is the world. A
+//! Components with an anchor are reported as solved: the anchors' frame is the world; those
+//! whose anchors lie on one line can still turn about it and are turned upright (`Axis`). A
 //! component whose rod network is collinear (a single straight rod) has no unique rotation; it
 //! is only translated (rotation as solved).
 //!
@@ -47,8 +48,10 @@ struct Part {
     /// Rod vertices and their weights (rest rod length), Σ w = `wsum`.
     frame: Vec<(usize, f64)>,
     wsum: f64,
-    /// Held by anchors: reported as solved.
+    /// Held by anchors: reported as solved, or turned about the anchors' line (`Axis`).
     anchored: bool,
+    /// The part's anchored vertices.
+    anchors: Vec<usize>,
 }
 
 /// The placement of one component: X = r (x − cx) + cl; `rotates` is false where the rotation
@@ -61,6 +64,25 @@ pub struct Placement {
     rotates: bool,
     /// A⁻¹ of the linearization (zero when not rotating).
     a_inv: Matrix3<f64>,
+    /// Anchors on one line: the part is turned about it instead (`cx = cl` = anchor a1).
+    axis: Option<Axis>,
+}
+
+/// A part whose anchors lie on one line (e.g. two pins) can still turn about that line: it is
+/// turned so that its weighted rod centroid lies in the vertical plane through the line, above
+/// it for `initial: up` (below for `down`; on its side as solved for `initial.z`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Axis {
+    /// The first anchored vertex and the one farthest from it, |x_a2 − x_a1| = s.
+    a1: usize,
+    a2: usize,
+    s: f64,
+    /// Unit line direction u, horizontal normal h = u × ẑ/|u × ẑ| (|u × ẑ| = hn).
+    u: Vector3<f64>,
+    h: Vector3<f64>,
+    hn: f64,
+    /// Weighted rod centroid offset from a1, output frame.
+    d: Vector3<f64>,
 }
 
 /// Per rod vertex v, `f(v, emit)` calls `emit(j, (∂x̄_v/∂p_j, ∂ȳ_v/∂p_j))` for its nonzero columns.
@@ -71,6 +93,8 @@ pub type LayoutDerivative<'a> = dyn Fn(usize, &mut dyn FnMut(usize, [f64; 2])) +
 pub struct OutputFrame {
     parts: Vec<Part>,
     n_vertices: usize,
+    /// Side of a part turned about its anchors' line: +1 up, −1 down, 0 as solved.
+    up: f64,
 }
 
 /// Placements of all components at one state (None: anchored, reported as solved).
@@ -154,7 +178,9 @@ impl OutputFrame {
     /// The rule for `model` with rest layout `layout` (the weights' source) and the anchored
     /// vertices `anchored`. A component without simulated rod edges (all ghost) weighs its
     /// vertices by fabric area (`Model::vertex_weight`), or uniformly if it has none.
-    pub fn new(model: &Model, layout: &[[f64; 2]], anchored: &[usize]) -> Self {
+    /// `up` (+1 `initial: up`, −1 `down`, 0 `initial.z`) picks the side of parts whose anchors
+    /// leave a turn about one line free.
+    pub fn new(model: &Model, layout: &[[f64; 2]], anchored: &[usize], up: f64) -> Self {
         let nv = model.n_vertices;
         let mut w = vec![0.0; nv];
         for &[a, b] in &model.edge_v {
@@ -172,10 +198,17 @@ impl OutputFrame {
                 frame: Vec::new(),
                 wsum: 0.0,
                 anchored: held[c],
+                anchors: Vec::new(),
             })
             .collect();
         for v in 0..nv {
             parts[model.component[v]].vertices.push(v);
+        }
+        let mut sorted = anchored.to_vec();
+        sorted.sort_unstable();
+        sorted.dedup();
+        for v in sorted {
+            parts[model.component[v]].anchors.push(v);
         }
         for p in &mut parts {
             let pick = |f: &dyn Fn(usize) -> f64| -> Vec<(usize, f64)> {
@@ -198,6 +231,7 @@ impl OutputFrame {
         OutputFrame {
             parts,
             n_vertices: nv,
+            up,
         }
     }
 
@@ -206,7 +240,13 @@ impl OutputFrame {
         let per_part = self
             .parts
             .iter()
-            .map(|p| (!p.anchored).then(|| place_part(p, x, layout)))
+            .map(|p| {
+                if p.anchored {
+                    place_on_axis(p, x, self.up)
+                } else {
+                    Some(place_part(p, x, layout))
+                }
+            })
             .collect();
         Placements { per_part }
     }
@@ -250,6 +290,10 @@ impl OutputFrame {
                 part[v] = c as u32;
                 y[v] = v3(&x_out[v]) - q.cl;
             }
+            if let Some(ax) = &q.axis {
+                axis_columns(p, q, ax, np, dx, &mut cols, n_parts, c);
+                continue;
+            }
             // Per column: Σ w δx_v, Σ w δL_v, and the rotation's right-hand side.
             let mut dcx = vec![Vector3::zeros(); np];
             let mut dcl = vec![Vector3::zeros(); np];
@@ -288,7 +332,9 @@ impl OutputFrame {
 
     /// Whether any component is placed by the rule (has no anchor).
     pub fn moves_anything(&self) -> bool {
-        self.parts.iter().any(|p| !p.anchored)
+        self.parts
+            .iter()
+            .any(|p| !p.anchored || p.anchors.len() >= 2)
     }
 }
 
@@ -318,6 +364,7 @@ fn place_part(p: &Part, x: &[[f64; 3]], layout: &[[f64; 2]]) -> Placement {
             cl,
             rotates: false,
             a_inv: Matrix3::zeros(),
+            axis: None,
         };
     }
     let mut d = Matrix3::identity();
@@ -337,6 +384,120 @@ fn place_part(p: &Part, x: &[[f64; 3]], layout: &[[f64; 2]]) -> Placement {
         cl,
         rotates: true,
         a_inv: a.try_inverse().unwrap_or_else(Matrix3::zeros),
+        axis: None,
+    }
+}
+
+/// The placement of an anchored part whose anchors lie on one (non-vertical) line: a turn by θ
+/// about it (`Axis`); None when the anchors hold the part fully (≥ 3 not on a line), are one
+/// point, the line is vertical, or the centroid lies on the line.
+fn place_on_axis(p: &Part, x: &[[f64; 3]], up: f64) -> Option<Placement> {
+    let a1 = *p.anchors.first()?;
+    let p1 = v3(&x[a1]);
+    let a2 = *p
+        .anchors
+        .iter()
+        .max_by(|&&a, &&b| (v3(&x[a]) - p1).norm().total_cmp(&(v3(&x[b]) - p1).norm()))?;
+    let s = (v3(&x[a2]) - p1).norm();
+    let scale = p
+        .frame
+        .iter()
+        .map(|&(v, _)| (v3(&x[v]) - p1).norm())
+        .fold(0.0, f64::max);
+    if !(s > 1e-9 * scale) {
+        return None;
+    }
+    let u = (v3(&x[a2]) - p1) / s;
+    let off_line = |v: usize| {
+        let d = v3(&x[v]) - p1;
+        (d - u * d.dot(&u)).norm()
+    };
+    if p.anchors.iter().any(|&v| off_line(v) > 1e-9 * s) {
+        return None;
+    }
+    let hz = u.cross(&Vector3::z());
+    let hn = hz.norm();
+    if !(hn > 1e-6) {
+        return None;
+    }
+    let h = hz / hn;
+    let mut d0 = Vector3::zeros();
+    for &(v, w) in &p.frame {
+        d0 += w * (v3(&x[v]) - p1);
+    }
+    d0 /= p.wsum;
+    let dperp = d0 - u * d0.dot(&u);
+    if !(dperp.norm() > 1e-12 * scale) {
+        return None;
+    }
+    let zp = (Vector3::z() - u * u.z).normalize();
+    let side = if up != 0.0 {
+        up.signum()
+    } else if zp.dot(&dperp) < 0.0 {
+        -1.0
+    } else {
+        1.0
+    };
+    let t = zp * side;
+    let theta = u.dot(&dperp.cross(&t)).atan2(dperp.dot(&t));
+    let r =
+        nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_unchecked(u), theta).into_inner();
+    Some(Placement {
+        r,
+        cx: p1,
+        cl: p1,
+        rotates: false,
+        a_inv: Matrix3::zeros(),
+        axis: Some(Axis {
+            a1,
+            a2,
+            s,
+            u,
+            h,
+            hn,
+            d: r * d0,
+        }),
+    })
+}
+
+/// Per column j of an axis placement (module doc of `Axis`): X = R(x − a₁) + a₁ with R the turn
+/// about u = (a₂ − a₁)/s. The anchors map to themselves, which fixes the rotation's part normal
+/// to u: s δφ⊥ × u = (I − R)(δa₂ − δa₁), δφ⊥ = u × (I − R)(δa₂ − δa₁)/s. The turn δθ about u
+/// keeps h·D = 0 (D the weighted centroid offset): 0 = δh·D + h·(δθ u × D + δφ⊥ × D + R(δx̄ − δa₁)),
+/// δu = (I − uuᵀ)(δa₂ − δa₁)/s, δh = (I − hhᵀ)(δu × ẑ)/|u × ẑ|. Then δX = δφ × (X − a₁) + R δx
+/// + (δa₁ − R δa₁).
+#[allow(clippy::too_many_arguments)]
+fn axis_columns(
+    p: &Part,
+    q: &Placement,
+    ax: &Axis,
+    np: usize,
+    dx: &dyn Fn(usize, usize) -> f64,
+    cols: &mut [(Vector3<f64>, Vector3<f64>)],
+    n_parts: usize,
+    c: usize,
+) {
+    let (u, h, d, r) = (ax.u, ax.h, ax.d, q.r);
+    let huxd = h.dot(&u.cross(&d));
+    for j in 0..np {
+        let dv = |v: usize| Vector3::new(dx(3 * v, j), dx(3 * v + 1, j), dx(3 * v + 2, j));
+        let (da1, da2) = (dv(ax.a1), dv(ax.a2));
+        let mut dxbar = Vector3::zeros();
+        for &(v, w) in &p.frame {
+            dxbar += w * dv(v);
+        }
+        dxbar /= p.wsum;
+        let e = da2 - da1;
+        let dphi_perp = u.cross(&(e - r * e)) / ax.s;
+        let du = (e - u * u.dot(&e)) / ax.s;
+        let dhz = du.cross(&Vector3::z());
+        let dh = (dhz - h * h.dot(&dhz)) / ax.hn;
+        let dtheta = if huxd != 0.0 {
+            -(dh.dot(&d) + h.dot(&dphi_perp.cross(&d)) + h.dot(&(r * (dxbar - da1)))) / huxd
+        } else {
+            0.0
+        };
+        cols[j * n_parts + c] = (u * dtheta + dphi_perp, da1 - r * da1);
     }
 }
 
@@ -368,6 +529,7 @@ mod tests {
             frame,
             wsum,
             anchored: false,
+            anchors: Vec::new(),
         };
         (part, x, layout)
     }
@@ -377,6 +539,7 @@ mod tests {
         OutputFrame {
             parts: vec![p],
             n_vertices: n,
+            up: 1.0,
         }
     }
 
@@ -469,6 +632,82 @@ mod tests {
             }
             assert!(
                 err < 1e-7 * scale,
+                "column {j}: error {err} (scale {scale})"
+            );
+        }
+    }
+
+    /// A part pinned at two vertices (an elastica-like arch between pins at vertices 0 and
+    /// n−1, turned off vertical): placed upright (centroid straight above the pin line, h·D = 0,
+    /// on the +z side) with the pins where they were, and its Jacobian — pins moving too —
+    /// against central differences.
+    #[test]
+    fn pinned_line_part_is_upright_and_its_jacobian_matches() {
+        let n = 41;
+        let tilt: f64 = 0.6; // the arch leans 0.6 rad away from vertical
+        let x: Vec<[f64; 3]> = (0..n)
+            .map(|i| {
+                let t = i as f64 / (n - 1) as f64;
+                let hgt = 30.0 * (std::f64::consts::PI * t).sin();
+                [
+                    70.0 * t,
+                    hgt * tilt.sin(),
+                    hgt * tilt.cos() + 0.3 * (i as f64).sin(),
+                ]
+            })
+            .collect();
+        let layout: Vec<[f64; 2]> = (0..n)
+            .map(|i| [100.0 * i as f64 / (n - 1) as f64, 0.0])
+            .collect();
+        let frame: Vec<(usize, f64)> = (0..n).map(|i| (i, 1.0 + 0.1 * (i % 2) as f64)).collect();
+        let wsum = frame.iter().map(|f| f.1).sum();
+        let f = OutputFrame {
+            parts: vec![Part {
+                vertices: (0..n).collect(),
+                frame: frame.clone(),
+                wsum,
+                anchored: true,
+                anchors: vec![0, n - 1],
+            }],
+            n_vertices: n,
+            up: 1.0,
+        };
+        let pl = f.place(&x, &layout);
+        let out = f.apply(&pl, &x);
+        let mut d = Vector3::zeros();
+        for &(v, w) in &frame {
+            d += w * (v3(&out[v]) - v3(&out[0]));
+        }
+        assert!(
+            d.y.abs() < 1e-9 * d.norm() && d.z > 0.0,
+            "centroid offset {d}"
+        );
+        assert!((v3(&out[0]) - v3(&x[0])).norm() < 1e-12);
+        assert!((v3(&out[n - 1]) - v3(&x[n - 1])).norm() < 1e-12);
+        let dx = |i: usize, j: usize| ((i * (5 + j) % 13) as f64 - 6.0) * 0.05;
+        let jac = f.jacobian(&pl, &out, &layout, 2, &dx, &|_, _| {});
+        let h = 1e-6;
+        for j in 0..2 {
+            let at = |h: f64| {
+                let xs: Vec<[f64; 3]> = (0..n)
+                    .map(|v| [0, 1, 2].map(|k| x[v][k] + h * dx(3 * v + k, j)))
+                    .collect();
+                f.apply(&f.place(&xs, &layout), &xs)
+            };
+            let col: Vec<f64> = (0..3 * n).map(|i| dx(i, j)).collect();
+            let mut an = vec![0.0; 3 * n];
+            jac.column(j, &col, &mut an);
+            let (a, b) = (at(h), at(-h));
+            let (mut err, mut scale) = (0.0f64, 0.0f64);
+            for v in 0..n {
+                for k in 0..3 {
+                    let fd = (a[v][k] - b[v][k]) / (2.0 * h);
+                    err = err.max((fd - an[3 * v + k]).abs());
+                    scale = scale.max(fd.abs());
+                }
+            }
+            assert!(
+                err < 1e-6 * scale,
                 "column {j}: error {err} (scale {scale})"
             );
         }

@@ -138,7 +138,7 @@ impl Scene {
             .any(|(v, t)| (0..3).any(|k| t[k] != if k < 2 { layout[*v][k] } else { 0.0 }));
         let state = model.initial_state(&positions);
         let fixed = gauge::fixed_dofs(&model, &positions, &anchors, gauge::Pick::FirstFit);
-        let frame = output_frame_of(&model, &layout, &anchors);
+        let frame = output_frame_of(&model, &layout, &anchors, &design.initial);
         Ok(Scene {
             design: design.clone(),
             sampling,
@@ -738,7 +738,7 @@ impl Scene {
                         gauge::Pick::Pivoted,
                     );
                     self.solver = None;
-                    self.frame = output_frame_of(&model, &layout, &anchors);
+                    self.frame = output_frame_of(&model, &layout, &anchors, &d.initial);
                 }
                 if let Some(s) = self.solver.as_mut() {
                     s.forget_factored_state(); // it is the old model's
@@ -1111,17 +1111,24 @@ impl Scene {
     }
 }
 
-/// Rod-vertex widths (w_n, w_b) from the control-point widths through the H basis.
-/// The output-frame rule of a model: weights from `layout`, anchored components as solved.
+/// The output-frame rule of a model: weights from `layout`; anchored components as solved, or
+/// turned about their anchors' line to the side `initial` asks for.
 fn output_frame_of(
     model: &Model,
     layout: &[[f64; 2]],
     anchors: &[(usize, [f64; 3])],
+    initial: &crate::design::Initial,
 ) -> OutputFrame {
     let anchored: Vec<usize> = anchors.iter().map(|a| a.0).collect();
-    OutputFrame::new(model, layout, &anchored)
+    let up = match initial {
+        crate::design::Initial::Down => -1.0,
+        crate::design::Initial::Z(_) => 0.0,
+        _ => 1.0,
+    };
+    OutputFrame::new(model, layout, &anchored, up)
 }
 
+/// Rod-vertex widths (w_n, w_b) from the control-point widths through the H basis.
 pub fn rod_widths(d: &Design, s: &Sampling) -> (Vec<f64>, Vec<f64>) {
     let q = d.control_points.len();
     let wn = d.width_normal.expand(q);
