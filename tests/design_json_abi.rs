@@ -3,15 +3,9 @@
 //! within the length is accepted), and a syntax error states its position once.
 
 mod common;
+use common::abi::last_error;
 use kps::ffi::*;
 use std::ffi::CString;
-
-fn last_error() -> String {
-    let n = kps_last_error_message(std::ptr::null_mut(), 0);
-    let mut buf = vec![0u8; n];
-    kps_last_error_message(buf.as_mut_ptr() as *mut _, n);
-    String::from_utf8_lossy(&buf[..n.saturating_sub(1)]).into_owned()
-}
 
 #[test]
 fn to_json_length_round_trips_and_errors_say_the_position_once() {

@@ -4,87 +4,15 @@
 //! result (not taken from the optimizer), and statuses are checked against those distances.
 
 mod common;
+use common::abi::*;
 use kps::ffi::*;
 use serde_json::json;
-use std::ffi::CString;
 
-struct CScene(*mut KpsScene);
-impl Drop for CScene {
-    fn drop(&mut self) {
-        assert_eq!(kps_scene_free(self.0), KpsStatus::KPS_OK);
-    }
-}
-struct CEdit(*mut KpsEdit);
-impl Drop for CEdit {
-    fn drop(&mut self) {
-        assert_eq!(kps_edit_free(self.0), KpsStatus::KPS_OK);
-    }
-}
-
-fn c_design(d: &kps::Design) -> *mut KpsDesign {
-    let json = CString::new(kps::design::to_json(d)).unwrap();
-    let mut dh: *mut KpsDesign = std::ptr::null_mut();
-    let len = json.as_bytes().len();
-    assert_eq!(
-        kps_design_from_json(json.as_ptr(), len, &mut dh),
-        KpsStatus::KPS_OK
-    );
-    dh
-}
-
+/// A solved scene (default options; stable).
 fn solved(d: &kps::Design) -> CScene {
-    let dh = c_design(d);
-    let mut c: *mut KpsScene = std::ptr::null_mut();
-    assert_eq!(kps_scene_new(dh, &mut c), KpsStatus::KPS_OK);
-    assert_eq!(kps_design_free(dh), KpsStatus::KPS_OK);
-    let mut r = std::mem::MaybeUninit::<KpsSolveReport>::uninit();
-    assert_eq!(
-        kps_scene_solve(c, std::ptr::null(), r.as_mut_ptr()),
-        KpsStatus::KPS_OK
-    );
-    CScene(c)
-}
-
-fn nverts(s: &CScene) -> usize {
-    let mut i = KpsSceneInfo::default();
-    assert_eq!(kps_scene_info(s.0, &mut i), KpsStatus::KPS_OK);
-    i.vertices
-}
-
-fn positions(s: &CScene) -> Vec<f64> {
-    let n = nverts(s);
-    let mut x = vec![0.0; 3 * n];
-    assert_eq!(
-        kps_scene_positions(s.0, x.as_mut_ptr(), 3 * n),
-        KpsStatus::KPS_OK
-    );
-    x
-}
-
-fn layout(s: &CScene) -> Vec<[f64; 2]> {
-    let n = nverts(s);
-    let mut x = vec![0.0; 2 * n];
-    assert_eq!(
-        kps_scene_layout_positions(s.0, x.as_mut_ptr(), 2 * n),
-        KpsStatus::KPS_OK
-    );
-    x.chunks_exact(2).map(|p| [p[0], p[1]]).collect()
-}
-
-fn cp_vertex(s: &CScene, i: usize) -> usize {
-    let mut v = 0u32;
-    assert_eq!(
-        kps_scene_control_point_vertex(s.0, i, &mut v),
-        KpsStatus::KPS_OK
-    );
-    v as usize
-}
-
-fn last_error() -> String {
-    let n = kps_last_error_message(std::ptr::null_mut(), 0);
-    let mut buf = vec![0u8; n];
-    kps_last_error_message(buf.as_mut_ptr() as *mut _, n);
-    String::from_utf8_lossy(&buf[..n.saturating_sub(1)]).into_owned()
+    let s = scene(d);
+    s.solve();
+    s
 }
 
 /// ‖W(x̃ − x)‖ over the goal, computed here.
@@ -110,7 +38,7 @@ struct Outcome {
 
 /// Edit session on `s` with the goal; target, then the result with `rest_weight`.
 fn drag(s: &CScene, verts: &[u32], goal: &[f64], w: &[f64], rest_weight: f64) -> Outcome {
-    let x0 = positions(s);
+    let x0 = s.positions_flat();
     let mut e: *mut KpsEdit = std::ptr::null_mut();
     assert_eq!(kps_edit_new(s.0, &mut e), KpsStatus::KPS_OK);
     let e = CEdit(e);
@@ -140,7 +68,7 @@ fn drag(s: &CScene, verts: &[u32], goal: &[f64], w: &[f64], rest_weight: f64) ->
     };
     // SAFETY: written whenever the optimization ran (it did: the arguments are valid).
     let report = unsafe { rr.assume_init() };
-    let x1 = positions(s);
+    let x1 = s.positions_flat();
     Outcome {
         target: tr,
         x_target: xt,
@@ -215,8 +143,8 @@ fn star() -> kps::Design {
 /// A soft region of radius `r` around control point `cp` (weights 1 − d/r) lifted by `dz`:
 /// (vertices, goal positions, weights), from the reported positions.
 fn soft_lift(s: &CScene, cp: usize, r: f64, dz: f64) -> (Vec<u32>, Vec<f64>, Vec<f64>) {
-    let (x0, l) = (positions(s), layout(s));
-    let c = l[cp_vertex(s, cp)];
+    let (x0, l) = (s.positions_flat(), s.layout_xy());
+    let c = l[s.cp_vertex(cp)];
     let (mut verts, mut goal, mut w) = (Vec::new(), Vec::new(), Vec::new());
     for (v, p) in l.iter().enumerate() {
         let dd = (p[0] - c[0]).hypot(p[1] - c[1]);
@@ -251,9 +179,9 @@ fn progressive_steps_approach_a_large_drag() {
         KpsStatus::KPS_ERROR_INVALID_ARGUMENT
     );
     assert!(last_error().contains("kps_edit_target"));
-    let n = 3 * nverts(&s);
+    let n = 3 * s.info().vertices;
     let mut xt = vec![0.0; n];
-    let mut d = goal_distance(&positions(&s), &verts, &goal, &w);
+    let mut d = goal_distance(&s.positions_flat(), &verts, &goal, &w);
     let start = d;
     for step in 0..4 {
         let mut tr = KpsTargetReport::default();
@@ -265,7 +193,7 @@ fn progressive_steps_approach_a_large_drag() {
         let st = kps_edit_advance(e.0, std::ptr::null(), ar.as_mut_ptr());
         // SAFETY: written whenever it ran.
         let ar = unsafe { ar.assume_init() };
-        let now = goal_distance(&positions(&s), &verts, &goal, &w);
+        let now = goal_distance(&s.positions_flat(), &verts, &goal, &w);
         eprintln!(
             "step {step}: target {:.3} → {:.3} mm predicted (step {:.2}, force residual {:.1e}); advance {:?}: {:.3} → {:.3} mm (β {}, {} solves, {} iterations, {:.2} s)",
             tr.initial_error, tr.predicted_error, tr.step_fraction, tr.force_residual, st,
@@ -300,8 +228,8 @@ fn progressive_steps_approach_a_large_drag() {
 fn lifting_a_former_gauge_vertex_moves_it() {
     let d = common::load("square-frame");
     let s = solved(&d);
-    let v = cp_vertex(&s, 2);
-    let x0 = positions(&s);
+    let v = s.cp_vertex(2);
+    let x0 = s.positions_flat();
     let goal = [x0[3 * v], x0[3 * v + 1], x0[3 * v + 2] + 3.0];
     let o = drag(&s, &[v as u32], &goal, &[1.0], 0.0);
     check_truthful("square-frame cp 2 +3 mm", &o);
@@ -351,13 +279,13 @@ fn a_perturbed_equilibrium_is_recovered() {
         kps_scene_solve(t.0, std::ptr::null(), r.as_mut_ptr()),
         KpsStatus::KPS_OK
     );
-    let goal = positions(&t);
+    let goal = t.positions_flat();
     let n = goal.len() / 3;
     let verts: Vec<u32> = (0..n as u32).collect();
     let w = vec![1.0; n];
     let o = drag(&s, &verts, &goal, &w, 0.0);
     check_truthful("disk-cross recovery", &o);
-    let x1 = positions(&s);
+    let x1 = s.positions_flat();
     let al = common::aligned(&x1, &goal);
     let rms = (al
         .iter()
@@ -366,7 +294,8 @@ fn a_perturbed_equilibrium_is_recovered() {
         .sum::<f64>()
         / n as f64)
         .sqrt();
-    let diam = layout(&s)
+    let diam = s
+        .layout_xy()
         .iter()
         .map(|p| p[0].hypot(p[1]))
         .fold(0.0, f64::max)

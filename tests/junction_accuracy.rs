@@ -66,7 +66,7 @@ fn reaction(s: &Scene, v: usize) -> [f64; 3] {
 }
 
 /// Pinned-pinned elastica, L = 100 mm, chord 70 mm: midspan deflection δ = L k/K(k) with
-/// chord/L = 2E(k)/K(k) − 1 (DESIGN.md §9), δ = 31.431261 mm (m = k² = 0.2878078).
+/// chord/L = 2E(k)/K(k) − 1 (the classical elastica), δ = 31.431261 mm (m = k² = 0.2878078).
 fn elastica_midspan(rods: &[&[usize]], rod_edge: f64) -> f64 {
     let anchors = json!([{ "points": [0] }, { "points": [2], "offset": [-30.0, 0.0, 0.0] }]);
     let d = rod_design(&[0.0, 50.0, 100.0], &[], rods, anchors, rod_edge);

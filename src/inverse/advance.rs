@@ -92,12 +92,7 @@ fn run(
         let (sr, res) = scene.solve(newton, &mut crate::solve::newton::no_progress);
         rep.iterations += sr.iterations;
         if res.is_ok() && sr.stable {
-            let x: Vec<f64> = scene
-                .reported_positions()
-                .iter()
-                .flatten()
-                .copied()
-                .collect();
+            let x: Vec<f64> = scene.reported_positions_flat();
             let after = edit.goal_distance(&x);
             if after < before {
                 let goal = edit.goal.clone();

@@ -204,12 +204,7 @@ impl Edit {
             .collect();
         cv.sort_unstable();
         cv.dedup();
-        let x0: Vec<f64> = scene
-            .reported_positions()
-            .iter()
-            .flatten()
-            .copied()
-            .collect();
+        let x0: Vec<f64> = scene.reported_positions_flat();
         let mut edit = Edit {
             p0,
             x0,

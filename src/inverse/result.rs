@@ -189,12 +189,7 @@ impl Objective {
 fn evaluate(scene: &mut Scene, obj: &Objective, edit: &Edit) -> Result<Eval> {
     let nv = scene.layout.len();
     let s = scene.reported_sensitivity()?;
-    let x: Vec<f64> = scene
-        .reported_positions()
-        .iter()
-        .flatten()
-        .copied()
-        .collect();
+    let x: Vec<f64> = scene.reported_positions_flat();
     let mut f = 0.0;
     let mut q = vec![0.0; 3 * nv];
     for v in 0..nv {

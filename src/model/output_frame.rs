@@ -552,6 +552,49 @@ mod tests {
             .collect()
     }
 
+    /// Largest difference between column j of `jac` and central differences (step h) of
+    /// place + apply along x + t·dx(·, j), layout + t·dl(·, j); with the largest FD entry.
+    #[allow(clippy::too_many_arguments)]
+    fn fd_column_error(
+        f: &OutputFrame,
+        jac: &FrameJacobian,
+        x: &[[f64; 3]],
+        layout: &[[f64; 2]],
+        dx: &dyn Fn(usize, usize) -> f64,
+        dl: &dyn Fn(usize, usize) -> [f64; 2],
+        j: usize,
+        h: f64,
+    ) -> (f64, f64) {
+        let n = x.len();
+        let at = |t: f64| {
+            let xs: Vec<[f64; 3]> = (0..n)
+                .map(|v| [0, 1, 2].map(|k| x[v][k] + t * dx(3 * v + k, j)))
+                .collect();
+            let ls: Vec<[f64; 2]> = (0..n)
+                .map(|v| {
+                    [
+                        layout[v][0] + t * dl(v, j)[0],
+                        layout[v][1] + t * dl(v, j)[1],
+                    ]
+                })
+                .collect();
+            f.apply(&f.place(&xs, &ls), &xs)
+        };
+        let col: Vec<f64> = (0..3 * n).map(|i| dx(i, j)).collect();
+        let mut an = vec![0.0; 3 * n];
+        jac.column(j, &col, &mut an);
+        let (a, b) = (at(h), at(-h));
+        let (mut err, mut scale) = (0.0f64, 0.0f64);
+        for v in 0..n {
+            for k in 0..3 {
+                let fd = (a[v][k] - b[v][k]) / (2.0 * h);
+                err = err.max((fd - an[3 * v + k]).abs());
+                scale = scale.max(fd.abs());
+            }
+        }
+        (err, scale)
+    }
+
     /// The rule: centroid over the layout's, zero net moment Σ w Y × ℓ (the optimality
     /// condition), and independence of a rigid motion of the input (the gauge).
     #[test]
@@ -588,7 +631,6 @@ mod tests {
     fn jacobian_matches_central_differences() {
         let (p, x, layout) = sample();
         let f = frame_of(p);
-        let n = x.len();
         let dx = |i: usize, j: usize| ((i * (7 + j) % 11) as f64 - 5.0) * 0.1;
         let dl = |v: usize, j: usize| {
             [
@@ -604,32 +646,7 @@ mod tests {
         });
         let h = 1e-5;
         for j in 0..2 {
-            let at = |h: f64| {
-                let xs: Vec<[f64; 3]> = (0..n)
-                    .map(|v| [0, 1, 2].map(|k| x[v][k] + h * dx(3 * v + k, j)))
-                    .collect();
-                let ls: Vec<[f64; 2]> = (0..n)
-                    .map(|v| {
-                        [
-                            layout[v][0] + h * dl(v, j)[0],
-                            layout[v][1] + h * dl(v, j)[1],
-                        ]
-                    })
-                    .collect();
-                f.apply(&f.place(&xs, &ls), &xs)
-            };
-            let col: Vec<f64> = (0..3 * n).map(|i| dx(i, j)).collect();
-            let mut an = vec![0.0; 3 * n];
-            jac.column(j, &col, &mut an);
-            let (a, b) = (at(h), at(-h));
-            let (mut err, mut scale) = (0.0f64, 0.0f64);
-            for v in 0..n {
-                for k in 0..3 {
-                    let fd = (a[v][k] - b[v][k]) / (2.0 * h);
-                    err = err.max((fd - an[3 * v + k]).abs());
-                    scale = scale.max(fd.abs());
-                }
-            }
+            let (err, scale) = fd_column_error(&f, &jac, &x, &layout, &dx, &dl, j, h);
             assert!(
                 err < 1e-7 * scale,
                 "column {j}: error {err} (scale {scale})"
@@ -688,24 +705,7 @@ mod tests {
         let jac = f.jacobian(&pl, &out, &layout, 2, &dx, &|_, _| {});
         let h = 1e-6;
         for j in 0..2 {
-            let at = |h: f64| {
-                let xs: Vec<[f64; 3]> = (0..n)
-                    .map(|v| [0, 1, 2].map(|k| x[v][k] + h * dx(3 * v + k, j)))
-                    .collect();
-                f.apply(&f.place(&xs, &layout), &xs)
-            };
-            let col: Vec<f64> = (0..3 * n).map(|i| dx(i, j)).collect();
-            let mut an = vec![0.0; 3 * n];
-            jac.column(j, &col, &mut an);
-            let (a, b) = (at(h), at(-h));
-            let (mut err, mut scale) = (0.0f64, 0.0f64);
-            for v in 0..n {
-                for k in 0..3 {
-                    let fd = (a[v][k] - b[v][k]) / (2.0 * h);
-                    err = err.max((fd - an[3 * v + k]).abs());
-                    scale = scale.max(fd.abs());
-                }
-            }
+            let (err, scale) = fd_column_error(&f, &jac, &x, &layout, &dx, &|_, _| [0.0; 2], j, h);
             assert!(
                 err < 1e-6 * scale,
                 "column {j}: error {err} (scale {scale})"

@@ -185,6 +185,15 @@ impl Scene {
         self.frame.apply(&pl, &self.positions)
     }
 
+    /// `reported_positions` flattened (3 per vertex), as goals and S columns are laid out.
+    pub fn reported_positions_flat(&self) -> Vec<f64> {
+        self.reported_positions()
+            .iter()
+            .flatten()
+            .copied()
+            .collect()
+    }
+
     /// The output-frame derivative of the reported positions at the current equilibrium
     /// (computed from S on first use, cached with it): S_out = d(reported positions)/dp.
     pub fn frame_jacobian(&mut self) -> Result<&FrameJacobian> {
@@ -233,9 +242,20 @@ impl Scene {
     pub fn reported_sensitivity(&mut self) -> Result<faer::Mat<f64>> {
         let nv3 = 3 * self.layout.len();
         let np = 4 * self.design.control_points.len();
-        let mut buf = vec![0.0; nv3 * np];
-        self.write_reported_sensitivity(&mut buf)?;
-        Ok(faer::Mat::from_fn(nv3, np, |i, j| buf[i + nv3 * j]))
+        self.frame_jacobian()?;
+        let fj = self.frame_jacobian.as_ref().expect("just computed");
+        let dz = &self.sensitivity.as_ref().expect("computed with it").dz;
+        let mut out = faer::Mat::<f64>::zeros(nv3, np);
+        for j in 0..np {
+            let col = &dz.col(j).try_as_col_major().expect("contiguous").as_slice()[..nv3];
+            let dst = out
+                .col_mut(j)
+                .try_as_col_major_mut()
+                .expect("contiguous")
+                .as_slice_mut();
+            fj.column(j, col, dst);
+        }
+        Ok(out)
     }
 
     /// The state is the flat layout (every vertex at z = 0).

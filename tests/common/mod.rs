@@ -1,6 +1,7 @@
 #![allow(dead_code)]
 use std::path::PathBuf;
 
+pub mod abi;
 pub mod cdylib;
 
 pub fn root() -> PathBuf {
