@@ -128,10 +128,12 @@ fn unanchored_parts_overlay_their_layout() {
 }
 
 /// Rotating the whole layout by 90° about z (exactly: (x, y) → (−y, x), so the mesh is the same)
-/// rotates the reported shape by 90° about z, to solver tolerance: the gauge holds other
-/// vertices of the shape, the output frame does not see it. Bound 1e-6 mm (the solves reach
-/// residual 1e-9 relative; positions agree to ≈ 1e-8 mm in the warm re-solves of
-/// test_sensitivity.c); before the output frame, positions differed by the gauge's tilt.
+/// rotates the reported shape by 90° about z, to solver tolerance. Bound 1e-6 mm (the solves
+/// reach residual 1e-9 relative; positions agree to ≈ 1e-8 mm in the warm re-solves of
+/// test_sensitivity.c). Note: an exact 90° turn keeps the vertex numbering, and the gauge picks
+/// its vertices by index and distance, so the gauge frame passed this too; it is a regression
+/// check of equivariance. The tests that would have failed in the gauge frame are the rule's
+/// optimality, the two resolutions and the pinned rod.
 #[test]
 fn a_rotated_layout_gives_the_rotated_shape() {
     for name in ["disk-cross", "square-with-hole"] {
