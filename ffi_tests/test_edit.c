@@ -238,11 +238,18 @@ static void compensation(void) {
     if (CHECK_OK(kps_scene_compensate_stretch(s, 1.36, &c, &rep))) {
         CHECK(rep.predicted_compensated < rep.predicted_uncompensated);
         CHECK(rep.max_relative_width_change > 0.0);
+        /* re-solved inside the call: never worse than the stretch alone, and the report's own
+           status agrees with the return value */
+        CHECK(rep.status == KPS_OK);
+        CHECK(rep.solves >= 2);
+        CHECK(rep.resolved_compensated <= rep.resolved_uncompensated);
         cj = json_of(c);
         CHECK(cj && strstr(cj, "\"stretch\": 1.36") != NULL);
         free(cj);
-        printf("stretch 1.3 -> 1.36: predicted change %.3f mm uncompensated, %.3f mm compensated\n",
-               rep.predicted_uncompensated, rep.predicted_compensated);
+        printf("stretch 1.3 -> 1.36: change %.3f mm uncompensated, %.3f mm compensated predicted; "
+               "%.3f / %.3f mm re-solved (%u steps, %u solves)\n",
+               rep.predicted_uncompensated, rep.predicted_compensated, rep.resolved_uncompensated,
+               rep.resolved_compensated, rep.iterations, rep.solves);
         kps_design_free(c);
     }
     after = scene_json(s);

@@ -280,19 +280,30 @@ typedef struct KpsRodStrain {
   uint32_t min_vertex;
 } KpsRodStrain;
 
-// Outcome of `kps_scene_compensate_stretch`.
+// Outcome of `kps_scene_compensate_stretch`. Shape changes are RMS per vertex (mm) after the
+// best rigid alignment onto the equilibrium the call started from.
 typedef struct KpsStretchReport {
-  // Predicted RMS shape change per vertex (mm, rigid motion removed) of the stretch change
-  // alone (first order: x_s Δs).
+  // First-order prediction of the stretch change alone (x_s Δs).
   double predicted_uncompensated;
-  // The same with the compensated widths (x_s Δs + S_w Δw).
+  // First-order prediction with the first-order compensated widths (x_s Δs + S_w Δw).
   double predicted_compensated;
-  // Largest relative width change |Δw|/w.
+  // Re-solved change of the stretch alone (widths unchanged).
+  double resolved_uncompensated;
+  // Re-solved change of the returned design; never above `resolved_uncompensated`.
+  double resolved_compensated;
+  // Largest relative width change |Δw|/w of the returned design.
   double max_relative_width_change;
-  // Widths held at a `width_bounds` limit.
+  // Widths of the returned design held at a `width_bounds` limit.
   size_t clamped;
-  // Wall time of the call (s): dz/ds, S when not cached, the least squares.
+  // Accepted compensation steps (Gauss-Newton on the re-solved change).
+  uint32_t iterations;
+  // Equilibrium solves.
+  uint32_t solves;
+  // Wall time of the call (s).
   double seconds;
+  // KPS_OK when the compensation converged (the re-solved change stopped decreasing),
+  // KPS_ERROR_NOT_CONVERGED at the iteration limit.
+  enum KpsStatus status;
 } KpsStretchReport;
 
 // Sizes of a scene (`kps_scene_info`).
@@ -510,13 +521,19 @@ enum KpsStatus kps_scene_rod_strain(const struct KpsScene *scene, size_t rod, st
 enum KpsStatus kps_scene_design_report(const struct KpsScene *scene, char *buf, size_t cap, size_t *len);
 
 // Stretch increase with width compensation (paper §5.1): a new design (`*out_design`, owned by
-// the caller) with pre-stretch `stretch` and widths changed so that the deployed shape changes
-// least to first order — least squares of x_s Δs + S_w Δw after removing rigid motion,
-// widths kept within `width_bounds` (x_s = dz/ds and S at the current equilibrium). Apply it
-// with `kps_scene_set_design` and re-solve. The scene is not changed (S stays cached).
-// Errors: KPS_ERROR_NOT_CONVERGED (not at a converged, stable equilibrium),
-// KPS_ERROR_INVALID_ARGUMENT (stretch not finite or ≤ 0, rod-only scene, `tension` film),
-// KPS_ERROR_NUMERICAL.
+// the caller) with pre-stretch `stretch` and widths (within `width_bounds`) chosen so that the
+// re-solved deployed shape changes least — RMS per vertex after the best rigid alignment onto
+// the current equilibrium. It starts from the first-order compensation (least squares of
+// x_s Δs + S_w Δw) and iterates Gauss-Newton steps on the re-solved change, each trial an
+// equilibrium solve, keeping the best; the returned design is never worse than the stretch
+// alone (it is the stretch alone if no width change helps). Apply it with
+// `kps_scene_set_design` and re-solve. The scene ends at the state it started in.
+// `*out_design` is set on KPS_OK and when the iteration limit is reached
+// (KPS_ERROR_NOT_CONVERGED: the best design so far, the message says so), and left untouched
+// otherwise: initialize it to NULL and free it when set. `report` (may be NULL) is written
+// whenever a design is returned. Errors: KPS_ERROR_NOT_CONVERGED (not at a converged, stable
+// equilibrium, or the stretched design does not re-solve — no design then), KPS_ERROR_INVALID_ARGUMENT
+// (stretch not finite or ≤ 0, rod-only scene, `tension` film), KPS_ERROR_NUMERICAL.
 enum KpsStatus kps_scene_compensate_stretch(struct KpsScene *scene, double stretch, struct KpsDesign **out_design, struct KpsStretchReport *report);
 
 // Build a scene from a design (the scene keeps its own copy): sample the rods, mesh the

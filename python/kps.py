@@ -105,7 +105,8 @@ class KpsError(Exception):
     C name, e.g. ``"KPS_ERROR_INVALID_DESIGN"``), ``message`` (the library's message, e.g.
     ``"rods[0].points[3]: control point 9 does not exist (4 control points)"``), ``function``
     (the C function that failed, or None) and ``report`` (a :class:`SolveReport` when a solve
-    or step failed after running, else None).
+    or step failed after running; (design, :data:`StretchReport`) when a stretch compensation
+    stopped at its iteration limit; else None).
     """
 
     def __init__(self, status, name, message, function=None, report=None):
@@ -255,9 +256,14 @@ class _StretchReport(ctypes.Structure):
     _fields_ = [
         ("predicted_uncompensated", c_double),
         ("predicted_compensated", c_double),
+        ("resolved_uncompensated", c_double),
+        ("resolved_compensated", c_double),
         ("max_relative_width_change", c_double),
         ("clamped", c_size_t),
+        ("iterations", c_uint32),
+        ("solves", c_uint32),
         ("seconds", c_double),
+        ("status", c_int32),
     ]
 
 
@@ -265,7 +271,8 @@ class _StretchReport(ctypes.Structure):
 RodStrain = collections.namedtuple("RodStrain", "min mean max min_vertex")
 #: What :meth:`Scene.compensate_stretch` reports (``KpsStretchReport``).
 StretchReport = collections.namedtuple(
-    "StretchReport", "predicted_uncompensated predicted_compensated max_relative_width_change clamped seconds")
+    "StretchReport", "predicted_uncompensated predicted_compensated resolved_uncompensated "
+    "resolved_compensated max_relative_width_change clamped iterations solves seconds status")
 #: ``kps_scene_field`` fields by name.
 FIELDS = {"rod_strain": 0, "min_stretch": 1, "max_stretch": 2}
 
@@ -1004,14 +1011,25 @@ class Scene(_Handle):
         return _json.loads(buf.value.decode("utf-8"))
 
     def compensate_stretch(self, stretch):
-        """A new :class:`Design` at pre-stretch ``stretch`` with widths compensated to first
-        order, and its :data:`StretchReport`. Needs a converged, stable equilibrium."""
+        """A new :class:`Design` at pre-stretch ``stretch`` with widths (within the bounds)
+        chosen so that the re-solved deployed shape changes least (rigidly aligned RMS per
+        vertex), and its :data:`StretchReport`: first-order predictions and the re-solved
+        changes of the stretch alone and of the returned design (never worse). Needs a
+        converged, stable equilibrium; the scene is left as it was. At the iteration limit
+        raises ERROR_NOT_CONVERGED (the message says how far it got;
+        the error's ``report`` is the pair (best design, report))."""
         h = c_void_p()
         r = _StretchReport()
-        _call("kps_scene_compensate_stretch", self._c(), float(stretch), byref(h), byref(r))
-        return Design._adopt(h.value), StretchReport(
-            r.predicted_uncompensated, r.predicted_compensated, r.max_relative_width_change,
-            r.clamped, r.seconds)
+        st = _lib().kps_scene_compensate_stretch(self._c(), float(stretch), byref(h), byref(r))
+        design = Design._adopt(h.value) if h.value else None
+        rep = StretchReport(
+            r.predicted_uncompensated, r.predicted_compensated, r.resolved_uncompensated,
+            r.resolved_compensated, r.max_relative_width_change, r.clamped, r.iterations,
+            r.solves, r.seconds, r.status) if design is not None else None
+        if st != Status.OK:
+            # At the iteration limit the best design so far travels with the error.
+            raise _error(st, "kps_scene_compensate_stretch", (design, rep))
+        return design, rep
 
     def sensitivity(self):
         """S = dx/dp of :meth:`positions` at the current equilibrium: (3V, P) — numpy array when numpy

@@ -706,6 +706,8 @@ class ForwardEditTest(Base):
             with d:
                 self.assertEqual(d.to_dict()["membrane"]["stretch"], 1.36)
                 self.assertLess(r.predicted_compensated, r.predicted_uncompensated)
+                self.assertLessEqual(r.resolved_compensated, r.resolved_uncompensated)
+                self.assertEqual(r.status, 0)
 
 
 class SensitivityTest(Base):

@@ -306,3 +306,75 @@ fn a_perturbed_equilibrium_is_recovered() {
     );
     assert!(rms <= 1e-3 * diam, "RMS {rms}");
 }
+
+/// Rigidly aligned RMS per vertex of `x` against `x0` (flat, 3 per vertex), computed here.
+fn aligned_rms(x: &[f64], x0: &[f64]) -> f64 {
+    let a = common::aligned(x, x0);
+    let sum: f64 = a.iter().zip(x0).map(|(u, v)| (u - v) * (u - v)).sum();
+    (sum / (x0.len() / 3) as f64).sqrt()
+}
+
+/// Stretch compensation on the star from 1.35: to 1.45, the case where the first-order widths
+/// re-solve to a larger change (2.2 mm) than the stretch alone (0.64 mm), and to 1.8, where
+/// widths reach their bounds. The returned design, applied to the solved scene with
+/// `kps_scene_set_design` and re-solved here, changes the shape (rigidly aligned RMS per
+/// vertex, measured here) no more than the stretch alone, the report's re-solved numbers are
+/// the ones measured here, and the call leaves the scene as it was.
+#[test]
+fn stretch_compensation_is_never_worse_than_the_stretch_alone() {
+    let d = kps::design::edit::set_stretch(&star(), 1.35).unwrap();
+    let s = solved(&d);
+    let x0 = s.positions_flat();
+    for stretch in [1.45, 1.8] {
+        let mut c: *mut KpsDesign = std::ptr::null_mut();
+        let mut rep = std::mem::MaybeUninit::<KpsStretchReport>::uninit();
+        let st = kps_scene_compensate_stretch(s.0, stretch, &mut c, rep.as_mut_ptr());
+        let msg = if st == KpsStatus::KPS_OK {
+            String::new()
+        } else {
+            last_error()
+        };
+        assert!(!c.is_null(), "{st:?}: {msg}");
+        // SAFETY: written whenever a design is returned.
+        let rep = unsafe { rep.assume_init() };
+        assert_eq!(rep.status, st);
+        assert_eq!(s.positions_flat(), x0, "the call left the scene as it was");
+        let resolved = |dh: *mut KpsDesign| {
+            let t = solved(&d);
+            assert_eq!(kps_scene_set_design(t.0, dh), KpsStatus::KPS_OK);
+            t.solve();
+            aligned_rms(&t.positions_flat(), &x0)
+        };
+        let comp = resolved(c);
+        assert_eq!(kps_design_free(c), KpsStatus::KPS_OK);
+        let bare_h = c_design(&kps::design::edit::set_stretch(&d, stretch).unwrap());
+        let bare = resolved(bare_h);
+        assert_eq!(kps_design_free(bare_h), KpsStatus::KPS_OK);
+        eprintln!(
+            "star 1.35 → {stretch} {st:?}: predicted {:.3} / {:.3} mm, re-solved in the call {:.4} / {:.4} mm, here {bare:.4} / {comp:.4} mm (stretch alone / compensated); max |Δw|/w {:.2}, {} clamped, {} steps, {} solves, {:.2} s {msg}",
+            rep.predicted_uncompensated,
+            rep.predicted_compensated,
+            rep.resolved_uncompensated,
+            rep.resolved_compensated,
+            rep.max_relative_width_change,
+            rep.clamped,
+            rep.iterations,
+            rep.solves,
+            rep.seconds
+        );
+        // The re-solves here reach the call's equilibria by another path (tolerance-level
+        // differences, ~1e-7 mm; 1e-3 mm would still be far below a state change).
+        assert!((rep.resolved_uncompensated - bare).abs() <= 1e-3);
+        assert!((rep.resolved_compensated - comp).abs() <= 1e-3);
+        assert!(
+            comp <= bare + 1e-3,
+            "compensated {comp:.4} vs bare {bare:.4} mm"
+        );
+        // Measured 0.64 → 0.0016 and 4.85 → 1.54 mm: a real compensation, not only "no worse".
+        assert!(
+            comp < 0.5 * bare,
+            "compensated {comp:.4} vs bare {bare:.4} mm"
+        );
+        assert_eq!(st, KpsStatus::KPS_OK, "{msg}");
+    }
+}

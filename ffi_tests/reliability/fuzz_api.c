@@ -1392,7 +1392,8 @@ static void call_guidance(rng_t *r) {
         if (!allowed)
             allowed = ST(KPS_OK) | ST(KPS_ERROR_INVALID_ARGUMENT) | ST(KPS_ERROR_NOT_CONVERGED) |
                       ST(KPS_ERROR_NUMERICAL) | ST(KPS_ERROR_INVALID_DESIGN);
-        if (st == KPS_OK) adopt_design(out);
+        if (out) adopt_design(out); /* also at the iteration limit (NOT_CONVERGED) */
+        else CHECKF(st != KPS_OK, "case %ld step %d: KPS_OK without a design", g_case, g_step);
         break;
     }
     }

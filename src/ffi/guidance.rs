@@ -108,31 +108,48 @@ pub extern "C" fn kps_scene_design_report(
     })
 }
 
-/// Outcome of `kps_scene_compensate_stretch`.
+/// Outcome of `kps_scene_compensate_stretch`. Shape changes are RMS per vertex (mm) after the
+/// best rigid alignment onto the equilibrium the call started from.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug)]
 pub struct KpsStretchReport {
-    /// Predicted RMS shape change per vertex (mm, rigid motion removed) of the stretch change
-    /// alone (first order: x_s Δs).
+    /// First-order prediction of the stretch change alone (x_s Δs).
     pub predicted_uncompensated: f64,
-    /// The same with the compensated widths (x_s Δs + S_w Δw).
+    /// First-order prediction with the first-order compensated widths (x_s Δs + S_w Δw).
     pub predicted_compensated: f64,
-    /// Largest relative width change |Δw|/w.
+    /// Re-solved change of the stretch alone (widths unchanged).
+    pub resolved_uncompensated: f64,
+    /// Re-solved change of the returned design; never above `resolved_uncompensated`.
+    pub resolved_compensated: f64,
+    /// Largest relative width change |Δw|/w of the returned design.
     pub max_relative_width_change: f64,
-    /// Widths held at a `width_bounds` limit.
+    /// Widths of the returned design held at a `width_bounds` limit.
     pub clamped: usize,
-    /// Wall time of the call (s): dz/ds, S when not cached, the least squares.
+    /// Accepted compensation steps (Gauss-Newton on the re-solved change).
+    pub iterations: u32,
+    /// Equilibrium solves.
+    pub solves: u32,
+    /// Wall time of the call (s).
     pub seconds: f64,
+    /// KPS_OK when the compensation converged (the re-solved change stopped decreasing),
+    /// KPS_ERROR_NOT_CONVERGED at the iteration limit.
+    pub status: KpsStatus,
 }
 
 /// Stretch increase with width compensation (paper §5.1): a new design (`*out_design`, owned by
-/// the caller) with pre-stretch `stretch` and widths changed so that the deployed shape changes
-/// least to first order — least squares of x_s Δs + S_w Δw after removing rigid motion,
-/// widths kept within `width_bounds` (x_s = dz/ds and S at the current equilibrium). Apply it
-/// with `kps_scene_set_design` and re-solve. The scene is not changed (S stays cached).
-/// Errors: KPS_ERROR_NOT_CONVERGED (not at a converged, stable equilibrium),
-/// KPS_ERROR_INVALID_ARGUMENT (stretch not finite or ≤ 0, rod-only scene, `tension` film),
-/// KPS_ERROR_NUMERICAL.
+/// the caller) with pre-stretch `stretch` and widths (within `width_bounds`) chosen so that the
+/// re-solved deployed shape changes least — RMS per vertex after the best rigid alignment onto
+/// the current equilibrium. It starts from the first-order compensation (least squares of
+/// x_s Δs + S_w Δw) and iterates Gauss-Newton steps on the re-solved change, each trial an
+/// equilibrium solve, keeping the best; the returned design is never worse than the stretch
+/// alone (it is the stretch alone if no width change helps). Apply it with
+/// `kps_scene_set_design` and re-solve. The scene ends at the state it started in.
+/// `*out_design` is set on KPS_OK and when the iteration limit is reached
+/// (KPS_ERROR_NOT_CONVERGED: the best design so far, the message says so), and left untouched
+/// otherwise: initialize it to NULL and free it when set. `report` (may be NULL) is written
+/// whenever a design is returned. Errors: KPS_ERROR_NOT_CONVERGED (not at a converged, stable
+/// equilibrium, or the stretched design does not re-solve — no design then), KPS_ERROR_INVALID_ARGUMENT
+/// (stretch not finite or ≤ 0, rod-only scene, `tension` film), KPS_ERROR_NUMERICAL.
 #[no_mangle]
 pub extern "C" fn kps_scene_compensate_stretch(
     scene: *mut KpsScene,
@@ -140,26 +157,42 @@ pub extern "C" fn kps_scene_compensate_stretch(
     out_design: *mut *mut super::design::KpsDesign,
     report: *mut KpsStretchReport,
 ) -> KpsStatus {
-    guard("kps_scene_compensate_stretch", || {
+    let mut rep_copy: Option<KpsStretchReport> = None;
+    let status = guard("kps_scene_compensate_stretch", || {
         let o = out(out_design, "out_design")?;
-        let rep = if report.is_null() {
-            None
-        } else {
-            Some(out(report, "report")?)
-        };
-        let c = with_scene(scene, |s| {
-            Ok(crate::sensitivity::stretch::compensate(s, stretch)?)
-        })?;
-        if let Some(r) = rep {
-            *r = KpsStretchReport {
-                predicted_uncompensated: c.predicted_uncompensated,
-                predicted_compensated: c.predicted_compensated,
-                max_relative_width_change: c.max_relative_width_change,
-                clamped: c.clamped,
-                seconds: c.seconds,
-            };
+        if !report.is_null() {
+            out(report, "report")?;
         }
-        *o = super::design::design_handle(c.design);
-        Ok(())
-    })
+        let set = crate::inverse::stretch::CompensationSettings::default();
+        let (rep, design, res) = with_scene(scene, |s| {
+            Ok(crate::inverse::stretch::compensate(s, stretch, &set))
+        })?;
+        let status = match &res {
+            Ok(()) => KpsStatus::KPS_OK,
+            Err(e) => FfiError::from(e.clone()).status,
+        };
+        if design.is_some() {
+            rep_copy = Some(KpsStretchReport {
+                predicted_uncompensated: rep.predicted_uncompensated,
+                predicted_compensated: rep.predicted_compensated,
+                resolved_uncompensated: rep.resolved_uncompensated,
+                resolved_compensated: rep.resolved_compensated,
+                max_relative_width_change: rep.max_relative_width_change,
+                clamped: rep.clamped,
+                iterations: rep.iterations,
+                solves: rep.solves,
+                seconds: rep.seconds,
+                status,
+            });
+        }
+        if let Some(d) = design {
+            *o = super::design::design_handle(d);
+        }
+        res.map_err(|e| FfiError::new(FfiError::from(e).status, rep.message.clone()))
+    });
+    // SAFETY: a non-NULL `report` points to writable storage (API contract; checked above).
+    if let (Some(r), Some(o)) = (rep_copy, unsafe { report.as_mut() }) {
+        *o = r;
+    }
+    status
 }

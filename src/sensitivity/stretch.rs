@@ -88,7 +88,7 @@ pub fn stretch_derivative(scene: &mut Scene) -> Result<Vec<f64>> {
 }
 
 /// Remove the rigid-motion part: v − T (Tᵀ v).
-fn project(t: &Mat<f64>, v: &mut [f64]) {
+pub(crate) fn project(t: &Mat<f64>, v: &mut [f64]) {
     for m in 0..t.ncols() {
         let c = t.col(m);
         let dot: f64 = (0..v.len()).map(|i| c[i] * v[i]).sum();
@@ -98,43 +98,55 @@ fn project(t: &Mat<f64>, v: &mut [f64]) {
     }
 }
 
-fn rms_per_vertex(v: &[f64]) -> f64 {
+pub(crate) fn rms_per_vertex(v: &[f64]) -> f64 {
     (v.iter().map(|x| x * x).sum::<f64>() / (v.len() / 3).max(1) as f64).sqrt()
 }
 
-/// New design at `stretch` with widths compensated to first order (module doc). The scene
-/// must be at a converged, stable equilibrium; it is not changed (S is cached).
-pub fn compensate(scene: &mut Scene, stretch: f64) -> Result<StretchCompensation> {
-    let t0 = std::time::Instant::now();
-    let s0 = stvk_stretch(&scene.design)?;
-    let target = edit::set_stretch(&scene.design, stretch)?;
-    let xs = stretch_derivative(scene)?;
-    let ds = stretch - s0;
-    let nv = scene.positions.len();
-    let nq = scene.design.control_points.len();
-    let p0 = scene.design.parameters();
-    let x: Vec<f64> = scene.positions.iter().flatten().copied().collect();
-    let t = crate::inverse::edit::rigid_modes(&x);
-    let mut b: Vec<f64> = xs[..3 * nv].iter().map(|v| v * ds).collect();
-    project(&t, &mut b);
-    let sens: &Sensitivity = scene.sensitivity()?;
-    // A = P S_w D, one column per width parameter (w_n then w_b).
-    let nw = 2 * nq;
-    let cols: Vec<Vec<f64>> = (0..nw)
+/// A = P S_w D over the 3V position rows, one column per width parameter (w_n then w_b): the
+/// shape effect of a relative width change, rigid motion (the modes `t`) removed.
+pub(crate) fn width_columns(
+    sens: &Sensitivity,
+    p: &[f64],
+    nq: usize,
+    nv: usize,
+    t: &Mat<f64>,
+) -> Vec<Vec<f64>> {
+    (0..2 * nq)
         .map(|j| {
-            let w = p0[2 * nq + j];
+            let w = p[2 * nq + j];
             let mut c: Vec<f64> = (0..3 * nv).map(|i| sens.dz[(i, 2 * nq + j)] * w).collect();
-            project(&t, &mut c);
+            project(t, &mut c);
             c
         })
-        .collect();
+        .collect()
+}
+
+/// A solution of [`bounded_least_squares`].
+pub struct BoundedFit {
+    pub y: Vec<f64>,
+    /// Variables held at a bound.
+    pub at_bound: Vec<bool>,
+    /// b + Σ_j y_j c_j.
+    pub residual: Vec<f64>,
+}
+
+/// min ‖b + Σ_j y_j c_j‖² + μ‖y‖² subject to ylo ≤ y ≤ yhi, μ = `mu_rel` · max diag(CᵀC) (a
+/// Tikhonov term for directions b does not see). Active set: variables that leave their
+/// interval are fixed at the bound and the rest re-solved, until none leaves (at most one
+/// pass per variable).
+pub fn bounded_least_squares(
+    cols: &[Vec<f64>],
+    b: &[f64],
+    mu_rel: f64,
+    ylo: &[f64],
+    yhi: &[f64],
+) -> Result<BoundedFit> {
+    let nw = cols.len();
     let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
     let n = DMatrix::<f64>::from_fn(nw, nw, |i, j| dot(&cols[i], &cols[j]));
-    let r = DVector::<f64>::from_fn(nw, |i, _| dot(&cols[i], &b));
-    let mu = 1e-6 * (0..nw).map(|i| n[(i, i)]).fold(0.0, f64::max).max(1e-300);
-    let [lo, hi] = scene.design.width_bounds;
-    // Active set: y_j fixed at its bound for clamped widths.
-    let mut y = DVector::<f64>::zeros(nw);
+    let r = DVector::<f64>::from_fn(nw, |i, _| dot(&cols[i], b));
+    let mu = mu_rel * (0..nw).map(|i| n[(i, i)]).fold(0.0, f64::max).max(1e-300);
+    let mut y = vec![0.0; nw];
     let mut fixed = vec![false; nw];
     for _ in 0..=nw {
         let free: Vec<usize> = (0..nw).filter(|&j| !fixed[j]).collect();
@@ -157,10 +169,8 @@ pub fn compensate(scene: &mut Scene, stretch: f64) -> Result<StretchCompensation
         let mut newly = false;
         for (k, &j) in free.iter().enumerate() {
             y[j] = sol[k];
-            let w = p0[2 * nq + j];
-            let wnew = w * (1.0 + y[j]);
-            if wnew < lo || wnew > hi {
-                y[j] = wnew.clamp(lo, hi) / w - 1.0;
+            if y[j] < ylo[j] || y[j] > yhi[j] {
+                y[j] = y[j].clamp(ylo[j], yhi[j]);
                 fixed[j] = true;
                 newly = true;
             }
@@ -169,12 +179,42 @@ pub fn compensate(scene: &mut Scene, stretch: f64) -> Result<StretchCompensation
             break;
         }
     }
-    let mut resid = b.clone();
+    let mut residual = b.to_vec();
     for (j, c) in cols.iter().enumerate() {
-        for (e, v) in resid.iter_mut().zip(c) {
+        for (e, v) in residual.iter_mut().zip(c) {
             *e += v * y[j];
         }
     }
+    Ok(BoundedFit {
+        y,
+        at_bound: fixed,
+        residual,
+    })
+}
+
+/// New design at `stretch` with widths compensated to first order (module doc). The scene
+/// must be at a converged, stable equilibrium; it is not changed (S is cached).
+pub fn compensate(scene: &mut Scene, stretch: f64) -> Result<StretchCompensation> {
+    let t0 = std::time::Instant::now();
+    let s0 = stvk_stretch(&scene.design)?;
+    let target = edit::set_stretch(&scene.design, stretch)?;
+    let xs = stretch_derivative(scene)?;
+    let ds = stretch - s0;
+    let nv = scene.positions.len();
+    let nq = scene.design.control_points.len();
+    let p0 = scene.design.parameters();
+    let x: Vec<f64> = scene.positions.iter().flatten().copied().collect();
+    let t = crate::inverse::edit::rigid_modes(&x);
+    let mut b: Vec<f64> = xs[..3 * nv].iter().map(|v| v * ds).collect();
+    project(&t, &mut b);
+    let sens: &Sensitivity = scene.sensitivity()?;
+    let nw = 2 * nq;
+    let cols = width_columns(sens, &p0, nq, nv, &t);
+    let [lo, hi] = scene.design.width_bounds;
+    let ylo: Vec<f64> = (0..nw).map(|j| lo / p0[2 * nq + j] - 1.0).collect();
+    let yhi: Vec<f64> = (0..nw).map(|j| hi / p0[2 * nq + j] - 1.0).collect();
+    let fit = bounded_least_squares(&cols, &b, 1e-6, &ylo, &yhi)?;
+    let (y, fixed, resid) = (fit.y, fit.at_bound, fit.residual);
     let mut p = p0.clone();
     for j in 0..nw {
         p[2 * nq + j] = (p0[2 * nq + j] * (1.0 + y[j])).clamp(lo, hi);
