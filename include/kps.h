@@ -23,6 +23,24 @@
 // `KpsTargetReport::limits` bit: the step was shortened until the design it implies validates.
 #define KPS_TARGET_LIMIT_INVALID_DESIGN 2
 
+// `KpsResultReport::limits` bit: steps of the last iterations were refused because the moved
+// layout would need a remesh (the status is then KPS_ERROR_NOT_CONVERGED; to go on,
+// `kps_scene_remesh`, solve, and start a new edit on the new mesh).
+#define KPS_RESULT_LIMIT_MESH 1
+
+// `KpsResultReport::limits` bit: steps were refused because rods would cross (status
+// KPS_ERROR_NOT_CONVERGED).
+#define KPS_RESULT_LIMIT_INVALID_DESIGN 2
+
+// `KpsResultReport::limits` bit: widths ended at their `width_bounds`.
+#define KPS_RESULT_LIMIT_WIDTH_BOUNDS 4
+
+// `KpsResultReport::limits` bit: the iteration limit was reached.
+#define KPS_RESULT_LIMIT_ITERATIONS 8
+
+// `KpsResultReport::limits` bit: the design's constraint vertices were held.
+#define KPS_RESULT_LIMIT_CONSTRAINTS 16
+
 // `KpsPrintOptions.format`: RepRap/Marlin G-code (G21, G90, M82; E restarts at 0 every layer).
 #define KPS_PRINT_GCODE 0
 
@@ -228,6 +246,9 @@ typedef struct KpsResultReport {
   double goal_distance_after;
   // Fraction of the goal distance closed: 1 − after / before (1 when there was none).
   double goal_fraction;
+  // What kept the result from the goal, where it did not reach it: `KPS_RESULT_LIMIT_*`
+  // bits (0 when the goal was reached or nothing but the objective's own optimum did).
+  uint32_t limits;
 } KpsResultReport;
 
 // Settings of `kps_scene_write_print_paths`; fill with `kps_print_options_default`. Lengths mm,
@@ -659,6 +680,13 @@ enum KpsStatus kps_scene_step(struct KpsScene *scene, struct KpsSolveReport *rep
 // else a push-forward of the rest change) as the warm start of the next solve; otherwise the
 // scene is rebuilt and seeded from the current shape. On error the scene is unchanged.
 enum KpsStatus kps_scene_set_design(struct KpsScene *scene, const struct KpsDesign *design);
+
+// Remesh the fabric at the scene's current design (the mesh a new scene of it would get) and
+// start from the current deployed shape, carried over by interpolation; solve next. Use it
+// after edits that moved the layout far from the mesh it was built on (a result limited by
+// `KPS_RESULT_LIMIT_MESH`); edit sessions and vertex indices of the old mesh no longer apply.
+// On error the scene is unchanged.
+enum KpsStatus kps_scene_remesh(struct KpsScene *scene);
 
 // Write the current shape as Wavefront OBJ (vertices in mm, fabric triangles, each design
 // rod as a polyline `l` in group `rod_<id>`). Errors: KPS_ERROR_IO.

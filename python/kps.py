@@ -48,7 +48,9 @@ from ctypes import (CFUNCTYPE, POINTER, byref, c_bool, c_char, c_char_p, c_doubl
 
 __all__ = [
     "Design", "Scene", "Modes", "Edit", "KpsError", "Status", "SceneInfo", "SolveReport",
-    "TargetReport", "ResultReport", "PRINT_GCODE", "PRINT_POLYLINES",
+    "TargetReport", "ResultReport", "PRINT_GCODE", "PRINT_POLYLINES", "RESULT_LIMIT_MESH",
+    "RESULT_LIMIT_INVALID_DESIGN", "RESULT_LIMIT_WIDTH_BOUNDS", "RESULT_LIMIT_ITERATIONS",
+    "RESULT_LIMIT_CONSTRAINTS",
     "load", "library_path", "version", "version_string", "status_name", "HAVE_NUMPY",
 ]
 
@@ -209,6 +211,7 @@ class _ResultReport(ctypes.Structure):
         ("goal_distance_before", c_double),
         ("goal_distance_after", c_double),
         ("goal_fraction", c_double),
+        ("limits", c_uint32),
     ]
 
 
@@ -277,6 +280,12 @@ StretchReport = collections.namedtuple(
 FIELDS = {"rod_strain": 0, "min_stretch": 1, "max_stretch": 2}
 
 #: ``KpsPrintOptions.format`` values (``KPS_PRINT_GCODE``, ``KPS_PRINT_POLYLINES``).
+#: :data:`ResultReport` ``limits`` bits (``KPS_RESULT_LIMIT_*``): what kept a result from its goal.
+RESULT_LIMIT_MESH = 1
+RESULT_LIMIT_INVALID_DESIGN = 2
+RESULT_LIMIT_WIDTH_BOUNDS = 4
+RESULT_LIMIT_ITERATIONS = 8
+RESULT_LIMIT_CONSTRAINTS = 16
 PRINT_GCODE = 0
 PRINT_POLYLINES = 1
 _PRINT_FORMATS = {"gcode": PRINT_GCODE, "polylines": PRINT_POLYLINES}
@@ -289,7 +298,7 @@ TargetReport = collections.namedtuple(
 #: What :meth:`Edit.result` reports (``KpsResultReport``).
 ResultReport = collections.namedtuple(
     "ResultReport", "iterations initial_objective objective solves seconds stable status "
-    "goal_distance_before goal_distance_after goal_fraction")
+    "goal_distance_before goal_distance_after goal_fraction limits")
 
 #: What :meth:`Edit.advance` reports (``KpsAdvanceReport``).
 AdvanceReport = collections.namedtuple(
@@ -351,6 +360,7 @@ _DECLS = {
     "kps_scene_solve": (_st, [_H, POINTER(_SolveOptions), POINTER(_SolveReport)]),
     "kps_scene_step": (_st, [_H, POINTER(_SolveReport)]),
     "kps_scene_set_design": (_st, [_H, _H]),
+    "kps_scene_remesh": (_st, [_H]),
     "kps_scene_sensitivity": (_st, [_H, POINTER(c_double), c_size_t, c_size_t]),
     "kps_scene_modes": (_st, [_H, c_size_t, POINTER(_H)]),
     "kps_modes_count": (_st, [_H, POINTER(c_size_t)]),
@@ -862,6 +872,11 @@ class Scene(_Handle):
 
     design = property(get_design, set_design, doc="The scene's design (a new Design on get).")
 
+    def remesh(self):
+        """Rebuild the fabric mesh at the current design, starting from the current deployed
+        shape (solve next). Vertex indices and edit sessions of the old mesh no longer apply."""
+        _call("kps_scene_remesh", self._c())
+
     @staticmethod
     def _report(r):
         try:
@@ -1239,7 +1254,7 @@ class Edit(_Handle):
             status = rep.status
         report = ResultReport(rep.iterations, rep.initial_objective, rep.objective, rep.solves, rep.seconds,
                               bool(rep.stable), status, rep.goal_distance_before,
-                              rep.goal_distance_after, rep.goal_fraction)
+                              rep.goal_distance_after, rep.goal_fraction, rep.limits)
         if st == Status.OK or not check:
             return report
         raise _error(st, "kps_edit_result", report)

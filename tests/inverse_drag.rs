@@ -378,3 +378,62 @@ fn stretch_compensation_is_never_worse_than_the_stretch_alone() {
         assert_eq!(st, KpsStatus::KPS_OK, "{msg}");
     }
 }
+
+/// A drag the fabric mesh cannot follow: disk-cross, the rim region of control point 0 lifted
+/// by 5 % of the diameter with nothing else selected. The optimizer's steps move control points
+/// until the moved layout would need a remesh; the result must say so (NOT_CONVERGED with
+/// KPS_RESULT_LIMIT_MESH), not "converged" at the stalled point, still end closer to the goal,
+/// and `kps_scene_remesh` must then give a new mesh that starts from the same shape.
+#[test]
+fn a_result_cut_short_by_the_mesh_says_so_and_remeshing_continues() {
+    let s = solved(&common::load("disk-cross"));
+    let dia = {
+        let l = s.layout_xy();
+        let (mut lo, mut hi) = ([f64::MAX; 2], [f64::MIN; 2]);
+        for p in &l {
+            for k in 0..2 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        (hi[0] - lo[0]).hypot(hi[1] - lo[1])
+    };
+    let (verts, goal, w) = soft_lift(&s, 0, 0.15 * dia, 0.05 * dia);
+    let o = drag(&s, &verts, &goal, &w, 0.0);
+    check_truthful("disk-cross rim lift", &o);
+    assert!(o.after < o.before);
+    assert_eq!(
+        o.status,
+        KpsStatus::KPS_ERROR_NOT_CONVERGED,
+        "{}",
+        o.message
+    );
+    assert_ne!(o.report.limits & KPS_RESULT_LIMIT_MESH, 0);
+    assert!(o.message.contains("kps_scene_remesh"), "{}", o.message);
+    // Remesh at the result's design: a different mesh, the same shape to discretization level
+    // (control-point vertices within 1 % of the diameter after the warm re-solve).
+    let n_before = s.info().vertices;
+    let cps = |s: &CScene| -> Vec<f64> {
+        let x = s.positions_flat();
+        (0..5)
+            .flat_map(|i| {
+                let v = s.cp_vertex(i);
+                [x[3 * v], x[3 * v + 1], x[3 * v + 2]]
+            })
+            .collect()
+    };
+    let c0 = cps(&s);
+    assert_eq!(kps_scene_remesh(s.0), KpsStatus::KPS_OK);
+    s.solve();
+    let c1 = cps(&s);
+    let moved = aligned_rms(&c1, &c0);
+    eprintln!(
+        "remesh: {n_before} → {} vertices, control points moved {moved:.4} mm RMS",
+        s.info().vertices
+    );
+    assert!(moved < 0.01 * dia, "{moved:.4} mm");
+    assert_eq!(
+        kps_scene_remesh(std::ptr::null_mut()),
+        KpsStatus::KPS_ERROR_NULL_ARGUMENT
+    );
+}

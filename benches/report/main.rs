@@ -1,12 +1,14 @@
 //! The benchmark report (issue 4, DESIGN.md §9): `cargo bench --bench report` writes
 //! bench/REPORT.md and SVG plots. `KPS_BENCH_QUICK=1` runs a reduced set (for checking the
-//! program itself). Timings are wall-clock on this machine, single-threaded numerics
+//! program itself); `KPS_BENCH_ONLY=drags` re-runs only the inverse-drag section and splices
+//! it into the existing report. Timings are wall-clock on this machine, single-threaded numerics
 //! (faer Par::Seq).
 
 mod accuracy;
 #[path = "../../tests/hard_cases/cases.rs"]
 mod cases;
 mod designs;
+mod drags;
 mod plot;
 
 use accuracy::Solution;
@@ -777,10 +779,27 @@ fn main() {
         sh("awk '/MemTotal/ {printf \"%.0f\", $2/1048576}' /proc/meminfo"),
         if quick { " **Quick run (KPS_BENCH_QUICK): reduced set.**" } else { "" }
     );
+    if std::env::var("KPS_BENCH_ONLY").as_deref() == Ok("drags") {
+        // Re-run only the drag section and splice it into the existing report.
+        let mut sec = String::new();
+        drags::drags(&mut sec, quick);
+        let old = std::fs::read_to_string("bench/REPORT.md").unwrap_or_default();
+        let start = old.find("\n## Inverse drags");
+        let end = start.and_then(|a| old[a + 2..].find("\n## ").map(|b| a + 2 + b));
+        let md = match (start, end) {
+            (Some(a), Some(b)) => format!("{}{}{}", &old[..a], sec, &old[b..]),
+            (Some(a), None) => format!("{}{}", &old[..a], sec),
+            _ => format!("{old}{sec}"),
+        };
+        std::fs::write("bench/REPORT.md", md).unwrap();
+        eprintln!("updated the drag section of bench/REPORT.md");
+        return;
+    }
     let t1 = table1(&mut md, quick);
     let acc = accuracy(&mut md, quick);
     let sc = scaling(&mut md, quick);
     hard_cases(&mut md, quick);
+    drags::drags(&mut md, quick);
     let summary = goals(&t1, &acc, &sc);
     let md = md.replacen(
         "\n## Table 1 sizes",

@@ -124,7 +124,34 @@ pub struct KpsResultReport {
     pub goal_distance_after: f64,
     /// Fraction of the goal distance closed: 1 − after / before (1 when there was none).
     pub goal_fraction: f64,
+    /// What kept the result from the goal, where it did not reach it: `KPS_RESULT_LIMIT_*`
+    /// bits (0 when the goal was reached or nothing but the objective's own optimum did).
+    pub limits: u32,
 }
+
+/// `KpsResultReport::limits` bit: steps of the last iterations were refused because the moved
+/// layout would need a remesh (the status is then KPS_ERROR_NOT_CONVERGED; to go on,
+/// `kps_scene_remesh`, solve, and start a new edit on the new mesh).
+pub const KPS_RESULT_LIMIT_MESH: u32 = 1;
+/// `KpsResultReport::limits` bit: steps were refused because rods would cross (status
+/// KPS_ERROR_NOT_CONVERGED).
+pub const KPS_RESULT_LIMIT_INVALID_DESIGN: u32 = 2;
+/// `KpsResultReport::limits` bit: widths ended at their `width_bounds`.
+pub const KPS_RESULT_LIMIT_WIDTH_BOUNDS: u32 = 4;
+/// `KpsResultReport::limits` bit: the iteration limit was reached.
+pub const KPS_RESULT_LIMIT_ITERATIONS: u32 = 8;
+/// `KpsResultReport::limits` bit: the design's constraint vertices were held.
+pub const KPS_RESULT_LIMIT_CONSTRAINTS: u32 = 16;
+const _: () = {
+    use crate::inverse::result as r;
+    assert!(
+        KPS_RESULT_LIMIT_MESH == r::LIMIT_MESH
+            && KPS_RESULT_LIMIT_INVALID_DESIGN == r::LIMIT_INVALID_DESIGN
+            && KPS_RESULT_LIMIT_WIDTH_BOUNDS == r::LIMIT_WIDTH_BOUNDS
+            && KPS_RESULT_LIMIT_ITERATIONS == r::LIMIT_ITERATIONS
+            && KPS_RESULT_LIMIT_CONSTRAINTS == r::LIMIT_CONSTRAINTS
+    )
+};
 
 /// Start an edit session on a scene at a converged, stable equilibrium: snapshots x₀, p₀ and S
 /// (computed if not cached). x₀ and S are those of the reported positions (the output frame of
@@ -537,6 +564,7 @@ pub extern "C" fn kps_edit_result(
                     rep.goal_distance_before,
                     rep.goal_distance_after,
                 ),
+                limits: rep.limits,
             });
             res.map_err(|err: Error| {
                 FfiError::new(

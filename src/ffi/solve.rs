@@ -225,6 +225,18 @@ pub extern "C" fn kps_scene_set_design(
     })
 }
 
+/// Remesh the fabric at the scene's current design (the mesh a new scene of it would get) and
+/// start from the current deployed shape, carried over by interpolation; solve next. Use it
+/// after edits that moved the layout far from the mesh it was built on (a result limited by
+/// `KPS_RESULT_LIMIT_MESH`); edit sessions and vertex indices of the old mesh no longer apply.
+/// On error the scene is unchanged.
+#[no_mangle]
+pub extern "C" fn kps_scene_remesh(scene: *mut KpsScene) -> KpsStatus {
+    guard("kps_scene_remesh", || {
+        with_scene(scene, |s| s.remesh().map_err(FfiError::from))
+    })
+}
+
 fn write_file(
     path: *const c_char,
     text: impl FnOnce() -> Result<String, FfiError>,

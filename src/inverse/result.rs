@@ -22,8 +22,11 @@
 //! `objective_tolerance` of itself, or the goal is within `goal_tolerance` of the diameter
 //! (RMS) while the objective stalls; (2) no trial of the line search decreases F — converged
 //! if the projected gradient is within 1e-6 of its initial value (round-off), else not
-//! converged; (3) the iteration limit (not converged); (4) cancel by the progress callback.
-//! In every case the scene ends at the best accepted iterate (the start if none was), and the
+//! converged; (3) the iteration limit (not converged); (4) cancel by the progress callback;
+//! (5) a stop of (1) or (2) short of the goal while steps of the last `REFUSAL_WINDOW`
+//! iterations were refused because the mesh or the design could not follow them is not
+//! converged (`LIMIT_MESH`, `LIMIT_INVALID_DESIGN`: the optimum of the problem lies beyond what
+//! this mesh can represent). In every case the scene ends at the best accepted iterate (the start if none was), and the
 //! report gives the goal distance before and after.
 
 use super::edit::Edit;
@@ -125,8 +128,26 @@ pub struct ResultReport {
     /// ‖W(x̃ − X)‖ over the goal vertices at the start and at the end (mm, output frame).
     pub goal_distance_before: f64,
     pub goal_distance_after: f64,
+    /// What kept the result from the goal where it did not reach it: `LIMIT_*` bits.
+    pub limits: u32,
     pub message: String,
 }
+
+/// Steps were refused because the moved layout would need a remesh (a fabric triangle would
+/// invert or fall below the warm path's minimum angle), in the last iterations.
+pub const LIMIT_MESH: u32 = 1;
+/// Steps were refused because the design would be invalid (rods would cross).
+pub const LIMIT_INVALID_DESIGN: u32 = 2;
+/// Widths ended at their bounds.
+pub const LIMIT_WIDTH_BOUNDS: u32 = 4;
+/// The iteration limit was reached.
+pub const LIMIT_ITERATIONS: u32 = 8;
+/// Constraint vertices were held.
+pub const LIMIT_CONSTRAINTS: u32 = 16;
+
+/// Iterations looked back on for `LIMIT_MESH` / `LIMIT_INVALID_DESIGN`: refusals there mean
+/// the steps the optimizer wanted were cut short by them.
+const REFUSAL_WINDOW: usize = 3;
 
 struct Iterate {
     p: Vec<f64>,
@@ -387,6 +408,8 @@ fn run(
     let g0 = projected_norm(&best.grad, &best.p, &lo, &hi).max(1e-300);
     let mut a_corr = Mat::<f64>::zeros(np, np);
     let mut lambda = 1e-4;
+    // Per iteration: trials refused for the mesh and for an invalid design.
+    let mut refusals: Vec<(u32, u32)> = Vec::new();
     let mut result = Err(Error::new(
         ErrorKind::NotConverged,
         format!("iteration limit {} reached", set.max_iterations),
@@ -451,6 +474,7 @@ fn run(
             })
             .collect();
         let mut accepted = None;
+        refusals.push((0, 0));
         for _ in 0..set.max_trials {
             let h = Mat::<f64>::from_fn(np, np, |i, j| {
                 h0[(i, j)]
@@ -473,12 +497,14 @@ fn run(
                 .map(|j| (best.p[j] + delta[j]).clamp(lo[j], hi[j]))
                 .collect();
             let Ok(d) = design0.with_parameters(&p) else {
+                refusals.last_mut().expect("pushed above").1 += 1;
                 lambda *= 10.0; // e.g. rods would cross: a shorter step
                 continue;
             };
             // A step that would need a remesh is rejected before touching the scene (a remeshed
             // scene could not return to the best iterate's state).
             if scene.warm_layout(&d)?.is_none() {
+                refusals.last_mut().expect("pushed above").0 += 1;
                 lambda *= 10.0;
                 continue;
             }
@@ -587,22 +613,53 @@ fn run(
         let at_bound = (2 * nq..np)
             .filter(|&j| best.p[j] <= lo[j] * (1.0 + 1e-9) || best.p[j] >= hi[j] * (1.0 - 1e-9))
             .count();
+        let recent = &refusals[refusals.len().saturating_sub(REFUSAL_WINDOW)..];
+        let (mesh, invalid) = recent.iter().fold((0, 0), |(a, b), (m, i)| (a + m, b + i));
         rep.message.push_str(&format!(
             "; goal distance {:.4} → {:.4} mm ({:.1} % closed)",
             goal_d0,
             best.goal_d,
             100.0 * super::edit::fraction_closed(goal_d0, best.goal_d)
         ));
+        if mesh > 0 {
+            rep.limits |= LIMIT_MESH;
+            rep.message.push_str(&format!(
+                "; limited by the fabric mesh: {mesh} steps of the last {} iterations were refused because the moved layout would need a remesh (to continue: kps_scene_remesh, solve, and a new edit)",
+                recent.len()
+            ));
+        }
+        if invalid > 0 {
+            rep.limits |= LIMIT_INVALID_DESIGN;
+            rep.message.push_str(&format!(
+                "; {invalid} steps of the last {} iterations were refused because rods would cross",
+                recent.len()
+            ));
+        }
         if at_bound > 0 {
+            rep.limits |= LIMIT_WIDTH_BOUNDS;
             rep.message
                 .push_str(&format!("; {at_bound} widths at their bounds [{wl}, {wu}]"));
         }
         if !cvert.is_empty() {
+            rep.limits |= LIMIT_CONSTRAINTS;
             rep.message.push_str(&format!(
                 "; {} constraint vertices held (weight {})",
                 cvert.len(),
                 set.constraint_weight
             ));
+        }
+        if rep.iterations >= set.max_iterations {
+            rep.limits |= LIMIT_ITERATIONS;
+        }
+        // A stationary point reached only because the mesh or the design validity cut the
+        // steps short is not a converged optimization.
+        if result.is_ok() && (mesh > 0 || invalid > 0) {
+            rep.message = rep.message.replacen(
+                "converged: ",
+                "not converged, the steps were cut short: ",
+                1,
+            );
+            result = Err(Error::new(ErrorKind::NotConverged, rep.message.clone()));
         }
     }
     result

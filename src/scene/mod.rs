@@ -786,6 +786,16 @@ impl Scene {
         Ok(false)
     }
 
+    /// Rebuild the mesh for the current design and seed it from the current deployed shape
+    /// (`seed_from`; a flat scene stays flat). On error the scene is unchanged.
+    pub fn remesh(&mut self) -> Result<()> {
+        let mut fresh = Scene::new(&self.design)?;
+        fresh.use_sensitivity_predictor = self.use_sensitivity_predictor;
+        fresh.seed_from(self);
+        *self = fresh;
+        Ok(())
+    }
+
     /// The state of an edited `model` (rest layout `layout`, anchors `anchors`) at the
     /// predicted DOFs `z_pred`: anchored vertices follow their (possibly moved) targets at the
     /// current continuation progress; rod frames transported from the current state, junction
