@@ -80,7 +80,8 @@ fn solves_are_bit_for_bit_deterministic() {
 /// Skipping the factorizations that the last negative-curvature direction certifies to fail
 /// (`skip_certified_failures`) must leave every iterate bit for bit as it is without the skip,
 /// and must save failed factorizations where indefinite iterations follow each other: the
-/// elastica's and the catenoid's continuations do (measured 115 → 18 and 52 → 48).
+/// elastica's continuation does (measured 96 → 20; the catenoid's, 18 → 18, no longer has
+/// such runs since its intermediate stages stop at residual 1e-4, but it checks the identity).
 #[test]
 fn skipping_certified_failures_keeps_every_iterate_and_saves_factorizations() {
     for name in ["elastica", "catenoid"] {
@@ -113,7 +114,10 @@ fn skipping_certified_failures_keeps_every_iterate_and_saves_factorizations() {
             "{name}: failed factorizations {} with the skip, {} without ({} / {} in all)",
             c_with.failed, c_without.failed, c_with.calls, c_without.calls
         );
-        assert!(c_with.failed < c_without.failed, "{name}");
+        assert!(c_with.failed <= c_without.failed, "{name}");
+        if name == "elastica" {
+            assert!(c_with.failed < c_without.failed, "{name}");
+        }
         assert_eq!(
             c_without.calls - c_with.calls,
             c_without.failed - c_with.failed,
@@ -378,4 +382,48 @@ fn up_branch_is_the_result_and_the_mirror_is_an_exact_equilibrium() {
         .map(|p| p[2])
         .fold(f64::INFINITY, f64::min);
     assert!(zmin < -30.0, "midspan not down: {zmin}");
+}
+
+/// Single steps follow the anchor continuation as a solve does: the supports move on to the
+/// next stage only from a state that converged the current one (residual ≤ 1e-4, the
+/// intermediate stage tolerance), and the steps end at the solve's equilibrium. Before,
+/// every step moved the supports one stage further whatever the residual (the pinned elastica
+/// converged in 21 steps against 67 solve iterations, through energies of 1e4 N·mm).
+#[test]
+fn single_steps_finish_each_anchor_stage_before_the_next() {
+    let d = common::load("elastica");
+    let mut a = Scene::new(&d).unwrap();
+    let solved = solve(&mut a);
+    let mut s = Scene::new(&d).unwrap();
+    let set = NewtonSettings::default();
+    let mut residual = f64::INFINITY;
+    let mut advances = 0;
+    let mut steps = 0;
+    while !s.at_equilibrium {
+        steps += 1;
+        assert!(steps <= 500, "no convergence in 500 steps");
+        let before = s.anchor_progress;
+        let (r, res) = s.step(&set);
+        res.unwrap();
+        if s.anchor_progress > before && before > 0.0 {
+            advances += 1;
+            assert!(
+                residual <= 1e-4,
+                "step {steps}: the supports moved on from residual {residual:.3e}"
+            );
+        }
+        residual = r.residual;
+    }
+    let dx = s
+        .positions
+        .iter()
+        .zip(&a.positions)
+        .map(|(p, q)| (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f64>().sqrt())
+        .fold(0.0, f64::max);
+    println!(
+        "{steps} steps ({advances} stage advances) vs {} solve iterations; max |Δx| {dx:.2e} mm",
+        solved.iterations
+    );
+    assert!(advances >= 8, "the continuation has 10 stages");
+    assert!(dx <= 1e-6, "max |Δx| {dx:.2e} mm");
 }

@@ -19,6 +19,13 @@ mod seed;
 /// diameter.
 pub const ANCHOR_STAGE: f64 = 0.05;
 
+/// Residual tolerance of the intermediate anchor-continuation stages (the last stage uses the
+/// solve's own). A stage only has to put the next one's start on the branch. Measured,
+/// default solves: 1e-6 → 1e-4 took the elastica 67 → 55 iterations and the catenoid
+/// 38 → 22, to the same energies (10.19128897, 249.84440718); 1e-3 sent the catenoid to the
+/// iteration limit.
+const STAGE_TOLERANCE: f64 = 1e-4;
+
 /// Residual below which a solve that does not descend from the flat layout (seeded by a
 /// coarse start, warm-started by an edit, restored) looks for negative-curvature escapes
 /// (`NewtonSettings::escape_residual`). Why: such a start is deformed, not a symmetric
@@ -66,6 +73,10 @@ pub struct Scene {
     pub last_report: Option<SolveReport>,
     /// Fraction of the anchor offsets applied in `state` (continuation progress, 0 … 1).
     pub anchor_progress: f64,
+    /// The continuation stage at `anchor_progress` (< 1) was entered but its solve has not
+    /// converged yet (a step, a cancel or an iteration limit): the next solve finishes it
+    /// before moving the anchors on, so n single steps equal one n-iteration solve.
+    stage_open: bool,
     /// `state` is the result of a converged solve with a positive definite Hessian.
     pub at_equilibrium: bool,
     /// `state` descends from the flat layout through the solver's own iterations only (no
@@ -154,6 +165,7 @@ impl Scene {
             fixed,
             last_report: None,
             anchor_progress: if has_offsets { 0.0 } else { 1.0 },
+            stage_open: false,
             at_equilibrium: false,
             from_flat: true,
             rest_jacobian: None,
@@ -435,10 +447,25 @@ impl Scene {
                 set.escape_residual = set.escape_residual.min(DEFORMED_START_ESCAPE_RESIDUAL);
             }
             if !last {
-                set.tolerance = settings.tolerance.max(1e-6);
+                set.tolerance = settings.tolerance.max(STAGE_TOLERANCE);
             }
             // One iteration budget for the whole call; callback numbers run on across stages.
             set.max_iterations = settings.max_iterations.saturating_sub(total.iterations);
+            if set.max_iterations == 0 && k > 0 {
+                // The budget ran out as the previous stage converged: the supports stay (the
+                // report keeps that stage's converged residual), the next call moves them.
+                total.iteration_limit = true;
+                total.message = format!(
+                    "anchor continuation stage {k}/{} converged, iteration limit {} reached before the next stage",
+                    stages.len(),
+                    settings.max_iterations
+                );
+                result = Err(crate::error::Error::new(
+                    crate::error::ErrorKind::NotConverged,
+                    total.message.clone(),
+                ));
+                break;
+            }
             let offset = total.iterations;
             // After a coarse start the first fine iterate would repeat the coarse levels' last
             // number: skip that call so the numbers stay 0, 1, 2, … (`iterations + 1` calls).
@@ -455,6 +482,7 @@ impl Scene {
             {
                 self.state = st;
                 self.anchor_progress = *lambda;
+                self.stage_open = res.is_err() && *lambda < 1.0;
                 self.positions = self.model.positions(&self.state);
             }
             total.iterations += rep.iterations;
@@ -1006,8 +1034,10 @@ impl Scene {
         let n = ((max_off * remaining / (ANCHOR_STAGE * self.diameter().max(1e-9))).ceil()
             as usize)
             .clamp(1, 1000);
-        (1..=n)
-            .map(|k| self.anchor_progress + remaining * k as f64 / n as f64)
+        // An open stage is finished first (not predicted: its λ equals the progress).
+        let open = self.stage_open.then_some(self.anchor_progress);
+        open.into_iter()
+            .chain((1..=n).map(|k| self.anchor_progress + remaining * k as f64 / n as f64))
             .collect()
     }
 
