@@ -78,6 +78,7 @@ install:
 	ln -sfn libkps.so.$(VERSION_MAJOR) $(INST_LIB)/libkps.so
 	install -m 0644 $(LIBDIR)/libkps.a $(INST_LIB)/libkps.a
 	install -m 0644 include/kps.h $(INST_INC)/kps.h
+	install -m 0644 include/kps.hpp $(INST_INC)/kps.hpp
 	printf 'prefix=%s\nexec_prefix=$${prefix}\nlibdir=$${exec_prefix}/lib\nincludedir=$${prefix}/include\n\nName: kps\nDescription: Kirchhoff-Plateau Surfaces C API\nVersion: %s\nLibs: -L$${libdir} -lkps\nLibs.private: -lm -lpthread -ldl\nCflags: -I$${includedir}\n' \
 		"$(PREFIX)" "$(VERSION)" > $(INST_PC)/kps.pc
 	$(CMAKE_SUBST) cmake/kpsConfig.cmake.in > $(INST_CMAKE)/kpsConfig.cmake
@@ -87,7 +88,7 @@ install:
 
 uninstall:
 	rm -f $(INST_LIB)/libkps.so.$(VERSION) $(INST_LIB)/libkps.so.$(VERSION_MAJOR) $(INST_LIB)/libkps.so \
-	      $(INST_LIB)/libkps.a $(INST_INC)/kps.h $(INST_PC)/kps.pc \
+	      $(INST_LIB)/libkps.a $(INST_INC)/kps.h $(INST_INC)/kps.hpp $(INST_PC)/kps.pc \
 	      $(INST_CMAKE)/kpsConfig.cmake $(INST_CMAKE)/kpsConfigVersion.cmake \
 	      $(INST_DOC)/API.md $(INST_DOC)/DESIGN_FORMAT.md $(INST_DOC)/INSTALL.md
 	-rmdir $(INST_CMAKE) $(INST_DOC) 2>/dev/null

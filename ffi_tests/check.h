@@ -58,7 +58,7 @@ static int check_status_impl(KpsStatus got, KpsStatus want, const char *expr, co
 }
 
 /* The last error message contains `fragment` (ASCII case-insensitive). */
-static int check_msg_impl(const char *fragment, const char *file, int line) {
+KPS_CHECK_MAYBE_UNUSED static int check_msg_impl(const char *fragment, const char *file, int line) {
     char what[1024];
     const char *msg = last_message();
     size_t n = strlen(fragment), i, j;

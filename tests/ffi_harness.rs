@@ -4,6 +4,7 @@
 //!   (solve, step, cancel, forward edits, OBJ/PLY export, the elastica), `ffi_tests/test_fabrication.c`
 //!   (print paths, print sheet), each compiled as C11 with
 //!   gcc and as C++17 with g++, then run with the repository root as its argument;
+//! * `ffi_tests/test_cpp.cpp`, the C++17 wrapper `include/kps.hpp` (g++ -Wpedantic);
 //! * `ffi_tests/test_ctypes.py`, run with python3 (ctypes, dlopen of `libkps.so`).
 //!
 //! The library is `libkps.so` next to this test executable (the parent of its `deps`
@@ -137,6 +138,16 @@ fn build_and_run_c_env(
     assert!(
         stdout.contains(" checks, 0 failures"),
         "{name}: no summary line with 0 failures in its output:\n{stdout}"
+    );
+}
+
+#[test]
+fn cpp_wrapper_gxx_cxx17() {
+    build_and_run_c(
+        "g++",
+        &["-std=c++17", "-Wpedantic"],
+        "test_cpp.cpp",
+        "test_cpp_cxx17",
     );
 }
 

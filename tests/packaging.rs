@@ -254,6 +254,11 @@ fn install_layout() {
         read(&root().join("include/kps.h")),
         "installed kps.h differs from include/kps.h"
     );
+    assert_eq!(
+        read(&inst.prefix.join("include/kps.hpp")),
+        read(&root().join("include/kps.hpp")),
+        "installed kps.hpp differs from include/kps.hpp"
+    );
 
     let pc = read(&lib.join("pkgconfig/kps.pc"));
     assert!(
