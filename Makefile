@@ -66,6 +66,7 @@ INST_INC      := $(DESTDIR)$(PREFIX)/include
 INST_PC       := $(INST_LIB)/pkgconfig
 INST_CMAKE    := $(INST_LIB)/cmake/kps
 INST_DOC      := $(DESTDIR)$(PREFIX)/share/doc/kps
+INST_SHARE    := $(DESTDIR)$(PREFIX)/share/kps
 CMAKE_SUBST   := sed -e 's/@KPS_VERSION@/$(VERSION)/g' -e 's/@KPS_VERSION_MAJOR@/$(VERSION_MAJOR)/g' \
                      -e 's/@KPS_VERSION_MINOR@/$(VERSION_MINOR)/g' -e 's/@KPS_VERSION_PATCH@/$(VERSION_PATCH)/g'
 
@@ -84,6 +85,9 @@ install:
 	$(CMAKE_SUBST) cmake/kpsConfig.cmake.in > $(INST_CMAKE)/kpsConfig.cmake
 	$(CMAKE_SUBST) cmake/kpsConfigVersion.cmake.in > $(INST_CMAKE)/kpsConfigVersion.cmake
 	install -m 0644 docs/API.md docs/DESIGN_FORMAT.md docs/INSTALL.md $(INST_DOC)/
+	install -d $(INST_SHARE)/designs $(INST_SHARE)/python
+	install -m 0644 designs/*.json $(INST_SHARE)/designs/
+	install -m 0644 python/kps.py $(INST_SHARE)/python/kps.py
 	@echo "installed kps $(VERSION) into $(DESTDIR)$(PREFIX)"
 
 uninstall:
@@ -91,7 +95,8 @@ uninstall:
 	      $(INST_LIB)/libkps.a $(INST_INC)/kps.h $(INST_INC)/kps.hpp $(INST_PC)/kps.pc \
 	      $(INST_CMAKE)/kpsConfig.cmake $(INST_CMAKE)/kpsConfigVersion.cmake \
 	      $(INST_DOC)/API.md $(INST_DOC)/DESIGN_FORMAT.md $(INST_DOC)/INSTALL.md
-	-rmdir $(INST_CMAKE) $(INST_DOC) 2>/dev/null
+	rm -f $(INST_SHARE)/designs/*.json $(INST_SHARE)/python/kps.py
+	-rmdir $(INST_CMAKE) $(INST_DOC) $(INST_SHARE)/designs $(INST_SHARE)/python $(INST_SHARE) 2>/dev/null
 
 # docs/API.md is generated from the doc comments of include/kps.h (tests/packaging.rs checks it).
 docs:

@@ -135,9 +135,9 @@ def parse_header(text):
                     continue
                 if l2.startswith("}"):
                     break
-                mm = re.match(r"(.+?)\s*\b(\w+);$", l2)
+                mm = re.match(r"(.+?)\s*\b(\w+)(\[\d+\])?;$", l2)
                 if mm:
-                    fields.append((mm.group(2), normalize_type(mm.group(1)), fdoc))
+                    fields.append((mm.group(2), normalize_type(mm.group(1)) + (mm.group(3) or ""), fdoc))
                     fdoc = []
             items.append(Item("struct", name, take, fields=fields))
             continue
@@ -234,7 +234,8 @@ def param_role(fn, k):
     if t.endswith("*"):
         return "pointer"
     prev = fn.params[k - 1] if k > 0 else None
-    if t == "size_t" and prev and is_pointer(prev[1]) and not prev[1].startswith("const struct"):
+    if (t == "size_t" and prev and is_pointer(prev[1]) and not prev[1].startswith("const struct")
+            and not handle_type(prev[1])):
         if prev[1] in ("char *", "const char *"):
             return "in: %s of `%s` in bytes" % ("length" if prev[1].startswith("const") else "capacity", prev[0])
         return "in: %s of `%s` in elements" % ("length" if prev[1].startswith("const") else "capacity", prev[0])
@@ -276,7 +277,8 @@ def thread_safety(fn):
 
 def first_sentence(doc):
     text = " ".join(doc).strip()
-    m = re.match(r"(.+?\.)(\s|$)", text)
+    # A period ends the sentence unless it closes an abbreviation ("eq.", "e.g.", "i.e.").
+    m = re.match(r"(.+?(?<!\beq)(?<!\be\.g)(?<!\bi\.e)\.)(\s|$)", text)
     s = m.group(1) if m else text
     return s.replace("|", "\\|")
 
@@ -306,13 +308,15 @@ def cell(s):
 
 GROUPS = [
     ("Designs", lambda n: n.startswith("kps_design_")),
-    ("Scenes: construction, queries, export", lambda n: n.startswith("kps_scene_") and n not in SOLVE_FNS),
+    ("Scenes: construction, queries, export",
+     lambda n: n.startswith("kps_scene_") and n not in SOLVE_FNS and n != "kps_scene_write_print_paths"),
     ("Equilibrium: solve, step, forward edits", lambda n: n.startswith("kps_solve_") or n in SOLVE_FNS),
     ("Sensitivity modes", lambda n: n.startswith("kps_modes_")),
-    ("Inverse edits", lambda n: n.startswith("kps_edit_")),
+    ("Inverse edits", lambda n: n.startswith("kps_edit_") or n == "kps_result_options_default"),
+    ("Fabrication", lambda n: n in ("kps_print_options_default", "kps_scene_write_print_paths")),
     ("Errors and version", lambda n: True),
 ]
-SOLVE_FNS = {"kps_scene_solve", "kps_scene_step", "kps_scene_set_design"}
+SOLVE_FNS = {"kps_scene_solve", "kps_scene_step", "kps_scene_set_design", "kps_scene_remesh"}
 
 CONVENTIONS = """\
 ## Conventions

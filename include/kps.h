@@ -408,6 +408,9 @@ enum KpsStatus kps_design_get_parameters(const struct KpsDesign *design, double 
 // Replace the parameters (`n` must equal the parameter count). The new design is fully
 // validated (finite values, widths within width_bounds, no crossings, rods inside the
 // fabric); on any error the design is unchanged. Widths become per-control-point arrays.
+// Errors: KPS_ERROR_INVALID_ARGUMENT (`n` differs from the parameter count, a value is not
+// finite),
+// KPS_ERROR_INVALID_DESIGN (the new design does not validate; the message names the field).
 enum KpsStatus kps_design_set_parameters(struct KpsDesign *design, const double *p, size_t n);
 
 // Set the membrane pre-stretch s (> 0). Errors: KPS_ERROR_INVALID_ARGUMENT (not finite or
@@ -679,6 +682,8 @@ enum KpsStatus kps_scene_step(struct KpsScene *scene, struct KpsSolveReport *rep
 // at once: x + SΔp when S is cached, else one solve with the equilibrium's factorization,
 // else a push-forward of the rest change) as the warm start of the next solve; otherwise the
 // scene is rebuilt and seeded from the current shape. On error the scene is unchanged.
+// Errors: KPS_ERROR_INVALID_DESIGN (the new mesh cannot be built, e.g. beyond the vertex
+// limit).
 enum KpsStatus kps_scene_set_design(struct KpsScene *scene, const struct KpsDesign *design);
 
 // Remesh the fabric at the scene's current design (the mesh a new scene of it would get) and
@@ -698,7 +703,9 @@ enum KpsStatus kps_scene_write_obj(const struct KpsScene *scene, const char *pat
 enum KpsStatus kps_scene_write_ply(const struct KpsScene *scene, const char *path);
 
 // The name of a status code as a static NUL-terminated string ("KPS_OK", ...), or
-// "KPS_UNKNOWN_STATUS" for a value that is not a status. Never NULL; thread-safe.
+// "KPS_UNKNOWN_STATUS" for a value that is not a status. Never NULL; thread-safe. Takes
+// `int32_t`, not `KpsStatus`: any integer a host holds (a status stored as int, read from a
+// log) is safe to pass, where an out-of-range enum value would be undefined behaviour.
 const char *kps_status_name(int32_t status);
 
 // Copy this thread's last error message (set by the most recent failing kps call on this

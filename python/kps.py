@@ -14,7 +14,8 @@ Units are those of the C API: millimetre, newton, megapascal; energies in N·mm.
 
 Library lookup (first match): the environment variable ``KPS_LIB`` (a path), ``libkps.so`` /
 ``libkps.so.MAJOR`` next to this file, ``../target/release/libkps.so`` relative to this file (a
-source checkout), then ``libkps.so.MAJOR`` through the dynamic loader (an installed prefix
+source checkout), ``../../../lib/libkps.so.MAJOR`` (the module as ``make install`` puts it, in
+PREFIX/share/kps/python), then ``libkps.so.MAJOR`` through the dynamic loader (an installed prefix
 known to ld.so). :func:`load` picks a library explicitly.
 
 Arrays: when NumPy can be imported (and ``KPS_NO_NUMPY`` is not set to a non-empty value other
@@ -397,6 +398,8 @@ def _candidates():
         os.path.join(here, "libkps.so"),
         os.path.join(here, soname),
         os.path.join(os.path.dirname(here), "target", "release", "libkps.so"),
+        # installed by `make install`: PREFIX/share/kps/python next to PREFIX/lib
+        os.path.join(here, os.pardir, os.pardir, os.pardir, "lib", soname),
     ], soname
 
 
@@ -890,7 +893,7 @@ class Scene(_Handle):
         """Newton to static equilibrium from the current state; returns a :data:`SolveReport`.
 
         ``tolerance`` (dimensionless residual, default 1e-9) and ``max_iterations`` (default 500)
-        override the library defaults; ``coarse_start_vertices`` (default 4000, 0 = never) is
+        override the library defaults; ``coarse_start_vertices`` (default 2000, 0 = never) is
         the scene size from which a solve from the flat layout starts from a coarser solve. ``progress(iteration, residual, energy)`` is called before
         every iteration on this thread; a true return value cancels the solve. An exception
         raised by ``progress`` cancels the solve and is re-raised here. It must not use this

@@ -643,6 +643,42 @@ fn run_python_suite(inst: &Install, python: &str, numpy: bool) {
     println!("{what}: {:.1} s", t.elapsed().as_secs_f64());
 }
 
+/// The installed Python module and designs work from the install tree alone: the module in
+/// PREFIX/share/kps/python finds PREFIX/lib's library without KPS_LIB, and deploys an installed
+/// design to a stable equilibrium.
+#[test]
+fn installed_python_module_and_designs() {
+    require("python3", "import the installed python module");
+    let inst = install();
+    let share = inst.prefix.join("share/kps");
+    let design = share.join("designs/disk-cross.json");
+    assert!(design.is_file(), "{} missing", design.display());
+    let mut c = cmd("python3");
+    c.arg("-c")
+        .arg(
+            "import kps, sys\n\
+             s = kps.Scene(kps.Design.from_file(sys.argv[1]))\n\
+             r = s.solve()\n\
+             print(kps.library_path(), r.stable, r.iterations)",
+        )
+        .arg(&design)
+        .current_dir(&share)
+        .env("PYTHONPATH", share.join("python"))
+        .env_remove("KPS_LIB")
+        .env("PYTHONDONTWRITEBYTECODE", "1");
+    let out = stdout(&run(c, "the installed python module"));
+    let lib = std::fs::canonicalize(inst.lib()).unwrap();
+    let loaded = out.split_whitespace().next().unwrap_or("");
+    let loaded = std::fs::canonicalize(loaded).unwrap_or_default();
+    assert!(
+        loaded.starts_with(&lib),
+        "loaded {} instead of the installed library in {}",
+        loaded.display(),
+        lib.display()
+    );
+    assert!(out.contains(" True "), "not stable:\n{out}");
+}
+
 #[test]
 fn python_module_with_lists() {
     require("python3", "run python/test_kps.py");

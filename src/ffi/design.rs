@@ -152,6 +152,9 @@ pub extern "C" fn kps_design_get_parameters(
 /// Replace the parameters (`n` must equal the parameter count). The new design is fully
 /// validated (finite values, widths within width_bounds, no crossings, rods inside the
 /// fabric); on any error the design is unchanged. Widths become per-control-point arrays.
+/// Errors: KPS_ERROR_INVALID_ARGUMENT (`n` differs from the parameter count, a value is not
+/// finite),
+/// KPS_ERROR_INVALID_DESIGN (the new design does not validate; the message names the field).
 #[no_mangle]
 pub extern "C" fn kps_design_set_parameters(
     design: *mut KpsDesign,

@@ -211,6 +211,8 @@ pub extern "C" fn kps_scene_step(
 /// at once: x + SΔp when S is cached, else one solve with the equilibrium's factorization,
 /// else a push-forward of the rest change) as the warm start of the next solve; otherwise the
 /// scene is rebuilt and seeded from the current shape. On error the scene is unchanged.
+/// Errors: KPS_ERROR_INVALID_DESIGN (the new mesh cannot be built, e.g. beyond the vertex
+/// limit).
 #[no_mangle]
 pub extern "C" fn kps_scene_set_design(
     scene: *mut KpsScene,

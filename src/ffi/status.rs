@@ -54,7 +54,9 @@ const NAMES: [&[u8]; 13] = [
 ];
 
 /// The name of a status code as a static NUL-terminated string ("KPS_OK", ...), or
-/// "KPS_UNKNOWN_STATUS" for a value that is not a status. Never NULL; thread-safe.
+/// "KPS_UNKNOWN_STATUS" for a value that is not a status. Never NULL; thread-safe. Takes
+/// `int32_t`, not `KpsStatus`: any integer a host holds (a status stored as int, read from a
+/// log) is safe to pass, where an out-of-range enum value would be undefined behaviour.
 #[no_mangle]
 pub extern "C" fn kps_status_name(status: i32) -> *const c_char {
     match NAMES.get(status as usize) {
