@@ -22,6 +22,21 @@ pub enum ErrorKind {
     Cancelled,
 }
 
+/// A number as messages print it: plain decimal in the everyday range, scientific notation for
+/// tiny or huge magnitudes (`{}` prints 1e-300 as a 300-digit decimal).
+pub struct Num(pub f64);
+
+impl fmt::Display for Num {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let x = self.0;
+        if x != 0.0 && x.is_finite() && (x.abs() < 1e-4 || x.abs() >= 1e9) {
+            write!(f, "{x:e}")
+        } else {
+            write!(f, "{x}")
+        }
+    }
+}
+
 /// A library error: kind plus a human-readable message naming the problem.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Error {

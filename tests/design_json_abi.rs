@@ -70,3 +70,91 @@ fn to_json_length_round_trips_and_errors_say_the_position_once() {
     assert_eq!(kps_design_free(d), KpsStatus::KPS_OK);
     assert_eq!(kps_design_free(d2), KpsStatus::KPS_OK);
 }
+
+/// `text` of bundled disk-cross with its layout and resolution scaled by `s`.
+fn scaled_disk_cross(s: f64) -> String {
+    let text = std::fs::read_to_string(common::root().join("designs/disk-cross.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    for p in v["control_points"].as_array_mut().unwrap() {
+        let (x, y) = (p[0].as_f64().unwrap(), p[1].as_f64().unwrap());
+        *p = serde_json::json!([x * s, y * s]);
+    }
+    for k in ["rod_edge", "membrane_edge"] {
+        let e = v["resolution"][k].as_f64().unwrap();
+        v["resolution"][k] = serde_json::json!(e * s);
+    }
+    v.to_string()
+}
+
+fn from_json(text: &str) -> (KpsStatus, *mut KpsDesign) {
+    let mut d: *mut KpsDesign = std::ptr::null_mut();
+    let st = kps_design_from_json(text.as_ptr() as *const _, text.len(), &mut d);
+    (st, d)
+}
+
+/// Numbers in messages are readable (a tiny edge length printed in full was a 300-digit
+/// decimal), and a design drawn in metres gets a hint naming the unit: in the error of the
+/// scene it cannot mesh, and in the design report of one too large for millimetres.
+#[test]
+fn messages_print_numbers_readably_and_hint_at_units() {
+    let text = std::fs::read_to_string(common::root().join("designs/disk-cross.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["resolution"]["membrane_edge"] = serde_json::json!(1e-300);
+    let (st, _) = from_json(&v.to_string());
+    assert_eq!(st, KpsStatus::KPS_ERROR_INVALID_DESIGN);
+    let msg = last_error();
+    assert!(
+        msg.contains("membrane_edge: 1e-300 mm") && msg.len() < 200,
+        "{msg}"
+    );
+
+    // Drawn in metres (layout and resolution ÷ 1000): the mesh limit error says why.
+    let (st, d) = from_json(&scaled_disk_cross(1e-3));
+    assert_eq!(st, KpsStatus::KPS_OK, "{}", last_error());
+    let mut s: *mut KpsScene = std::ptr::null_mut();
+    let st = kps_scene_new(d, &mut s);
+    assert_ne!(st, KpsStatus::KPS_OK);
+    let msg = last_error();
+    assert!(
+        msg.contains("millimetres") && msg.contains("scaling by 1000"),
+        "{msg}"
+    );
+    assert_eq!(kps_design_free(d), KpsStatus::KPS_OK);
+
+    // 200× too large (34 m): the scene builds (the same mesh), its report warns.
+    let (st, d) = from_json(&scaled_disk_cross(200.0));
+    assert_eq!(st, KpsStatus::KPS_OK, "{}", last_error());
+    assert_eq!(kps_scene_new(d, &mut s), KpsStatus::KPS_OK);
+    let mut len = 0usize;
+    assert_eq!(
+        kps_scene_design_report(s, std::ptr::null_mut(), 0, &mut len),
+        KpsStatus::KPS_OK
+    );
+    let mut buf = vec![0u8; len];
+    assert_eq!(
+        kps_scene_design_report(s, buf.as_mut_ptr() as *mut _, len, &mut len),
+        KpsStatus::KPS_OK
+    );
+    let report: serde_json::Value =
+        serde_json::from_slice(&buf[..len - 1]).expect("the report is JSON");
+    let w = report["warnings"].as_array().unwrap();
+    assert!(
+        w.len() == 1 && w[0].as_str().unwrap().contains("millimetres"),
+        "{report}"
+    );
+    assert_eq!(kps_scene_free(s), KpsStatus::KPS_OK);
+    assert_eq!(kps_design_free(d), KpsStatus::KPS_OK);
+    // A design of ordinary size has no warning.
+    let (_, d) = from_json(&text);
+    assert_eq!(kps_scene_new(d, &mut s), KpsStatus::KPS_OK);
+    assert_eq!(
+        kps_scene_design_report(s, buf.as_mut_ptr() as *mut _, 0, &mut len),
+        KpsStatus::KPS_ERROR_BUFFER_TOO_SMALL
+    );
+    let mut buf = vec![0u8; len];
+    kps_scene_design_report(s, buf.as_mut_ptr() as *mut _, len, &mut len);
+    let report: serde_json::Value = serde_json::from_slice(&buf[..len - 1]).unwrap();
+    assert!(report["warnings"].as_array().unwrap().is_empty());
+    assert_eq!(kps_scene_free(s), KpsStatus::KPS_OK);
+    assert_eq!(kps_design_free(d), KpsStatus::KPS_OK);
+}

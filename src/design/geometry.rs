@@ -4,7 +4,7 @@
 
 use super::spline;
 use super::Design;
-use crate::error::{Error, Result};
+use crate::error::{Error, Num, Result};
 
 /// A rod polyline vertex: its layout position and identity (knots of the same control point are
 /// one vertex, so touching there is allowed).
@@ -229,8 +229,9 @@ fn check_size(d: &Design) -> Result<()> {
     }
     if est > MAX_ROD_VERTICES as f64 {
         return Err(Error::invalid_design(format!(
-            "resolution.rod_edge: {} mm gives about {est:.0} rod vertices, above the limit of {MAX_ROD_VERTICES}",
-            d.resolution.rod_edge
+            "resolution.rod_edge: {} mm gives about {} rod vertices, above the limit of {MAX_ROD_VERTICES}",
+            Num(d.resolution.rod_edge),
+            Num(est.round())
         )));
     }
     if d.membrane.is_some() {
@@ -245,7 +246,9 @@ fn check_size(d: &Design) -> Result<()> {
         let fabric = (hi[0] - lo[0]) * (hi[1] - lo[1]) / (0.25 * 3f64.sqrt() * h * h) / 2.0;
         if fabric > MAX_FABRIC_VERTICES as f64 {
             return Err(Error::invalid_design(format!(
-                "resolution.membrane_edge: {h} mm gives about {fabric:.0} fabric vertices, above the limit of {MAX_FABRIC_VERTICES}"
+                "resolution.membrane_edge: {} mm gives about {} fabric vertices, above the limit of {MAX_FABRIC_VERTICES}",
+                Num(h),
+                Num(fabric.round())
             )));
         }
     }
@@ -260,4 +263,43 @@ pub(super) fn validate_geometry(d: &Design) -> Result<()> {
         crate::mesh::domain::check_design_domain(d)?;
     }
     Ok(())
+}
+
+/// Layouts whose extent is implausible for millimetres (the design format's unit): smaller
+/// than this, or larger than `MAX_PLAUSIBLE_EXTENT`.
+const MIN_PLAUSIBLE_EXTENT: f64 = 1.0;
+/// 10 m: no printer bed and no fabric sheet is larger.
+const MAX_PLAUSIBLE_EXTENT: f64 = 1e4;
+
+/// A warning when the layout's extent (bounding-box diagonal of the control points) is
+/// implausible in millimetres, e.g. a design drawn in metres: such a design is valid but its
+/// rods are stiff beyond any fabric's pull and its solve fails without a hint otherwise.
+pub fn units_warning(d: &Design) -> Option<String> {
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for p in &d.control_points {
+        for k in 0..2 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let extent = (hi[0] - lo[0]).hypot(hi[1] - lo[1]);
+    if !extent.is_finite() {
+        return None;
+    }
+    let shown = if (1e-4..1e9).contains(&extent) {
+        format!("{extent:.4}")
+    } else {
+        format!("{extent:.3e}")
+    };
+    if extent < MIN_PLAUSIBLE_EXTENT {
+        Some(format!(
+            "the layout spans {shown} mm: coordinates are millimetres (a design drawn in metres needs scaling by 1000)"
+        ))
+    } else if extent > MAX_PLAUSIBLE_EXTENT {
+        Some(format!(
+            "the layout spans {shown} mm: coordinates are millimetres (a design drawn in micrometres needs scaling by 0.001)"
+        ))
+    } else {
+        None
+    }
 }

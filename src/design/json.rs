@@ -5,6 +5,7 @@
 //! unknown keys are rejected at every level.
 
 use super::*;
+use crate::error::Num;
 use serde_json::{Map, Value};
 
 /// Documented size limits: inputs beyond them are rejected quickly instead of exhausting memory.
@@ -90,7 +91,7 @@ fn num(v: &Value, path: &str) -> Result<f64> {
 fn positive(v: &Value, path: &str) -> Result<f64> {
     let x = num(v, path)?;
     if x <= 0.0 {
-        return Err(err(path, format!("must be positive, got {x}")));
+        return Err(err(path, format!("must be positive, got {}", Num(x))));
     }
     Ok(x)
 }
@@ -554,7 +555,7 @@ fn check_positive(x: f64, path: &str) -> Result<()> {
         return Err(err(path, "not a finite number"));
     }
     if x <= 0.0 {
-        return Err(err(path, format!("must be positive, got {x}")));
+        return Err(err(path, format!("must be positive, got {}", Num(x))));
     }
     Ok(())
 }
@@ -636,7 +637,7 @@ pub(super) fn validate_values(d: &Design) -> Result<()> {
             if x.abs() > 1e7 {
                 return Err(err(
                     &format!("control_points[{i}][{j}]"),
-                    format!("{x} mm is beyond the ±1e7 mm layout limit"),
+                    format!("{} mm is beyond the ±1e7 mm layout limit", Num(*x)),
                 ));
             }
         }
@@ -673,7 +674,12 @@ pub(super) fn validate_values(d: &Design) -> Result<()> {
                 };
                 return Err(err(
                     &path,
-                    format!("width {x} lies outside width_bounds [{lo}, {hi}]"),
+                    format!(
+                        "width {} lies outside width_bounds [{}, {}]",
+                        Num(x),
+                        Num(lo),
+                        Num(hi)
+                    ),
                 ));
             }
         }
@@ -737,7 +743,7 @@ pub(super) fn validate_values(d: &Design) -> Result<()> {
     if !(nu > -1.0 && nu < 0.5) {
         return Err(err(
             "rod_material.poisson",
-            format!("must lie in (-1, 0.5), got {nu}"),
+            format!("must lie in (-1, 0.5), got {}", Num(nu)),
         ));
     }
     if let Some(m) = &d.membrane {
@@ -746,7 +752,7 @@ pub(super) fn validate_values(d: &Design) -> Result<()> {
         if !(m.bending.is_finite() && m.bending >= 0.0) {
             return Err(err(
                 "membrane.bending",
-                format!("must be a finite number ≥ 0, got {}", m.bending),
+                format!("must be a finite number ≥ 0, got {}", Num(m.bending)),
             ));
         }
         match &m.material {
@@ -763,7 +769,7 @@ pub(super) fn validate_values(d: &Design) -> Result<()> {
                         if !(nu > -1.0 && nu < 1.0) {
                             return Err(err(
                                 "membrane.material.poisson",
-                                format!("must lie in (-1, 1) for plane stress, got {nu}"),
+                                format!("must lie in (-1, 1) for plane stress, got {}", Num(nu)),
                             ));
                         }
                         if shear.is_some() {

@@ -5,6 +5,7 @@
 mod duplicate_keys;
 pub mod edit;
 mod geometry;
+pub use geometry::units_warning;
 pub use geometry::{MAX_FABRIC_VERTICES, MAX_ROD_VERTICES};
 mod json;
 pub mod spline;

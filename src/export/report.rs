@@ -78,6 +78,7 @@ pub fn design_report(scene: &Scene) -> String {
         "compressed_rods": compressed.len(),
         "most_compressed_rods": rods,
         "sagging_regions": regions,
+        "warnings": crate::design::units_warning(&scene.design).into_iter().collect::<Vec<_>>(),
     });
     serde_json::to_string_pretty(&doc).expect("a JSON value serializes")
 }

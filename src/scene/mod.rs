@@ -107,7 +107,18 @@ impl Scene {
         Self::with_settings(design, &MeshSettings::default())
     }
 
+    /// The scene of `design` meshed with `settings`. A failure of a design whose size is
+    /// implausible in millimetres says so (`design::units_warning`).
     pub fn with_settings(design: &Design, settings: &MeshSettings) -> Result<Scene> {
+        Self::build(design, settings).map_err(|mut e| {
+            if let Some(w) = crate::design::units_warning(design) {
+                e.message = format!("{}; note: {w}", e.message);
+            }
+            e
+        })
+    }
+
+    fn build(design: &Design, settings: &MeshSettings) -> Result<Scene> {
         let has_fabric = design.membrane.is_some();
         let mut sampling = Sampling::new(design, has_fabric);
         let (mesh, harmonic, layout) = if has_fabric {
@@ -525,6 +536,18 @@ impl Scene {
             total
                 .message
                 .push_str(" (mirrored through the layout plane to the `initial` branch)");
+        }
+        // A failed solve of a design whose size is implausible in millimetres says so.
+        if let (Err(e), Some(w)) = (&mut result, crate::design::units_warning(&self.design)) {
+            if settings.max_iterations > 1
+                && matches!(
+                    e.kind,
+                    crate::error::ErrorKind::NotConverged | crate::error::ErrorKind::Numerical
+                )
+            {
+                e.message = format!("{}; note: {w}", e.message);
+                total.message = format!("{}; note: {w}", total.message);
+            }
         }
         total.seconds = t0.elapsed().as_secs_f64();
         self.last_report = Some(total.clone());
