@@ -84,7 +84,7 @@ install:
 		"$(PREFIX)" "$(VERSION)" > $(INST_PC)/kps.pc
 	$(CMAKE_SUBST) cmake/kpsConfig.cmake.in > $(INST_CMAKE)/kpsConfig.cmake
 	$(CMAKE_SUBST) cmake/kpsConfigVersion.cmake.in > $(INST_CMAKE)/kpsConfigVersion.cmake
-	install -m 0644 docs/API.md docs/DESIGN_FORMAT.md docs/INSTALL.md $(INST_DOC)/
+	install -m 0644 docs/API.md docs/DESIGN.md docs/DESIGN_FORMAT.md docs/INSTALL.md $(INST_DOC)/
 	install -d $(INST_SHARE)/designs $(INST_SHARE)/python
 	install -m 0644 designs/*.json $(INST_SHARE)/designs/
 	install -m 0644 python/kps.py $(INST_SHARE)/python/kps.py
@@ -94,7 +94,7 @@ uninstall:
 	rm -f $(INST_LIB)/libkps.so.$(VERSION) $(INST_LIB)/libkps.so.$(VERSION_MAJOR) $(INST_LIB)/libkps.so \
 	      $(INST_LIB)/libkps.a $(INST_INC)/kps.h $(INST_INC)/kps.hpp $(INST_PC)/kps.pc \
 	      $(INST_CMAKE)/kpsConfig.cmake $(INST_CMAKE)/kpsConfigVersion.cmake \
-	      $(INST_DOC)/API.md $(INST_DOC)/DESIGN_FORMAT.md $(INST_DOC)/INSTALL.md
+	      $(INST_DOC)/API.md $(INST_DOC)/DESIGN.md $(INST_DOC)/DESIGN_FORMAT.md $(INST_DOC)/INSTALL.md
 	rm -f $(INST_SHARE)/designs/*.json $(INST_SHARE)/python/kps.py
 	-rmdir $(INST_CMAKE) $(INST_DOC) $(INST_SHARE)/designs $(INST_SHARE)/python $(INST_SHARE) 2>/dev/null
 

@@ -1,5 +1,5 @@
 /*
- * Inverse design through the C API (DESIGN.md §7): drag a corner of a design up and let kps
+ * Inverse design through the C API (docs/DESIGN.md §7): drag a corner of a design up and let kps
  * find the design that deploys to it.
  *
  * Usage: inverse_edit <design.json> <out-dir> [dz-mm] [control-point]

@@ -1,5 +1,5 @@
 /*
- * Dominant design-space modes of a design (DESIGN.md §6) through the C API.
+ * Dominant design-space modes of a design (docs/DESIGN.md §6) through the C API.
  *
  * Usage: modes <design.json> <out-dir> [k]
  *

@@ -1,5 +1,5 @@
 /*
- * C-ABI harness for inverse design (DESIGN.md §7): kps_edit_new / set_goal / goal helpers /
+ * C-ABI harness for inverse design (docs/DESIGN.md §7): kps_edit_new / set_goal / goal helpers /
  * target / target_parameters / result / free.
  *
  * Usage: test_inverse <repo-root>

@@ -1,5 +1,5 @@
 /*
- * C-ABI harness for sensitivity and design-space modes (DESIGN.md §6): kps_scene_sensitivity,
+ * C-ABI harness for sensitivity and design-space modes (docs/DESIGN.md §6): kps_scene_sensitivity,
  * kps_scene_modes, kps_modes_*.
  *
  * Usage: test_sensitivity <repo-root>   (KPS_QUICK=1: a sample of the S columns only)

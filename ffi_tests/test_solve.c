@@ -1222,7 +1222,7 @@ static void test_elastica(const char *tmpdir) {
         if (!CHECK(fabs(zmid - delta) <= 1e-3 * delta))
             fprintf(stderr, "    |z| at midspan %.6f, max |z| %.6f\n", zmid, delta);
         CHECK(fabs(xyz[3 * v1] - 25.0) <= 1e-6 * L); /* midway between the supports */
-        /* initial.buckle "up" (DESIGN.md §3): escape with positive mean z, and no branch flips after */
+        /* initial.buckle "up" (docs/DESIGN.md §3): escape with positive mean z, and no branch flips after */
         KNOWN_BUG(xyz[3 * v1 + 2] > 0.0,
                   "elastica.json has initial.buckle \"up\" but the solved midspan is at z = %.6f mm (buckled down)",
                   xyz[3 * v1 + 2]);

@@ -103,7 +103,7 @@ typedef enum KpsStatus {
   KPS_ERROR_PANIC = 12,
 } KpsStatus;
 
-// Opaque design handle: a validated design (DESIGN.md §3). Create with
+// Opaque design handle: a validated design (docs/DESIGN.md §3). Create with
 // `kps_design_from_json` / `kps_design_from_file`, release with `kps_design_free`.
 typedef struct KpsDesign KpsDesign;
 
@@ -625,7 +625,7 @@ enum KpsStatus kps_scene_rod_vertices(const struct KpsScene *scene, size_t rod, 
 enum KpsStatus kps_scene_write_svg_layout(const struct KpsScene *scene, const char *path);
 
 // S = dx/dp at the current equilibrium, dense column-major: `S[i + rows·j]` is the derivative
-// of position coordinate i (vertex i/3, axis i%3) by parameter j (DESIGN.md §8 order). `rows`
+// of position coordinate i (vertex i/3, axis i%3) by parameter j (docs/DESIGN.md §8 order). `rows`
 // must be 3·vertices and `cols` the parameter count. S is the derivative of the positions
 // `kps_scene_positions` reports (their frame: see there) after `kps_scene_set_design` +
 // `kps_scene_solve`; anchored coordinates follow their targets (x/y with the layout).

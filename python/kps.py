@@ -1068,7 +1068,7 @@ class Scene(_Handle):
 
 
 class Modes(_Handle):
-    """Dominant design-space modes (``KpsModes``, DESIGN.md §6): SVD of S P at an equilibrium.
+    """Dominant design-space modes (``KpsModes``, docs/DESIGN.md §6): SVD of S P at an equilibrium.
 
     ``len(modes)`` modes (at most the ``k`` asked for), ``singular_values()``, ``shape(i)``
     (V, 3) — the shape change S P Δp̃ of mode i — and ``parameters(i)`` (4 Q) — its parameter
@@ -1115,14 +1115,14 @@ class Modes(_Handle):
         return _result(buf, 3)
 
     def parameters(self, i):
-        """Parameter direction of mode i (parameter units, DESIGN.md §8 order): 1-D."""
+        """Parameter direction of mode i (parameter units, docs/DESIGN.md §8 order): 1-D."""
         buf, ptr = _out_array(c_double, self._parameters)
         _call("kps_modes_parameters", self._c(), self._index(i), ptr, self._parameters)
         return _result(buf, None)
 
 
 class Edit(_Handle):
-    """An inverse-design edit session (``KpsEdit``, DESIGN.md §7) on a scene at equilibrium.
+    """An inverse-design edit session (``KpsEdit``, docs/DESIGN.md §7) on a scene at equilibrium.
 
     ``set_goal(vertices, xyz, weights)`` or the helpers ``translate``/``rotate``/``scale`` set
     the goal; ``target()`` returns the first-order target x* as (V, 3) and a

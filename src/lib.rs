@@ -1,7 +1,7 @@
 //! kps — Kirchhoff-Plateau Surfaces: planar rod networks printed onto pre-stretched fabric
 //! that deploy into 3D shapes (Pérez, Otaduy, Thomaszewski, SIGGRAPH 2017).
 //!
-//! Data flows `design → mesh → model → solve → …`; `ffi` is the C ABI on top (see DESIGN.md).
+//! Data flows `design → mesh → model → solve → …`; `ffi` is the C ABI on top (see docs/DESIGN.md).
 
 // Negated float comparisons (`!(x > 0.0)`) are deliberate: they also reject NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]

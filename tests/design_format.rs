@@ -1,5 +1,5 @@
 //! Design file v1: round trip, every validation error names its JSON path and reason, and
-//! the loader's topology (junctions, split pins, pieces) is what DESIGN.md §3 says.
+//! the loader's topology (junctions, split pins, pieces) is what docs/DESIGN.md §3 says.
 
 mod common;
 use kps::design::{self, topology};
@@ -83,7 +83,7 @@ fn syntax_errors_carry_line_and_column() {
 
 #[test]
 fn duplicate_keys_are_rejected_with_their_path() {
-    // serde_json keeps the last of repeated keys; the loader must not (DESIGN.md §3).
+    // serde_json keeps the last of repeated keys; the loader must not (docs/DESIGN.md §3).
     let text = with(|_| {});
     let dup_top = text.replacen("\"name\"", "\"name\": \"first\", \"name\"", 1);
     assert_ne!(dup_top, text);

@@ -11,7 +11,7 @@ fn solve(s: &mut Scene) -> kps::solve::newton::SolveReport {
     rep
 }
 
-/// Pinned-pinned elastica (DESIGN.md §9): a 100 mm rod, both ends anchored, one end moved so
+/// Pinned-pinned elastica (docs/DESIGN.md §9): a 100 mm rod, both ends anchored, one end moved so
 /// the chord is L/2. Classical: δ/L = k/K(k) = 0.373306 and P L²/EI = 4K(k)² = 13.31853.
 /// Tolerances: 100 edges give O(h²) ≈ 1e-4 discretization error; the rod's axial strain
 /// (P/EA ≈ 2e-5) shifts δ by less than that. 2e-3 on δ/L and 1% on P leave a safety factor ≥ 5.
@@ -263,7 +263,7 @@ fn a_flat_design_that_is_stable_stays_flat() {
     assert!(s.positions.iter().all(|p| p[2] == 0.0));
 }
 
-/// Catenoid (DESIGN.md §9): a σ film between rings of layout radii 100 and 60 mm, the inner one
+/// Catenoid (docs/DESIGN.md §9): a σ film between rings of layout radii 100 and 60 mm, the inner one
 /// raised 30 mm. Analytic: r(z) = c cosh((z − z₀)/c), c = 46.0771, z₀ = 64.9741, area
 /// 24 980.92 mm². Discretization: 4 mm triangles (area error O(h²/R²) ≈ 1e-4) and rings that
 /// are Catmull-Rom curves through 24/16 points (radius error ≈ 1e-4 R); tolerances are 3× that.
@@ -294,7 +294,7 @@ fn catenoid_matches_the_catenary() {
     );
 }
 
-/// Euler-Plateau (DESIGN.md §9; Chen & Fried 2014): a free circular rod of radius R and
+/// Euler-Plateau (docs/DESIGN.md §9; Chen & Fried 2014): a free circular rod of radius R and
 /// in-plane bending stiffness a spanning a σ film stays circular and stable for σR³/a < 3 and
 /// buckles in-plane (mode 2) above. Out-of-plane bending is made 9× stiffer (w_n = 3 w_b) so
 /// the in-plane mode comes first. At ±10% of the critical tension the discretization

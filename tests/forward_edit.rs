@@ -66,7 +66,7 @@ fn wheel(n: usize, stretch: f64, wn: f64) -> Design {
     design::from_json(&text).unwrap()
 }
 
-/// Every rod edge is a mesh (triangle) edge: collocation of rods and fabric (DESIGN.md §4).
+/// Every rod edge is a mesh (triangle) edge: collocation of rods and fabric (docs/DESIGN.md §4).
 fn assert_collocated(s: &Scene) {
     let mut edges = std::collections::HashSet::new();
     for t in s.triangles() {

@@ -1,4 +1,4 @@
-//! Inverse design through the library (DESIGN.md §7): first-order target and SQP result.
+//! Inverse design through the library (docs/DESIGN.md §7): first-order target and SQP result.
 //! The ABI-level checks are in ffi_tests/test_inverse.c.
 
 mod common;

@@ -1,4 +1,4 @@
-//! Sensitivity (DESIGN.md §6) through the library: the assembled ∂g/∂p against central
+//! Sensitivity (docs/DESIGN.md §6) through the library: the assembled ∂g/∂p against central
 //! differences of the gradient of rebuilt models, and S = dz/dp against central differences of
 //! re-solved equilibria.
 
@@ -57,7 +57,7 @@ fn norm(v: &[f64]) -> f64 {
 
 /// Every column of ∂g/∂p (position and width parameters, all element kinds the design has)
 /// against central differences of the gradient. Steps: 1e-4 mm on positions (edges ≥ 2 mm, so
-/// the O(h²) truncation is ~1e-9 relative) and 1e-6 mm on widths (≥ 0.3 mm). DESIGN.md §9 asks
+/// the O(h²) truncation is ~1e-9 relative) and 1e-6 mm on widths (≥ 0.3 mm). docs/DESIGN.md §9 asks
 /// for ≤ 1e-6 relative; columns are compared in norm, relative to the column's own norm, with
 /// a floor of 1e-9 of the largest column for columns that are (near) zero.
 #[test]

@@ -1,4 +1,4 @@
-//! The benchmark report (issue 4, DESIGN.md §9): `cargo bench --bench report` writes
+//! The benchmark report (issue 4, docs/DESIGN.md §9): `cargo bench --bench report` writes
 //! bench/REPORT.md and SVG plots. `KPS_BENCH_QUICK=1` runs a reduced set (for checking the
 //! program itself); `KPS_BENCH_ONLY=drags` re-runs only the inverse-drag section and splices
 //! it into the existing report. Timings are wall-clock on this machine, single-threaded numerics

@@ -1219,7 +1219,7 @@ static void dom_syntax(const jv *v, int depth, int *bad, int *deep, int *uncerta
     }
 }
 
-/* Unknown or duplicate keys of an accepted design (schema of DESIGN.md §3). Returns the path of the
+/* Unknown or duplicate keys of an accepted design (schema of docs/DESIGN.md §3). Returns the path of the
    first unknown key in `unknown` (empty if none) and whether any object has a duplicate key. */
 static int key_in(const char *k, const char *const *list) {
     for (; *list; list++)
@@ -1740,7 +1740,7 @@ static void run_case(long i) {
             if (g_no_path_printed++ < 5)
                 KNOWN_BUG(message_has_path(m),
                           "case %ld [%s]: kps_design_from_json returned KPS_ERROR_INVALID_DESIGN with a message that names "
-                          "no JSON path: \"%s\" (DESIGN.md §3: every error names the JSON path and the reason)",
+                          "no JSON path: \"%s\" (docs/DESIGN.md §3: every error names the JSON path and the reason)",
                           i, c.desc, m);
         }
         goto done;

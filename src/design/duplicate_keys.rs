@@ -1,5 +1,5 @@
 //! Duplicate object keys in design JSON. `serde_json::Value` keeps the last of repeated keys
-//! silently; DESIGN.md §3 wants typos and copy-paste slips to fail, so a second scan over the
+//! silently; docs/DESIGN.md §3 wants typos and copy-paste slips to fail, so a second scan over the
 //! (already well-formed) text finds the first repeated key and names its JSON path.
 
 /// Path of the first repeated key, e.g. `membrane.material.young`, or None. `text` must be

@@ -1,5 +1,5 @@
 //! The design: what a user draws (control points, rods, widths, fabric, materials), its JSON
-//! format (DESIGN.md §3), validation, the rod topology derived from it and the Catmull-Rom
+//! format (docs/DESIGN.md §3), validation, the rod topology derived from it and the Catmull-Rom
 //! sampling with the constant map H (rest rod vertices = H q).
 
 mod duplicate_keys;
@@ -57,7 +57,7 @@ pub struct RodMaterial {
     pub poisson: f64,
 }
 
-/// Fabric constitutive model (DESIGN.md §3).
+/// Fabric constitutive model (docs/DESIGN.md §3).
 #[derive(Clone, Debug, PartialEq)]
 pub enum FabricMaterial {
     /// St-Venant-Kirchhoff plane stress. Isotropic when `young` has one value.
@@ -124,7 +124,7 @@ pub enum Initial {
     Z(Vec<f64>),
 }
 
-/// A complete, validated design (DESIGN.md §3). Construct with [`from_json`] or validate a
+/// A complete, validated design (docs/DESIGN.md §3). Construct with [`from_json`] or validate a
 /// hand-built value with [`Design::validate`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct Design {
@@ -149,7 +149,7 @@ impl Design {
         4 * self.control_points.len()
     }
 
-    /// p = (q₁x, q₁y, …, q_Qx, q_Qy, w_n₁ … w_nQ, w_b₁ … w_bQ) (DESIGN.md §8).
+    /// p = (q₁x, q₁y, …, q_Qx, q_Qy, w_n₁ … w_nQ, w_b₁ … w_bQ) (docs/DESIGN.md §8).
     pub fn parameters(&self) -> Vec<f64> {
         let q = self.control_points.len();
         let mut p = Vec::with_capacity(4 * q);

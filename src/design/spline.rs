@@ -1,4 +1,4 @@
-//! Uniform Catmull-Rom sampling of rods (DESIGN.md §4, paper §4.2).
+//! Uniform Catmull-Rom sampling of rods (docs/DESIGN.md §4, paper §4.2).
 //!
 //! A rod through control points P₀ … P_{n−1} is the uniform Catmull-Rom spline; on segment k
 //! (between P_k and P_{k+1}) with local parameter u ∈ [0, 1]:

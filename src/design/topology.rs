@@ -1,6 +1,6 @@
 //! Rod sampling and network topology: the rod vertex chains with their H rows, the pieces that
 //! the mechanics simulates (design rods cut at shared control points and split pins), and the
-//! rigid junctions (DESIGN.md §3–4).
+//! rigid junctions (docs/DESIGN.md §3–4).
 
 use super::spline::{self, Row};
 use super::Design;

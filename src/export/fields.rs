@@ -1,4 +1,4 @@
-//! Per-vertex design-guidance fields (DESIGN.md §5 PLY, paper §5.1): the fabric's minimum
+//! Per-vertex design-guidance fields (docs/DESIGN.md §5 PLY, paper §5.1): the fabric's minimum
 //! principal stretch (below 1 the fabric sags or wrinkles) and the rods' axial strain
 //! (negative = compression; compressed rods are removal candidates).
 
@@ -73,7 +73,7 @@ pub fn rod_axial_strain(m: &Model, x: &[[f64; 3]]) -> Vec<f64> {
 }
 
 /// Axial strain ℓ/ℓ̄ − 1 of one design rod's edges (rest ℓ̄ = the layout chord, as the
-/// stretch term uses; DESIGN.md §4): the per-rod guidance of paper §5.1.
+/// stretch term uses; docs/DESIGN.md §4): the per-rod guidance of paper §5.1.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct RodStrain {
     /// Most compressive (lowest) edge strain.

@@ -1,4 +1,4 @@
-//! Print-ready SVG sheet of the flat layout at 1:1 mm (DESIGN.md §1 step 7).
+//! Print-ready SVG sheet of the flat layout at 1:1 mm (docs/DESIGN.md §1 step 7).
 //!
 //! Contents, each machine-checkable through `id` / `class` / `data-*` attributes:
 //! * rods as filled outlines of their in-plane width w_b (varying along the rod): one

@@ -6,7 +6,7 @@ use super::status::KpsStatus;
 use crate::design::{self, Design};
 use std::os::raw::c_char;
 
-/// Opaque design handle: a validated design (DESIGN.md §3). Create with
+/// Opaque design handle: a validated design (docs/DESIGN.md §3). Create with
 /// `kps_design_from_json` / `kps_design_from_file`, release with `kps_design_free`.
 pub struct KpsDesign {
     _private: [u8; 0],

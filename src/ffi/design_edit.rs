@@ -1,4 +1,4 @@
-//! C API: forward design edits (paper §5.1; DESIGN.md §1 step 4). Each call validates the
+//! C API: forward design edits (paper §5.1; docs/DESIGN.md §1 step 4). Each call validates the
 //! edited design completely before it replaces the handle's design: on any error the design
 //! is unchanged. Apply an edited design to a scene with `kps_scene_set_design` (same topology:
 //! warm start on the same mesh; otherwise a new mesh seeded with the current deployed shape),

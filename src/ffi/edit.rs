@@ -1,4 +1,4 @@
-//! C API: inverse design edit sessions (DESIGN.md §7): goals, the first-order target (eq. 7)
+//! C API: inverse design edit sessions (docs/DESIGN.md §7): goals, the first-order target (eq. 7)
 //! and the nonlinear result optimization (eq. 8).
 
 use super::guard::{guard, out, out_slice, slice, FfiError};

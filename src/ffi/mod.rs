@@ -1,7 +1,7 @@
 //! The C ABI. This layer only translates: it checks arguments, looks up handles, converts
 //! errors to status codes and copies data; numerics never see C types.
 //!
-//! Conventions (DESIGN.md §8): every fallible call returns [`KpsStatus`]; out-parameters are
+//! Conventions (docs/DESIGN.md §8): every fallible call returns [`KpsStatus`]; out-parameters are
 //! written only on success; no panic crosses the boundary; handles are opaque ids checked in a
 //! registry (never dereferenced), so freed, foreign or garbage handles are rejected.
 

@@ -1,4 +1,4 @@
-//! C API: sensitivity matrix and design-space modes (DESIGN.md §6).
+//! C API: sensitivity matrix and design-space modes (docs/DESIGN.md §6).
 
 use super::guard::{guard, out, out_slice, FfiError};
 use super::handles::Registry;
@@ -21,7 +21,7 @@ fn with_modes<R>(
 }
 
 /// S = dx/dp at the current equilibrium, dense column-major: `S[i + rows·j]` is the derivative
-/// of position coordinate i (vertex i/3, axis i%3) by parameter j (DESIGN.md §8 order). `rows`
+/// of position coordinate i (vertex i/3, axis i%3) by parameter j (docs/DESIGN.md §8 order). `rows`
 /// must be 3·vertices and `cols` the parameter count. S is the derivative of the positions
 /// `kps_scene_positions` reports (their frame: see there) after `kps_scene_set_design` +
 /// `kps_scene_solve`; anchored coordinates follow their targets (x/y with the layout).

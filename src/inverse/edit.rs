@@ -1,4 +1,4 @@
-//! Edit sessions and the interactive first-order target (paper §5.3, eq. 7; DESIGN.md §7).
+//! Edit sessions and the interactive first-order target (paper §5.3, eq. 7; docs/DESIGN.md §7).
 //!
 //! An edit snapshots the equilibrium (x₀, p₀, S) of its scene. Widths are mapped to unbounded
 //! parameters p = l + (u − l)(1 + sin p̂)/2 (positions: p̂ = p), so Ŝ = S ∂p/∂p̂. Eq. 7,
@@ -6,7 +6,7 @@
 //! range(P̂) and forces the row-space part of Δp̂ to zero, so the minimizer is Δp̂ ∈ range(P̂)
 //! minimizing the weighted distance. That least-squares problem is rank-deficient (few goal
 //! vertices, many parameters), so the minimum-norm solution in the scaled coordinates y
-//! (Δp̂ = D y, D the column scaling of DESIGN.md §6) is taken: a truncated pseudo-inverse through
+//! (Δp̂ = D y, D the column scaling of docs/DESIGN.md §6) is taken: a truncated pseudo-inverse through
 //! the eigendecomposition of the Gram matrix AᵀA (A = W Ŝ_goal D P̃), eigenvalues below 1e-12 of
 //! the largest dropped (singular values below 1e-6 of the largest; the Gram route's absolute
 //! error ≈ eps·λ_max is far below that cut), and damped by `TARGET_DAMPING` (Tikhonov). The eigendecomposition depends only on the goal's

@@ -1,4 +1,4 @@
-//! Result optimization (paper §5.3, eq. 8; DESIGN.md §7): SQP on
+//! Result optimization (paper §5.3, eq. 8; docs/DESIGN.md §7): SQP on
 //! F(p) = ½ Σ_v (1 − b)|X_v − x*_v|² + ½ Σ_goal b w_i² |X_i − x̃_i|² + ½ ρ Σ_rest |X_v − x₀_v|²
 //!      + ½ k Σ_c |X_c − x₀_c|²,
 //! X(p) the reported positions of the equilibrium (the output frame, `model::output_frame`, in

@@ -1,4 +1,4 @@
-//! Harmonic rest interpolation (DESIGN.md §4): interior fabric vertices follow the rod
+//! Harmonic rest interpolation (docs/DESIGN.md §4): interior fabric vertices follow the rod
 //! vertices through m̄ = −L_m⁻¹ L_r r̄, with L the cotangent Laplacian of the initial mesh
 //! (constant until remeshing). L is the P1 finite-element stiffness matrix, so L_m is SPD
 //! whenever every interior component touches a rod vertex (always: the fabric is bounded by rods).
@@ -93,7 +93,7 @@ impl Harmonic {
 
     /// The same map applied to `m` scalar fields given at the rod vertices (columns of `rod`,
     /// n_rod × m): interior values −L_m⁻¹ L_r rod (n_int × m), one multi-right-hand-side solve.
-    /// Used for the constant rest Jacobian ∂m̄/∂q = −L_m⁻¹ L_r H (DESIGN.md §6).
+    /// Used for the constant rest Jacobian ∂m̄/∂q = −L_m⁻¹ L_r H (docs/DESIGN.md §6).
     pub fn interpolate_columns(&mut self, rod: faer::MatRef<'_, f64>) -> Result<faer::Mat<f64>> {
         assert_eq!(rod.nrows(), self.n_rod);
         let m = rod.ncols();

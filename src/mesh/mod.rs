@@ -1,4 +1,4 @@
-//! Conforming fabric mesh (DESIGN.md §4): constrained Delaunay triangulation of the rod
+//! Conforming fabric mesh (docs/DESIGN.md §4): constrained Delaunay triangulation of the rod
 //! vertices with every rod edge a constraint, refined with spade to the target edge length and
 //! a minimum angle, restricted to the fabric domain; plus the harmonic rest interpolation.
 
@@ -51,7 +51,7 @@ impl FabricMesh {
 }
 
 /// Build the mesh; rod edges split by the refinement are inserted into `s` (chains and H rows,
-/// the new vertex interpolated linearly on the straight edge, DESIGN.md §4).
+/// the new vertex interpolated linearly on the straight edge, docs/DESIGN.md §4).
 pub fn build(d: &Design, s: &mut Sampling, settings: &MeshSettings) -> Result<FabricMesh> {
     let m = d.membrane.as_ref().expect("build() needs a membrane");
     let pos = s.positions(&d.control_points);

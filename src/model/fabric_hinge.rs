@@ -1,6 +1,6 @@
 //! Discrete-shell hinge bending (Grinspun, Hirani, Desbrun & Schröder 2003, "Discrete
 //! Shells"), flat rest state (rest dihedral θ̄ = 0), as the weak fabric bending term of the
-//! paper §4.3 and DESIGN.md §5 Fabric.
+//! paper §4.3 and docs/DESIGN.md §5 Fabric.
 //!
 //! # Conventions
 //! * `x0, x1`: the shared edge; `x2`: opposite vertex of triangle A = (x0, x1, x2);
@@ -58,7 +58,7 @@ use nalgebra::{Matrix3, SMatrix, SVector, Vector2, Vector3};
 pub const CYLINDER_CONSTANT: f64 = 0.5;
 
 /// Plate bending stiffness `D = E t³ / (12 (1 − ν²))` (N·mm for E in MPa and t in mm);
-/// DESIGN.md §3 `membrane.bending` multiplies it.
+/// docs/DESIGN.md §3 `membrane.bending` multiplies it.
 pub fn plate_bending_stiffness(young: f64, poisson: f64, thickness: f64) -> f64 {
     young * thickness.powi(3) / (12.0 * (1.0 - poisson * poisson))
 }

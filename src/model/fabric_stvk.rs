@@ -1,6 +1,6 @@
 //! Constant-strain triangle (CST) with a St-Venant–Kirchhoff, orthotropic plane-stress
 //! material on the Green strain (paper §4.3; orthotropic StVK after Li & Barbič 2014;
-//! DESIGN.md §3 `"model": "stvk"` and §5 Fabric).
+//! docs/DESIGN.md §3 `"model": "stvk"` and §5 Fabric).
 //!
 //! Conventions
 //! * Rest triangle `r0, r1, r2 ∈ R²` (the caller passes layout / s), deformed `x0, x1, x2 ∈ R³`.
@@ -102,7 +102,7 @@ pub fn strain_rotation(phi: f64) -> Matrix3<f64> {
 
 impl PlaneStress {
     /// Isotropic plane stress: `C = E/(1−ν²) [[1, ν, 0], [ν, 1, 0], [0, 0, (1−ν)/2]]`
-    /// (standard; DESIGN.md §3 `"stvk"` isotropic). Requires `E > 0` and `|ν| < 1`
+    /// (standard; docs/DESIGN.md §3 `"stvk"` isotropic). Requires `E > 0` and `|ν| < 1`
     /// (positive definiteness of the plane-stress matrix).
     pub fn isotropic(young: f64, poisson: f64) -> Result<Self, MaterialError> {
         check_positive("young", young)?;

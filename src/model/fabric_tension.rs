@@ -1,4 +1,4 @@
-//! Soap-film surface tension: `E = σ · area(x0, x1, x2)` (DESIGN.md §3, `"model": "tension"`;
+//! Soap-film surface tension: `E = σ · area(x0, x1, x2)` (docs/DESIGN.md §3, `"model": "tension"`;
 //! not in the paper). σ in N/mm, positions in mm, energy in N·mm.
 //!
 //! With `n = (x1 − x0) × (x2 − x0)`, area `A = ½|n|`, `n̂ = n/|n|`, and the edge opposite
@@ -35,7 +35,7 @@ fn is_degenerate(n: &Vector3<f64>, e: &[Vector3<f64>; 3]) -> bool {
     !(n.norm() > DEGENERATE_REL * scale)
 }
 
-/// Energy `E = σ · ½ |(x1 − x0) × (x2 − x0)|` (soap film, DESIGN.md §3 `tension`).
+/// Energy `E = σ · ½ |(x1 − x0) × (x2 − x0)|` (soap film, docs/DESIGN.md §3 `tension`).
 pub fn energy(x0: &Vector3<f64>, x1: &Vector3<f64>, x2: &Vector3<f64>, sigma: f64) -> f64 {
     let (n, _) = normal_and_edges(x0, x1, x2);
     sigma * 0.5 * n.norm()

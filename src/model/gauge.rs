@@ -1,5 +1,5 @@
-//! Fixed DOFs: anchors (DESIGN.md §3, deformed = layout + offset) and the gauge that removes
-//! the rigid motions anchors leave free, per connected component (DESIGN.md §5: 3-2-1 rule).
+//! Fixed DOFs: anchors (docs/DESIGN.md §3, deformed = layout + offset) and the gauge that removes
+//! the rigid motions anchors leave free, per connected component (docs/DESIGN.md §5: 3-2-1 rule).
 //!
 //! The 3-2-1 rule is applied in its general form: the component's rigid modes (3 translations,
 //! 3 rotations, rotations including δθ = ω·t on rod edges and δω = ω on junctions, DER sheet
@@ -67,7 +67,7 @@ pub fn anchors(d: &Design, s: &Sampling, layout: &[[f64; 2]]) -> Vec<(usize, [f6
 /// How the gauge coordinates are chosen among the head vertices' coordinates.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Pick {
-    /// First fit in coordinate order (the classical 3-2-1 of DESIGN.md §5): used at the flat
+    /// First fit in coordinate order (the classical 3-2-1 of docs/DESIGN.md §5): used at the flat
     /// layout, where it gives every solve from flat its gauge.
     FirstFit,
     /// Pivoted: each pick the coordinate that the still-free modes move most. Used when the

@@ -1,4 +1,4 @@
-//! Cross-section and material stiffnesses from widths (DESIGN.md §5): stretch EA, anisotropic
+//! Cross-section and material stiffnesses from widths (docs/DESIGN.md §5): stretch EA, anisotropic
 //! bending (in-plane B1 = E w_n w_b³/12, out-of-plane B2 = E w_b w_n³/12), St-Venant twist GJ.
 
 /// St-Venant torsion constant of a solid a × b rectangle (a ≥ b), the classical series
@@ -54,7 +54,7 @@ impl Section {
         }
     }
 
-    /// (∂/∂wn, ∂/∂wb) of every stiffness (sensitivity, DESIGN.md §6): EA = E wn wb,
+    /// (∂/∂wn, ∂/∂wb) of every stiffness (sensitivity, docs/DESIGN.md §6): EA = E wn wb,
     /// B1 = E wn wb³/12, B2 = E wb wn³/12, GJ = G J(wn, wb).
     pub fn width_derivatives(young: f64, poisson: f64, wn: f64, wb: f64) -> (Section, Section) {
         let g = young / (2.0 * (1.0 + poisson));

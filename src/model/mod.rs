@@ -1,4 +1,4 @@
-//! The mechanical model (DESIGN.md §5, paper §4.4): one file per energy term, each with
+//! The mechanical model (docs/DESIGN.md §5, paper §4.4): one file per energy term, each with
 //! energy, exact gradient, exact Hessian and the mixed derivatives with respect to rest
 //! geometry and stiffness, on fixed-size nalgebra types; frames for discrete elastic rods.
 

@@ -1,4 +1,4 @@
-//! The assembled mechanical system of a scene (DESIGN.md §5): DOF layout, every energy term
+//! The assembled mechanical system of a scene (docs/DESIGN.md §5): DOF layout, every energy term
 //! of the scene (and only those), the time-parallel frame state, and evaluation of energy,
 //! gradient and sparse Hessian at a base point, plus the trial energy E_k for line searches.
 //!

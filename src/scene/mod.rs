@@ -316,7 +316,7 @@ impl Scene {
     }
 
     /// S = dz/dp at the current equilibrium, computed on first use and cached until the state
-    /// or the design changes (DESIGN.md §6).
+    /// or the design changes (docs/DESIGN.md §6).
     pub fn sensitivity(&mut self) -> Result<&Sensitivity> {
         if self.sensitivity.is_none() {
             let s = crate::sensitivity::compute(self)?;
@@ -325,7 +325,7 @@ impl Scene {
         Ok(self.sensitivity.as_ref().expect("just computed"))
     }
 
-    /// The k dominant design-space modes at the current equilibrium (DESIGN.md §6).
+    /// The k dominant design-space modes at the current equilibrium (docs/DESIGN.md §6).
     pub fn modes(&mut self, k: usize) -> Result<crate::sensitivity::modes::Modes> {
         let nv = self.layout.len();
         let mut cv: Vec<usize> = self
@@ -671,7 +671,7 @@ impl Scene {
     }
 
     /// Warm start for a same-topology edit to `d` (rest layout `layout`): the first-order
-    /// predictor z + S Δp when S is cached (DESIGN.md §5/§6); else, when the solver holds the
+    /// predictor z + S Δp when S is cached (docs/DESIGN.md §5/§6); else, when the solver holds the
     /// factorization of the current equilibrium, the current DOFs, flagged for the
     /// first-order step `Solver::first_order_step` once the edited model exists; else (an
     /// unsolved or failed scene) the push-forward.
@@ -733,7 +733,7 @@ impl Scene {
                 .eq(d.anchors.iter().map(|x| &x.selection))
     }
 
-    /// Forward edit (DESIGN.md §8 `kps_scene_set_design`). Same topology: the rest state
+    /// Forward edit (docs/DESIGN.md §8 `kps_scene_set_design`). Same topology: the rest state
     /// follows (rods H q, fabric by the harmonic map, widths, materials, pre-stretch) and the
     /// current equilibrium is kept as the warm start; if the moved mesh would invert or drop
     /// below `MIN_ANGLE_DEG`, or the topology differs, the scene is rebuilt and seeded with
@@ -1015,7 +1015,7 @@ impl Scene {
             && self.anchors.iter().all(|(_, t)| t[2] == 0.0)
     }
 
-    /// DESIGN.md §3's rule applied to the result: "up" means the length/area-weighted mean z
+    /// docs/DESIGN.md §3's rule applied to the result: "up" means the length/area-weighted mean z
     /// is positive, or, where it vanishes by symmetry, the largest |z| (lowest vertex on ties).
     fn branch_is_wrong(&self, branch: Branch) -> bool {
         let want = if branch == Branch::Up { 1.0 } else { -1.0 };

@@ -1,5 +1,5 @@
 //! The exact parameter derivative of the internal forces, ∂g/∂p = ∂g/∂w + ∂g/∂x̄ · ∂x̄/∂p
-//! (paper eq. 4, DESIGN.md §6), assembled from the elements' analytic mixed derivatives.
+//! (paper eq. 4, docs/DESIGN.md §6), assembled from the elements' analytic mixed derivatives.
 //!
 //! p = (q₁x, q₁y, …, q_Qx, q_Qy, w_n₁ … w_nQ, w_b₁ … w_bQ). The rest state depends on q through
 //! the constant rest Jacobian `RestJacobian` (rod vertices H q, interior vertices harmonic);

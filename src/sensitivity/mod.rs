@@ -1,4 +1,4 @@
-//! Sensitivity of the equilibrium to the design parameters (paper eqs. 2–6, §5.2; DESIGN.md §6):
+//! Sensitivity of the equilibrium to the design parameters (paper eqs. 2–6, §5.2; docs/DESIGN.md §6):
 //! S = dz/dp = −K⁻¹ (∂g/∂p + ∂g/∂x̄ ∂x̄/∂p), all 4Q columns solved with one factorization of the
 //! gauge-fixed Hessian at the equilibrium.
 //!

@@ -1,4 +1,4 @@
-//! Design-space modes (paper eqs. 5–6, §5.2; DESIGN.md §6): the dominant right singular
+//! Design-space modes (paper eqs. 5–6, §5.2; docs/DESIGN.md §6): the dominant right singular
 //! vectors of S P, with P the projection onto parameter changes that keep the design's
 //! constraint vertices in place and contain no in-plane rigid motion of the control points.
 //!
@@ -45,7 +45,7 @@ pub struct Modes {
 
 /// Inputs: `s` the positions block of S (3V × 4Q), `q` the control points, `constraint_vertices`
 /// the vertices whose equilibrium positions must stay, `k` the number of modes wanted.
-/// Column scaling D (DESIGN.md §6): position and width columns of `s` scaled so that each
+/// Column scaling D (docs/DESIGN.md §6): position and width columns of `s` scaled so that each
 /// group has average column norm 1 (a group of zero columns keeps scale 1).
 pub fn column_scaling(s: faer::MatRef<'_, f64>, nq: usize) -> Vec<f64> {
     let np = s.ncols();

@@ -1,4 +1,4 @@
-//! The constant rest Jacobian ∂x̄/∂q (paper eq. 4, DESIGN.md §4/§6): rod vertices r̄ = H q
+//! The constant rest Jacobian ∂x̄/∂q (paper eq. 4, docs/DESIGN.md §4/§6): rod vertices r̄ = H q
 //! (sparse Catmull-Rom rows), interior fabric vertices m̄ = −L_m⁻¹ L_r H q (dense, one
 //! multi-right-hand-side harmonic solve). x and y decouple: ∂x̄_v/∂q_i = w_vi · I₂, so one scalar
 //! weight per (vertex, control point) describes it. Constant while the topology is fixed.

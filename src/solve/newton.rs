@@ -1,4 +1,4 @@
-//! Newton's method for static equilibrium (DESIGN.md §5): sparse Hessian with a fixed pattern,
+//! Newton's method for static equilibrium (docs/DESIGN.md §5): sparse Hessian with a fixed pattern,
 //! faer Cholesky (symbolic once, numeric per iteration into reused buffers), Armijo
 //! backtracking on the energy E_k (rod frames transported from the base), adaptive diagonal
 //! regularization when the Hessian is indefinite, and a negative-curvature escape from
@@ -14,7 +14,7 @@ use crate::model::system::{Model, State};
 use faer::Par;
 use std::time::Instant;
 
-/// How to leave a saddle: the sign rule of DESIGN.md §3 `initial`.
+/// How to leave a saddle: the sign rule of docs/DESIGN.md §3 `initial`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Branch {
     Up,
@@ -1090,7 +1090,7 @@ impl Solver {
     }
 
     /// Sign of the escape direction: against the gradient when it has a component along d;
-    /// off the flat state, along the current shape; else DESIGN.md §3's rule (weighted mean z positive for `up`; on a symmetric saddle the
+    /// off the flat state, along the current shape; else docs/DESIGN.md §3's rule (weighted mean z positive for `up`; on a symmetric saddle the
     /// largest |z| entry, lowest vertex on ties).
     fn escape_sign(&self, model: &Model, st: &State, d: &[f64], branch: Branch) -> f64 {
         let gd: f64 = (0..d.len()).map(|i| self.g[self.free_dofs[i]] * d[i]).sum();

@@ -36,7 +36,7 @@ pub fn parse(v: &Value) -> Design {
     kps::design::from_json(&v.to_string()).unwrap_or_else(|e| panic!("hard case design: {e}"))
 }
 
-/// Euler-Plateau ring (R 50 mm, in-plane stiffness a, tension film σ = ratio · 3a/R³; DESIGN.md
+/// Euler-Plateau ring (R 50 mm, in-plane stiffness a, tension film σ = ratio · 3a/R³; docs/DESIGN.md
 /// §9): out-of-plane stiffness 9× the in-plane one so the in-plane mode comes first.
 pub fn euler_plateau(ratio: f64) -> Value {
     let (r, wn, wb, e): (f64, f64, f64, f64) = (50.0, 3.0, 1.0, 3310.0);
