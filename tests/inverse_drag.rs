@@ -316,7 +316,8 @@ fn aligned_rms(x: &[f64], x0: &[f64]) -> f64 {
 
 /// Stretch compensation on the star from 1.35: to 1.45, the case where the first-order widths
 /// re-solve to a larger change (2.2 mm) than the stretch alone (0.64 mm), and to 1.8, where
-/// widths reach their bounds. The returned design, applied to the solved scene with
+/// one first-order step puts widths at their bounds and only the continuation in the stretch
+/// compensates. The returned design, applied to the solved scene with
 /// `kps_scene_set_design` and re-solved here, changes the shape (rigidly aligned RMS per
 /// vertex, measured here) no more than the stretch alone, the report's re-solved numbers are
 /// the ones measured here, and the call leaves the scene as it was.

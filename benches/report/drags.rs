@@ -66,7 +66,7 @@ struct Case<'a> {
     design: Design,
 }
 
-pub fn drags(md: &mut String, quick: bool) {
+fn cases(quick: bool) -> Vec<Case<'static>> {
     let mut cases: Vec<Case> = Vec::new();
     let bundled = [
         "square-frame",
@@ -78,7 +78,7 @@ pub fn drags(md: &mut String, quick: bool) {
         "two-disks",
         "catenoid",
     ];
-    for (k, n) in bundled.iter().enumerate() {
+    for (k, n) in bundled.into_iter().enumerate() {
         if quick && k > 1 {
             break;
         }
@@ -95,12 +95,16 @@ pub fn drags(md: &mut String, quick: bool) {
             });
         }
     }
+    cases
+}
+
+pub fn drags(md: &mut String, quick: bool) {
+    let cases = cases(quick);
     let fracs: &[f64] = if quick { &[0.05] } else { &[0.02, 0.05, 0.10] };
     let _ = writeln!(md, "\n## Inverse drags\n");
     let _ = writeln!(md, "Every design solved cold, then edited as a user drags: the layout region within 15 % of the diameter of control point 0 (weights 1 − d/r) lifted by 2, 5 and 10 % of the diameter in the frame of `kps_scene_positions`, with nothing else selected (rest 0) and with the rest kept (`rest_weight` {REST_WEIGHT}). Goal distance ‖W(x̃ − x)‖ (mm): before, predicted by the first-order target (`kps_edit_target`, trust-region limited) and after the result (`kps_edit_result`, at most {MAX_SQP} SQP iterations here, the library default is 30), measured from the reported positions after the result; closed = 1 − after/before. Each run starts from the same equilibrium.\n");
     let _ = writeln!(md, "| design | V | drag | rest | before | target | after | closed | SQP it | solves | result s | status |\n|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut recovery = String::new();
-    let mut comp = String::new();
     let mut timing = String::new();
     let mut worst_closer = f64::INFINITY;
     for case in &cases {
@@ -263,8 +267,33 @@ pub fn drags(md: &mut String, quick: bool) {
                     .map_or("—".into(), |m| format!("{:.1}", 1e3 * m))
             );
         }
-        // Stretch compensation s → s + 0.1.
-        s.restore(&d0, st0.clone(), true).unwrap();
+    }
+    let _ = writeln!(
+        md,
+        "\nEvery drag ends at most as far from its goal as it started (least closed: {:.0} %).\n",
+        100.0 * worst_closer.max(-1.0)
+    );
+    let _ = writeln!(md, "### Recovery of a perturbed design\n\nControl point 1 moved by 1.5 % of the diameter and two widths changed by +20 % and +25 % (same mesh); its re-solved equilibrium (reported positions) is the goal on every vertex, weight 1, from the original design. Shape error = RMS per vertex after rigid alignment (mm): before, of the first-order target x*, after the result (≤ {MAX_SQP} SQP iterations); relative = after / before.\n");
+    let _ = writeln!(md, "| design | V | before | target | after | relative | SQP it | solves | s | status |\n|---|---|---|---|---|---|---|---|---|---|");
+    md.push_str(&recovery);
+    let _ = writeln!(md, "\n### Target timing\n\nThe 50 vertices nearest control point 0 lifted by 1 mm: `kps_edit_new` (snapshot and S), the first target of the selection (target + force check, ms) and the median of five targets after moving the goal (the selection's factorization cached). Paper, Car: 140 ms.\n");
+    let _ = writeln!(md, "| design | V | edit new ms | first target ms | of which target + force | moved goal ms |\n|---|---|---|---|---|---|");
+    md.push_str(&timing);
+}
+
+/// Stretch compensation on the same designs: s → s + 0.1, first-order predicted and re-solved
+/// changes (`kps_scene_compensate_stretch`).
+pub fn compensation(md: &mut String, quick: bool) {
+    let mut comp = String::new();
+    for case in &cases(quick) {
+        eprintln!("compensation: {}", case.name);
+        let mut s = Scene::new(&case.design).unwrap();
+        let (sr, res) = s.solve(&NewtonSettings::default(), &mut no_progress);
+        if res.is_err() || !sr.stable {
+            continue;
+        }
+        let d0 = s.design.clone();
+        let nv = s.layout.len();
         if let Some(m) = d0.membrane.as_ref() {
             let s1 = m.stretch + 0.1;
             let (rep, design, res) = compensate(&mut s, s1, &CompensationSettings::default());
@@ -297,18 +326,7 @@ pub fn drags(md: &mut String, quick: bool) {
             }
         }
     }
-    let _ = writeln!(
-        md,
-        "\nEvery drag ends at most as far from its goal as it started (least closed: {:.0} %).\n",
-        100.0 * worst_closer.max(-1.0)
-    );
-    let _ = writeln!(md, "### Recovery of a perturbed design\n\nControl point 1 moved by 1.5 % of the diameter and two widths changed by +20 % and +25 % (same mesh); its re-solved equilibrium (reported positions) is the goal on every vertex, weight 1, from the original design. Shape error = RMS per vertex after rigid alignment (mm): before, of the first-order target x*, after the result (≤ {MAX_SQP} SQP iterations); relative = after / before.\n");
-    let _ = writeln!(md, "| design | V | before | target | after | relative | SQP it | solves | s | status |\n|---|---|---|---|---|---|---|---|---|---|");
-    md.push_str(&recovery);
-    let _ = writeln!(md, "\n### Target timing\n\nThe 50 vertices nearest control point 0 lifted by 1 mm: `kps_edit_new` (snapshot and S), the first target of the selection (target + force check, ms) and the median of five targets after moving the goal (the selection's factorization cached). Paper, Car: 140 ms.\n");
-    let _ = writeln!(md, "| design | V | edit new ms | first target ms | of which target + force | moved goal ms |\n|---|---|---|---|---|---|");
-    md.push_str(&timing);
-    let _ = writeln!(md, "\n### Stretch compensation\n\n`kps_scene_compensate_stretch` to s + 0.1: RMS shape change per vertex after rigid alignment (mm) of the stretch alone and compensated, first-order predicted and re-solved (Gauss-Newton on the re-solved change; the returned design is the best re-solved one).\n");
+    let _ = writeln!(md, "\n## Stretch compensation\n\n`kps_scene_compensate_stretch` to s + 0.1: RMS shape change per vertex after rigid alignment (mm) of the stretch alone and compensated, first-order predicted and re-solved. Candidates: the first-order widths, a continuation in the stretch (steps ≤ 0.02, first-order widths at each step's equilibrium), then Gauss-Newton on the re-solved change from the best; the returned design is the best re-solved one, so never worse than the stretch alone. Steps = accepted candidates and Gauss-Newton steps.\n");
     let _ = writeln!(md, "| design | V | s | predicted alone | predicted comp. | re-solved alone | re-solved comp. | max Δw/w | clamped | steps | solves | s | status |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     md.push_str(&comp);
 }

@@ -1,7 +1,7 @@
 //! The benchmark report (issue 4, docs/DESIGN.md §9): `cargo bench --bench report` writes
 //! bench/REPORT.md and SVG plots. `KPS_BENCH_QUICK=1` runs a reduced set (for checking the
-//! program itself); `KPS_BENCH_ONLY=drags` re-runs only the inverse-drag section and splices
-//! it into the existing report. Timings are wall-clock on this machine, single-threaded numerics
+//! program itself); `KPS_BENCH_ONLY=drags` (or `compensation`) re-runs only that section and
+//! splices it into the existing report. Timings are wall-clock on this machine, single-threaded numerics
 //! (faer Par::Seq).
 
 mod accuracy;
@@ -779,12 +779,22 @@ fn main() {
         sh("awk '/MemTotal/ {printf \"%.0f\", $2/1048576}' /proc/meminfo"),
         if quick { " **Quick run (KPS_BENCH_QUICK): reduced set.**" } else { "" }
     );
-    if std::env::var("KPS_BENCH_ONLY").as_deref() == Ok("drags") {
-        // Re-run only the drag section and splice it into the existing report.
+    if let Ok(only) = std::env::var("KPS_BENCH_ONLY") {
+        // Re-run one section and splice it into the existing report.
         let mut sec = String::new();
-        drags::drags(&mut sec, quick);
+        let title = match only.as_str() {
+            "drags" => {
+                drags::drags(&mut sec, quick);
+                "\n## Inverse drags"
+            }
+            "compensation" => {
+                drags::compensation(&mut sec, quick);
+                "\n## Stretch compensation"
+            }
+            other => panic!("KPS_BENCH_ONLY={other}: known sections are drags, compensation"),
+        };
         let old = std::fs::read_to_string("bench/REPORT.md").unwrap_or_default();
-        let start = old.find("\n## Inverse drags");
+        let start = old.find(title);
         let end = start.and_then(|a| old[a + 2..].find("\n## ").map(|b| a + 2 + b));
         let md = match (start, end) {
             (Some(a), Some(b)) => format!("{}{}{}", &old[..a], sec, &old[b..]),
@@ -792,7 +802,7 @@ fn main() {
             _ => format!("{old}{sec}"),
         };
         std::fs::write("bench/REPORT.md", md).unwrap();
-        eprintln!("updated the drag section of bench/REPORT.md");
+        eprintln!("updated the {only} section of bench/REPORT.md");
         return;
     }
     let t1 = table1(&mut md, quick);
@@ -800,6 +810,7 @@ fn main() {
     let sc = scaling(&mut md, quick);
     hard_cases(&mut md, quick);
     drags::drags(&mut md, quick);
+    drags::compensation(&mut md, quick);
     let summary = goals(&t1, &acc, &sc);
     let md = md.replacen(
         "\n## Table 1 sizes",

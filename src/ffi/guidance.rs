@@ -140,9 +140,10 @@ pub struct KpsStretchReport {
 /// Stretch increase with width compensation (paper §5.1): a new design (`*out_design`, owned by
 /// the caller) with pre-stretch `stretch` and widths (within `width_bounds`) chosen so that the
 /// re-solved deployed shape changes least — RMS per vertex after the best rigid alignment onto
-/// the current equilibrium. It starts from the first-order compensation (least squares of
-/// x_s Δs + S_w Δw) and iterates Gauss-Newton steps on the re-solved change, each trial an
-/// equilibrium solve, keeping the best; the returned design is never worse than the stretch
+/// the current equilibrium. Candidates are the first-order compensation (least squares of
+/// x_s Δs + S_w Δw) and a continuation raising the stretch in steps of at most 0.02, each with
+/// the first-order compensation at the previous step's equilibrium; Gauss-Newton steps on the
+/// re-solved change polish the best, each trial an equilibrium solve, keeping the best; the returned design is never worse than the stretch
 /// alone (it is the stretch alone if no width change helps). Apply it with
 /// `kps_scene_set_design` and re-solve. The scene ends at the state it started in.
 /// `*out_design` is set on KPS_OK and when the iteration limit is reached

@@ -15,7 +15,9 @@
 //! diagonal of the normal matrix. Every trial is re-solved warm from the best iterate so far
 //! and kept only if e decreases; a rejected trial multiplies λ by 10, an accepted one divides
 //! it by 3. The candidates, in order: the bare stretch (widths unchanged), the first-order
-//! compensation, then Gauss-Newton steps from the best. The result is the best re-solved
+//! compensation, a continuation (the stretch raised in steps of at most `continuation_step`,
+//! each with the first-order compensation at the previous step's equilibrium), then
+//! Gauss-Newton steps from the best. The result is the best re-solved
 //! design, so it is never worse than the bare stretch.
 //!
 //! Stop: converged when e is below `tolerance` of the diameter, when an accepted step lowers e
@@ -52,6 +54,8 @@ pub struct CompensationSettings {
     pub step_cap: f64,
     /// Damped trials per iteration before giving up (4; λ × 10 each).
     pub max_trials: u32,
+    /// Largest stretch change per step of the continuation candidate (0.02; see `run`).
+    pub continuation_step: f64,
     /// Newton settings of the re-solves (tolerance 1e-10, at most 100 iterations: a trial that
     /// needs more is a step too far).
     pub newton: NewtonSettings,
@@ -65,6 +69,7 @@ impl Default for CompensationSettings {
             tolerance: 1e-5,
             step_cap: 0.5,
             max_trials: 4,
+            continuation_step: 0.02,
             newton: NewtonSettings {
                 tolerance: 1e-10,
                 max_iterations: 100,
@@ -181,6 +186,51 @@ fn trial(
     Ok(Some((scene.state.clone(), rms_per_vertex(&r))))
 }
 
+/// The continuation candidate (see `run`): the design at `stretch`, its equilibrium and change,
+/// or None when a step does not re-solve (the scene is then back at `start`).
+fn continuation(
+    scene: &mut Scene,
+    start: &Best,
+    s0: f64,
+    stretch: f64,
+    steps: usize,
+    x0: &[f64],
+    rep: &mut CompensationReport,
+) -> Result<Option<(Design, State, f64)>> {
+    scene.restore(&start.design, start.state.clone(), true)?;
+    // Each step is a full solve (default settings): near-singular soft modes (the star
+    // network's λ_min ≈ 1e-9) creep past the trials' 100-iteration budget at tolerance 1e-10.
+    for k in 1..=steps {
+        let sk = if k == steps {
+            stretch
+        } else {
+            s0 + (stretch - s0) * k as f64 / steps as f64
+        };
+        let Ok(c) = crate::sensitivity::stretch::compensate(scene, sk) else {
+            return Ok(None);
+        };
+        if scene.warm_layout(&c.design)?.is_none() {
+            return Ok(None);
+        }
+        scene.set_design(&c.design)?;
+        rep.solves += 1;
+        let (sr, res) = scene.solve(
+            &NewtonSettings::default(),
+            &mut crate::solve::newton::no_progress,
+        );
+        if res.is_err() || !sr.stable {
+            scene.restore(&start.design, start.state.clone(), true)?;
+            return Ok(None);
+        }
+    }
+    let (r, _) = aligned_residual(&flat(&scene.positions), x0);
+    Ok(Some((
+        scene.design.clone(),
+        scene.state.clone(),
+        rms_per_vertex(&r),
+    )))
+}
+
 fn run(
     scene: &mut Scene,
     stretch: f64,
@@ -194,17 +244,26 @@ fn run(
         )));
     }
     let design0 = scene.design.clone();
+    let s0 = design0.membrane.as_ref().map_or(1.0, |m| m.stretch);
+    let start = Best {
+        design: design0.clone(),
+        state: scene.state.clone(),
+        change: 0.0,
+    };
     let x0 = flat(&scene.positions);
     let fo: StretchCompensation = crate::sensitivity::stretch::compensate(scene, stretch)?;
     rep.predicted_uncompensated = fo.predicted_uncompensated;
     rep.predicted_compensated = fo.predicted_compensated;
     let bare = edit::set_stretch(&design0, stretch)?;
-    let here = Best {
-        design: design0.clone(),
-        state: scene.state.clone(),
-        change: 0.0,
+    // The bare stretch may take a full solve's budget (it is the reference, not a trial).
+    let bare_set = CompensationSettings {
+        newton: NewtonSettings {
+            max_iterations: NewtonSettings::default().max_iterations,
+            ..set.newton.clone()
+        },
+        ..set.clone()
     };
-    let Some((state, change)) = trial(scene, &bare, &here, &x0, set, rep)? else {
+    let Some((state, change)) = trial(scene, &bare, &start, &x0, &bare_set, rep)? else {
         return Err(Error::new(
             ErrorKind::NotConverged,
             format!(
@@ -246,6 +305,25 @@ fn run(
                 change,
             };
             rep.iterations += 1;
+        }
+    }
+    // Continuation: the stretch raised in steps of at most `continuation_step`, each step's
+    // widths from the first-order compensation at the previous step's equilibrium, so every
+    // linearization is short and the shape never leaves the start's neighbourhood (a single
+    // first-order step re-solved to another state on the Table 1 designs).
+    let steps = ((stretch - s0).abs() / set.continuation_step).ceil() as usize;
+    if steps >= 2 {
+        if let Some((design, state, change)) =
+            continuation(scene, &start, s0, stretch, steps, &x0, rep)?
+        {
+            if change < best.change {
+                best = Best {
+                    design,
+                    state,
+                    change,
+                };
+                rep.iterations += 1;
+            }
         }
     }
     let nq = design0.control_points.len();
