@@ -120,6 +120,14 @@ void scenes_callbacks_and_edits() {
     auto [x_star, tr] = e.target();
     CHECK(x_star.size() == 3 * info.vertices && std::fabs(tr.initial_error - 1.0) < 1e-9);
     CHECK(e.target_parameters().size() == info.parameters);
+    s.write_obj("cpp_target.obj", x_star);  // the mesh at the target's positions
+    bool short_refused = false;
+    try {
+        s.write_obj("cpp_target.obj", std::vector<double>(3));
+    } catch (const kps::Error &err) {
+        short_refused = err.status() == KPS_ERROR_BUFFER_TOO_SMALL;
+    }
+    CHECK(short_refused);
     KpsResultOptions o = kps::result_options();
     o.max_iterations = 10;
     uint32_t sqp = 0;

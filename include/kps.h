@@ -695,6 +695,12 @@ enum KpsStatus kps_scene_set_design(struct KpsScene *scene, const struct KpsDesi
 // On error the scene is unchanged.
 enum KpsStatus kps_scene_remesh(struct KpsScene *scene);
 
+// Write the scene's mesh and rods as Wavefront OBJ at caller-given positions `xyz` (3 per
+// vertex, `n` ≥ 3·vertices; e.g. an edit target, a goal, or positions plus a mode's shape), in
+// the same layout as `kps_scene_write_obj`. Errors: KPS_ERROR_BUFFER_TOO_SMALL (`n`),
+// KPS_ERROR_INVALID_ARGUMENT (a coordinate is not finite), KPS_ERROR_IO.
+enum KpsStatus kps_scene_write_obj_positions(const struct KpsScene *scene, const double *xyz, size_t n, const char *path);
+
 // Write the current shape as Wavefront OBJ (vertices in mm, fabric triangles, each design
 // rod as a polyline `l` in group `rod_<id>`). Errors: KPS_ERROR_IO.
 enum KpsStatus kps_scene_write_obj(const struct KpsScene *scene, const char *path);

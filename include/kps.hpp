@@ -371,6 +371,10 @@ class Scene : public detail::Handle<KpsScene, kps_scene_free> {
         return {std::move(owned), r};
     }
     void write_obj(const std::string &path) const { check(kps_scene_write_obj(p_, path.c_str()), "kps_scene_write_obj"); }
+    // The mesh at other positions (3 per vertex: a target, a goal, a mode added to the shape).
+    void write_obj(const std::string &path, const std::vector<double> &xyz) const {
+        check(kps_scene_write_obj_positions(p_, xyz.data(), xyz.size(), path.c_str()), "kps_scene_write_obj_positions");
+    }
     void write_ply(const std::string &path) const { check(kps_scene_write_ply(p_, path.c_str()), "kps_scene_write_ply"); }
     void write_svg_layout(const std::string &path) const {
         check(kps_scene_write_svg_layout(p_, path.c_str()), "kps_scene_write_svg_layout");

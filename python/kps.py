@@ -354,6 +354,7 @@ _DECLS = {
     "kps_scene_rod_vertices": (_st, [_H, c_size_t, POINTER(c_uint32), c_size_t, POINTER(c_size_t)]),
     "kps_scene_write_svg_layout": (_st, [_H, c_char_p]),
     "kps_scene_write_obj": (_st, [_H, c_char_p]),
+    "kps_scene_write_obj_positions": (_st, [_H, POINTER(c_double), c_size_t, c_char_p]),
     "kps_scene_write_ply": (_st, [_H, c_char_p]),
     "kps_print_options_default": (_st, [POINTER(_PrintOptions)]),
     "kps_scene_write_print_paths": (_st, [_H, POINTER(_PrintOptions), c_char_p]),
@@ -955,9 +956,15 @@ class Scene(_Handle):
             return self._report(rep)
         raise _error(st, "kps_scene_step", self._report(rep) if st in _SOLVER_STATUSES else None)
 
-    def write_obj(self, path):
-        """The current shape as Wavefront OBJ (mm; triangles; rods as polylines)."""
-        _call("kps_scene_write_obj", self._c(), _path_arg(path))
+    def write_obj(self, path, positions=None):
+        """The current shape as Wavefront OBJ (mm; triangles; rods as polylines); with
+        ``positions`` (V × 3, e.g. an edit target) the mesh at those positions instead."""
+        if positions is None:
+            _call("kps_scene_write_obj", self._c(), _path_arg(path))
+            return
+        buf, ptr, n = _in_doubles(positions)
+        _call("kps_scene_write_obj_positions", self._c(), ptr, n, _path_arg(path))
+        del buf
 
     def write_ply(self, path):
         """The current shape as ASCII PLY with per-vertex min_stretch and rod_strain."""

@@ -375,6 +375,15 @@ class SceneQueryTest(Base):
                 self.assertTrue(e.message)
             from pathlib import Path
             self.scene.write_obj(Path(tmp) / "pathlike.obj")
+            # Any positions: the layout lifted by 1 mm, read back.
+            lifted = [[p[0], p[1], 1.0] for p in self.scene.layout_positions()]
+            self.scene.write_obj(os.path.join(tmp, "lifted.obj"), positions=lifted)
+            with open(os.path.join(tmp, "lifted.obj"), encoding="utf-8") as fh:
+                zs = [float(line.split()[3]) for line in fh if line.startswith("v ")]
+            self.assertEqual(len(zs), self.scene.info().vertices)
+            self.assertTrue(all(z == 1.0 for z in zs))
+            self.assertKpsError(Status.ERROR_BUFFER_TOO_SMALL, self.scene.write_obj,
+                                os.path.join(tmp, "short.obj"), positions=[[0.0, 0.0, 0.0]])
             with open(os.path.join(tmp, "a.obj"), encoding="utf-8") as fh:
                 obj = fh.read()
             v = sum(1 for line in obj.splitlines() if line.startswith("v "))

@@ -438,3 +438,73 @@ fn a_result_cut_short_by_the_mesh_says_so_and_remeshing_continues() {
         KpsStatus::KPS_ERROR_NULL_ARGUMENT
     );
 }
+
+/// `kps_scene_write_obj_positions` writes the scene's mesh at given positions: the first-order
+/// target of a drag, read back here vertex by vertex (the OBJ prints 9 decimals), with the
+/// same faces and rods as `kps_scene_write_obj`; short and non-finite arrays are refused.
+#[test]
+fn any_positions_array_exports_as_obj() {
+    let s = solved(&star());
+    let (verts, goal, w) = soft_lift(&s, 1, 15.0, 3.0);
+    let mut e: *mut KpsEdit = std::ptr::null_mut();
+    assert_eq!(kps_edit_new(s.0, &mut e), KpsStatus::KPS_OK);
+    let e = CEdit(e);
+    assert_eq!(
+        kps_edit_set_goal(e.0, verts.as_ptr(), goal.as_ptr(), w.as_ptr(), verts.len()),
+        KpsStatus::KPS_OK
+    );
+    let n = 3 * s.info().vertices;
+    let mut xt = vec![0.0; n];
+    let mut tr = KpsTargetReport::default();
+    assert_eq!(
+        kps_edit_target(e.0, xt.as_mut_ptr(), n, &mut tr),
+        KpsStatus::KPS_OK
+    );
+    let dir = std::env::temp_dir().join(format!("kps_obj_positions_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (pt, pc) = (dir.join("target.obj"), dir.join("current.obj"));
+    let c = |p: &std::path::Path| std::ffi::CString::new(p.to_str().unwrap()).unwrap();
+    assert_eq!(
+        kps_scene_write_obj_positions(s.0, xt.as_ptr(), n, c(&pt).as_ptr()),
+        KpsStatus::KPS_OK
+    );
+    assert_eq!(kps_scene_write_obj(s.0, c(&pc).as_ptr()), KpsStatus::KPS_OK);
+    let (target, current) = (
+        std::fs::read_to_string(&pt).unwrap(),
+        std::fs::read_to_string(&pc).unwrap(),
+    );
+    let v: Vec<f64> = target
+        .lines()
+        .filter_map(|l| l.strip_prefix("v "))
+        .flat_map(|l| l.split_whitespace().map(|x| x.parse::<f64>().unwrap()))
+        .collect();
+    assert_eq!(v.len(), n);
+    let err = v
+        .iter()
+        .zip(&xt)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    assert!(err <= 1e-9, "OBJ positions differ by {err:.2e} mm");
+    let topo = |t: &str| -> Vec<String> {
+        t.lines()
+            .filter(|l| !l.starts_with("v ") && !l.starts_with('#'))
+            .map(str::to_string)
+            .collect()
+    };
+    assert_eq!(
+        topo(&target),
+        topo(&current),
+        "faces and rods as the shape's"
+    );
+    // Too short, and not finite: refused, naming the argument.
+    assert_eq!(
+        kps_scene_write_obj_positions(s.0, xt.as_ptr(), n - 1, c(&pt).as_ptr()),
+        KpsStatus::KPS_ERROR_BUFFER_TOO_SMALL
+    );
+    xt[7] = f64::NAN;
+    assert_eq!(
+        kps_scene_write_obj_positions(s.0, xt.as_ptr(), n, c(&pt).as_ptr()),
+        KpsStatus::KPS_ERROR_INVALID_ARGUMENT
+    );
+    assert!(last_error().contains("xyz[7]"), "{}", last_error());
+    std::fs::remove_dir_all(&dir).ok();
+}

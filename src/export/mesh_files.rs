@@ -8,14 +8,20 @@ use std::fmt::Write;
 /// Wavefront OBJ: `v` per vertex (mm, output frame: `Scene::reported_positions`), `f` per fabric triangle, `l` per design rod (ghost rods
 /// included, closed rods repeat their first vertex), grouped by rod id.
 pub fn obj(scene: &Scene) -> String {
+    obj_of(scene, &scene.reported_positions(), "deployed shape")
+}
+
+/// The scene's mesh and rods as OBJ at other positions (one per vertex: a target, a mode's
+/// shape added to the current one, a goal), titled `what` in the header comment.
+pub fn obj_of(scene: &Scene, positions: &[[f64; 3]], what: &str) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "# kps {} — deployed shape of \"{}\" (mm)",
+        "# kps {} — {what} of \"{}\" (mm)",
         env!("CARGO_PKG_VERSION"),
         scene.design.name
     );
-    for p in &scene.reported_positions() {
+    for p in positions {
         let _ = writeln!(s, "v {:.9} {:.9} {:.9}", p[0], p[1], p[2]);
     }
     if !scene.triangles().is_empty() {

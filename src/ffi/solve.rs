@@ -1,7 +1,7 @@
 //! C API: static equilibrium (options, step, solve, report), forward edits, mesh export.
 
 use super::design::{with_design, KpsDesign};
-use super::guard::{cstr, guard, out, FfiError};
+use super::guard::{cstr, guard, out, slice, FfiError};
 use super::scene::{with_scene, KpsScene};
 use super::status::KpsStatus;
 use crate::error::Error;
@@ -246,6 +246,42 @@ fn write_file(
     let p = cstr(path, "path")?;
     let t = text()?;
     std::fs::write(p, t).map_err(|e| FfiError::new(KpsStatus::KPS_ERROR_IO, format!("{p}: {e}")))
+}
+
+/// Write the scene's mesh and rods as Wavefront OBJ at caller-given positions `xyz` (3 per
+/// vertex, `n` ≥ 3·vertices; e.g. an edit target, a goal, or positions plus a mode's shape), in
+/// the same layout as `kps_scene_write_obj`. Errors: KPS_ERROR_BUFFER_TOO_SMALL (`n`),
+/// KPS_ERROR_INVALID_ARGUMENT (a coordinate is not finite), KPS_ERROR_IO.
+#[no_mangle]
+pub extern "C" fn kps_scene_write_obj_positions(
+    scene: *const KpsScene,
+    xyz: *const f64,
+    n: usize,
+    path: *const c_char,
+) -> KpsStatus {
+    guard("kps_scene_write_obj_positions", || {
+        write_file(path, || {
+            with_scene(scene, |s| {
+                let need = 3 * s.layout.len();
+                if n < need {
+                    return Err(FfiError::new(
+                        KpsStatus::KPS_ERROR_BUFFER_TOO_SMALL,
+                        format!("xyz: {n} values given, {need} needed (3 per vertex)"),
+                    ));
+                }
+                let v = slice(xyz, need, "xyz")?;
+                if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+                    return Err(FfiError::invalid(format!(
+                        "xyz[{i}]: not a finite number (vertex {}, axis {})",
+                        i / 3,
+                        i % 3
+                    )));
+                }
+                let p: Vec<[f64; 3]> = v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+                Ok(crate::export::mesh_files::obj_of(s, &p, "given positions"))
+            })
+        })
+    })
 }
 
 /// Write the current shape as Wavefront OBJ (vertices in mm, fabric triangles, each design
