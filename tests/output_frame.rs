@@ -227,7 +227,7 @@ fn two_resolutions_give_the_same_frame() {
 
 /// A part whose anchors leave one turn free (two pins: the pinned-pinned elastica) is turned
 /// about the pin line so that its rod centroid lies straight above it (`initial: up`): the
-/// midspan's y is 0 to round-off and its z is the full deflection, whatever turn the solve
+/// midspan's y is 0 to the solve's resolution and its z is the full deflection, whatever turn the solve
 /// stopped at (it used to stop turned: midspan y −1.9 or +4.2 mm at some resolutions). The pins
 /// stay where they are. S of the reported positions against central differences of re-solved
 /// equilibria (a control point and a width), to 1e-5 relative as in test_sensitivity.c: the
@@ -262,7 +262,9 @@ fn pinned_rod_is_reported_upright_and_s_is_its_derivative() {
             "elastica rod_edge {edge}: midspan ({:.3e}, {:.6}) mm, max |y| {y_max:.2e}, centroid y {:.2e}",
             x[mid].y, x[mid].z, c.y
         );
-        assert!(y_max < 1e-9, "rod_edge {edge}: max |y| {y_max}");
+        // y is the solve's own noise: at residual ≤ 1e-9 positions resolve to ~1e-9 mm
+        // (measured up to 1.6e-9 mm at rod_edge 1.7), against a turned stop of 1.9–4.2 mm.
+        assert!(y_max < 1e-8, "rod_edge {edge}: max |y| {y_max}");
         assert!(x[mid].z > 30.0);
         assert!((x[pins.0 as usize] - Vector3::zeros()).norm() < 1e-12);
         assert!((x[pins.1 as usize] - Vector3::new(50.0, 0.0, 0.0)).norm() < 1e-12);
