@@ -320,10 +320,17 @@ static void test_cancel_is_last_iterate(const char *design, const int *cancel_at
         CHECKF(ra.status == KPS_ERROR_CANCELLED && ra.iterations == accepted,
                "%s cancelled at callback %d: report %s with %u iterations, the callback was told iteration %u", design, k,
                kps_status_name(ra.status), (unsigned)ra.iterations, (unsigned)accepted);
-        CHECKF(memcmp(&ra.residual, &full->res[k - 1], sizeof(double)) == 0 && memcmp(&ra.energy, &full->en[k - 1], sizeof(double)) == 0,
-               "%s cancelled at callback %d: the report (residual %.17g, energy %.17g) is not the state the callback was "
-               "shown (residual %.17g, energy %.17g)",
-               design, k, ra.residual, ra.energy, full->res[k - 1], full->en[k - 1]);
+        {
+            /* The report describes the state the scene keeps: the one the callback was shown, except
+               at a continuation stage's first callback (its iteration number repeats), whose
+               predicted start is discarded: then the previous stage's converged state. */
+            int kept = (k >= 2 && full->it[k - 1] == full->it[k - 2]) ? k - 2 : k - 1;
+            CHECKF(memcmp(&ra.residual, &full->res[kept], sizeof(double)) == 0 &&
+                       memcmp(&ra.energy, &full->en[kept], sizeof(double)) == 0,
+                   "%s cancelled at callback %d: the report (residual %.17g, energy %.17g) is not the kept state "
+                   "(callback %d: residual %.17g, energy %.17g)",
+                   design, k, ra.residual, ra.energy, kept + 1, full->res[kept], full->en[kept]);
+        }
         /* the same number of accepted iterations through the iteration limit */
         st = solve_with(b, accepted, NULL, &rb);
         CHECKF(st == KPS_ERROR_NOT_CONVERGED && rb.iterations == accepted,

@@ -488,9 +488,9 @@ impl Scene {
             // The solver only hands back accepted iterates; keep them if finite, and keep a
             // predicted stage start only once an iterate from it was accepted (a cancel before
             // the first iteration leaves the scene exactly as it was).
-            if st.z.iter().all(|v| v.is_finite())
-                && (!predicted || rep.iterations > 0 || res.is_ok())
-            {
+            let kept = st.z.iter().all(|v| v.is_finite())
+                && (!predicted || rep.iterations > 0 || res.is_ok());
+            if kept {
                 self.state = st;
                 self.anchor_progress = *lambda;
                 self.stage_open = res.is_err() && *lambda < 1.0;
@@ -499,9 +499,13 @@ impl Scene {
             total.iterations += rep.iterations;
             total.escapes += rep.escapes;
             total.history.extend(rep.history.iter().copied());
-            total.residual = rep.residual;
-            total.energy = rep.energy;
-            total.min_eigenvalue = rep.min_eigenvalue;
+            // The report describes the state the scene keeps: a discarded stage start (a
+            // cancel at its first callback) leaves the previous stage's converged values.
+            if kept || k == 0 {
+                total.residual = rep.residual;
+                total.energy = rep.energy;
+                total.min_eigenvalue = rep.min_eigenvalue;
+            }
             total.stable = rep.stable && last;
             total.iteration_limit = rep.iteration_limit;
             total.message = if stages.len() > 1 {
