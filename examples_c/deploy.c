@@ -14,10 +14,20 @@ static int fail(const char *what, KpsStatus st) {
     return 1;
 }
 
-static int32_t progress(uint32_t iteration, double residual, double energy, void *user_data) {
-    (void)user_data;
-    if (iteration % 50 == 0) fprintf(stderr, "    iteration %u: residual %.3e, energy %.6g\n", iteration, residual, energy);
-    return 0; /* non-zero would cancel */
+/* Progress with the phase and a fraction-done estimate (never decreasing: a host's bar). A line
+   per 10 % and per change of phase; non-zero would cancel. */
+static int32_t progress(const KpsProgress *p, void *user_data) {
+    static const char *const phase[] = {"coarse mesh", "support stage", "final mesh"};
+    int *last = (int *)user_data;
+    int tenth = (int)(10.0 * p->fraction);
+    int key = (int)(p->phase * 1000 + p->level * 100) + tenth;
+    if (key != *last) {
+        *last = key;
+        fprintf(stderr, "    %3.0f %%  %s %u/%u, stage %u/%u, iteration %u: residual %.3e\n", 100.0 * p->fraction,
+                p->phase < 3 ? phase[p->phase] : "?", p->level, p->levels, p->stage, p->stages, p->iteration,
+                p->residual);
+    }
+    return 0;
 }
 
 int main(int argc, char **argv) {
@@ -47,7 +57,9 @@ int main(int argc, char **argv) {
 
     KpsSolveOptions opts;
     kps_solve_options_default(&opts);
-    opts.progress = progress;
+    int last_key = -1;
+    opts.progress_info = progress;
+    opts.user_data = &last_key;
     KpsSolveReport rep;
     st = kps_scene_solve(scene, &opts, &rep);
     printf("  solve: %s after %u Newton iterations in %.3f s: residual %.2e, energy %.6g N mm, %s\n",

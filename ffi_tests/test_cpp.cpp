@@ -84,6 +84,20 @@ void scenes_callbacks_and_edits() {
         return false;
     });
     CHECK(r.stable && r.residual <= 1e-9 && last_energy == r.energy);
+    // progress_info: a fraction for a bar, never decreasing, 1 at the converged end.
+    {
+        kps::Scene fresh(d);
+        std::vector<double> fr;
+        uint32_t phase_end = 99;
+        fresh.solve(kps::solve_options(), {}, [&](const KpsProgress &p) {
+            fr.push_back(p.fraction);
+            phase_end = p.phase;
+            return false;
+        });
+        bool mono = !fr.empty();
+        for (size_t i = 1; i < fr.size(); ++i) mono = mono && fr[i] >= fr[i - 1];
+        CHECK(mono && fr.back() == 1.0 && phase_end == KPS_PHASE_FINAL);
+    }
     std::vector<double> x = s.positions();
     CHECK(x.size() == 3 * info.vertices);
     CHECK(s.layout_positions().size() == 2 * info.vertices);

@@ -63,6 +63,15 @@
 // `kps_scene_field`: fabric maximum principal stretch per vertex (as the minimum).
 #define KPS_FIELD_FABRIC_MAX_STRETCH 2
 
+// `KpsProgress::phase`: solving a coarser mesh of the design (the coarse start).
+#define KPS_PHASE_COARSE 0
+
+// `KpsProgress::phase`: an intermediate anchor-continuation stage (supports on their way).
+#define KPS_PHASE_STAGE 1
+
+// `KpsProgress::phase`: the scene's own mesh with the supports at their targets.
+#define KPS_PHASE_FINAL 2
+
 // Major version (the shared object's soname is libkps.so.MAJOR).
 #define KPS_VERSION_MAJOR 0
 
@@ -159,6 +168,35 @@ typedef struct KpsTargetReport {
 // thread; it must not call kps functions on the same scene (that returns KPS_ERROR_BUSY).
 typedef int32_t (*KpsProgressFn)(uint32_t iteration, double residual, double energy, void *user_data);
 
+// Where a solve is (`KpsSolveOptions::progress_info`).
+typedef struct KpsProgress {
+  // Iterations done so far in the call (coarse levels included), as `KpsProgressFn` gets it.
+  uint32_t iteration;
+  // Dimensionless residual of the current iterate.
+  double residual;
+  // Its energy (N·mm).
+  double energy;
+  // `KPS_PHASE_COARSE`, `KPS_PHASE_STAGE` or `KPS_PHASE_FINAL`.
+  uint32_t phase;
+  // Mesh level, 1 = coarsest, `levels` = the scene's own mesh (1 of 1 without a coarse start).
+  uint32_t level;
+  // Number of mesh levels of this solve.
+  uint32_t levels;
+  // Anchor-continuation stage at this level, 1-based, of `stages` (1 of 1 without supports
+  // to move).
+  uint32_t stage;
+  // Number of stages at this level.
+  uint32_t stages;
+  // Estimate of the fraction done, in [0, 1], nondecreasing within a call and 1 at a
+  // converged end, for a progress bar: levels and stages count equally, each stage by its
+  // residual's progress on a log scale towards its tolerance.
+  double fraction;
+} KpsProgress;
+
+// Progress callback with the phase (`KpsProgress`), called with `progress` at every iterate;
+// a non-zero return cancels the solve.
+typedef int32_t (*KpsProgressInfoFn)(const struct KpsProgress *info, void *user_data);
+
 // Options of `kps_scene_solve`; fill with `kps_solve_options_default`.
 typedef struct KpsSolveOptions {
   // Dimensionless residual target ‖g‖/‖Σ|g_e|‖ over free DOFs (default 1e-9).
@@ -175,6 +213,9 @@ typedef struct KpsSolveOptions {
   // levels. Default 2000 (Table 1 sizes: 2–3× faster cold; the result can be a different,
   // equally stable equilibrium than the direct solve's).
   uint32_t coarse_start_vertices;
+  // Optional progress callback with the phase and a fraction-done estimate (NULL for
+  // none); it gets `user_data` too. Both callbacks may be set.
+  KpsProgressInfoFn progress_info;
 } KpsSolveOptions;
 
 // What `kps_edit_advance` did (written whenever it ran).

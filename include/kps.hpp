@@ -67,6 +67,8 @@ constexpr uint32_t header_version = KPS_VERSION_MAJOR * 10000 + KPS_VERSION_MINO
 using SolveProgress = std::function<bool(uint32_t, double, double)>;
 // Result progress: (iteration, objective) → true cancels.
 using ResultProgress = std::function<bool(uint32_t, double)>;
+// Solve progress with the phase and a fraction-done estimate (KpsProgress) → true cancels.
+using SolveProgressInfo = std::function<bool(const KpsProgress &)>;
 
 namespace detail {
 
@@ -75,13 +77,32 @@ template <class F> struct Callback {
     std::exception_ptr error;
 };
 
-inline int32_t solve_trampoline(uint32_t it, double residual, double energy, void *user) {
-    auto *cb = static_cast<Callback<SolveProgress> *>(user);
+// Both solve callbacks share `user_data`: one struct holds either.
+struct SolveCallbacks {
+    const SolveProgress *plain;
+    const SolveProgressInfo *info;
+    std::exception_ptr error;
+};
+
+inline int32_t solve_plain_trampoline(uint32_t it, double residual, double energy, void *user) {
+    auto *cb = static_cast<SolveCallbacks *>(user);
+    if (cb->error) return 1;
     try {
-        return (*cb->fn)(it, residual, energy) ? 1 : 0;
+        return (*cb->plain)(it, residual, energy) ? 1 : 0;
     } catch (...) {
         cb->error = std::current_exception();
-        return 1;  // cancel; rethrown once the C call has returned
+        return 1;
+    }
+}
+
+inline int32_t solve_info_trampoline(const KpsProgress *p, void *user) {
+    auto *cb = static_cast<SolveCallbacks *>(user);
+    if (cb->error) return 1;
+    try {
+        return (*cb->info)(*p) ? 1 : 0;
+    } catch (...) {
+        cb->error = std::current_exception();
+        return 1;
     }
 }
 
@@ -277,20 +298,22 @@ class Scene : public detail::Handle<KpsScene, kps_scene_free> {
 
     // Solve for the equilibrium; throws on any status but KPS_OK (the report of a failed
     // solve is in try_solve's outcome).
-    KpsSolveReport solve(KpsSolveOptions options = solve_options(), const SolveProgress &progress = {}) {
-        SolveOutcome o = try_solve(options, progress);
+    // `progress_info` gets the phase (coarse level k of n, support stage, final mesh) and an
+    // estimate of the fraction done that never decreases (KpsProgress).
+    KpsSolveReport solve(KpsSolveOptions options = solve_options(), const SolveProgress &progress = {},
+                         const SolveProgressInfo &progress_info = {}) {
+        SolveOutcome o = try_solve(options, progress, progress_info);
         if (!o.ok()) throw Error(o.status, "kps_scene_solve", last_error_message());
         return o.report;
     }
     // The same without throwing for the solve's own outcome (NOT_CONVERGED, CANCELLED, …);
-    // an exception from `progress` is rethrown.
-    SolveOutcome try_solve(KpsSolveOptions options = solve_options(), const SolveProgress &progress = {}) {
-        SolveProgress fn = progress;
-        detail::Callback<SolveProgress> cb{&fn, nullptr};
-        if (fn) {
-            options.progress = &detail::solve_trampoline;
-            options.user_data = &cb;
-        }
+    // an exception from a callback is rethrown.
+    SolveOutcome try_solve(KpsSolveOptions options = solve_options(), const SolveProgress &progress = {},
+                           const SolveProgressInfo &progress_info = {}) {
+        detail::SolveCallbacks cb{&progress, &progress_info, nullptr};
+        if (progress) options.progress = &detail::solve_plain_trampoline;
+        if (progress_info) options.progress_info = &detail::solve_info_trampoline;
+        if (progress || progress_info) options.user_data = &cb;
         SolveOutcome o{KPS_OK, KpsSolveReport{}};
         o.status = kps_scene_solve(p_, &options, &o.report);
         if (cb.error) std::rethrow_exception(cb.error);

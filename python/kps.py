@@ -49,7 +49,7 @@ from ctypes import (CFUNCTYPE, POINTER, byref, c_bool, c_char, c_char_p, c_doubl
 
 __all__ = [
     "Design", "Scene", "Modes", "Edit", "KpsError", "Status", "SceneInfo", "SolveReport",
-    "TargetReport", "ResultReport", "PRINT_GCODE", "PRINT_POLYLINES", "RESULT_LIMIT_MESH",
+    "TargetReport", "ResultReport", "Progress", "PHASES", "PRINT_GCODE", "PRINT_POLYLINES", "RESULT_LIMIT_MESH",
     "RESULT_LIMIT_INVALID_DESIGN", "RESULT_LIMIT_WIDTH_BOUNDS", "RESULT_LIMIT_ITERATIONS",
     "RESULT_LIMIT_CONSTRAINTS",
     "load", "library_path", "version", "version_string", "status_name", "HAVE_NUMPY",
@@ -149,6 +149,29 @@ class _SceneInfo(ctypes.Structure):
 _ProgressFn = CFUNCTYPE(c_int32, c_uint32, c_double, c_double, c_void_p)
 
 
+class _Progress(ctypes.Structure):
+    _fields_ = [
+        ("iteration", c_uint32),
+        ("residual", c_double),
+        ("energy", c_double),
+        ("phase", c_uint32),
+        ("level", c_uint32),
+        ("levels", c_uint32),
+        ("stage", c_uint32),
+        ("stages", c_uint32),
+        ("fraction", c_double),
+    ]
+
+
+_ProgressInfoFn = CFUNCTYPE(c_int32, POINTER(_Progress), c_void_p)
+#: ``Progress.phase`` names (``KPS_PHASE_*``).
+PHASES = ("coarse", "stage", "final")
+#: What a ``progress_info`` callback of :meth:`Scene.solve` gets (``KpsProgress``; ``phase`` is
+#: a name of :data:`PHASES`).
+Progress = collections.namedtuple(
+    "Progress", "iteration residual energy phase level levels stage stages fraction")
+
+
 class _SolveOptions(ctypes.Structure):
     _fields_ = [
         ("tolerance", c_double),
@@ -156,6 +179,7 @@ class _SolveOptions(ctypes.Structure):
         ("progress", _ProgressFn),
         ("user_data", c_void_p),
         ("coarse_start_vertices", c_uint32),
+        ("progress_info", _ProgressInfoFn),
     ]
 
 
@@ -890,7 +914,7 @@ class Scene(_Handle):
         return SolveReport(r.iterations, r.residual, r.energy, r.min_eigenvalue, r.seconds, bool(r.stable), status)
 
     def solve(self, tolerance=None, max_iterations=None, progress=None, check=True,
-              coarse_start_vertices=None):
+              coarse_start_vertices=None, progress_info=None):
         """Newton to static equilibrium from the current state; returns a :data:`SolveReport`.
 
         ``tolerance`` (dimensionless residual, default 1e-9) and ``max_iterations`` (default 500)
@@ -898,7 +922,9 @@ class Scene(_Handle):
         the scene size from which a solve from the flat layout starts from a coarser solve. ``progress(iteration, residual, energy)`` is called before
         every iteration on this thread; a true return value cancels the solve. An exception
         raised by ``progress`` cancels the solve and is re-raised here. It must not use this
-        scene (that raises ERROR_BUSY).
+        scene (that raises ERROR_BUSY). ``progress_info(p)`` is the same with a :data:`Progress`:
+        the phase (coarse level k of n, anchor stage, final), and ``fraction``, an estimate of
+        the fraction done in [0, 1] that never decreases, for a progress bar.
 
         With ``check`` (default) a solve that does not end converged and stable raises
         :class:`KpsError` (ERROR_NOT_CONVERGED, ERROR_CANCELLED, ERROR_NUMERICAL) with the report
@@ -935,6 +961,20 @@ class Scene(_Handle):
 
             cb = _ProgressFn(trampoline)  # referenced until the call returns
             opts.progress = cb
+        cb_info = None
+        if progress_info is not None:
+            def trampoline_info(info, _user_data):
+                try:
+                    p = info.contents
+                    return 1 if progress_info(Progress(
+                        p.iteration, p.residual, p.energy, PHASES[p.phase] if p.phase < 3 else p.phase,
+                        p.level, p.levels, p.stage, p.stages, p.fraction)) else 0
+                except BaseException as e:
+                    raised.append(e)
+                    return 1
+
+            cb_info = _ProgressInfoFn(trampoline_info)
+            opts.progress_info = cb_info
         rep = _SolveReport()
         st = lib.kps_scene_solve(self._c(), byref(opts), byref(rep))
         if raised:

@@ -363,6 +363,18 @@ class SceneQueryTest(Base):
         with self.scene.design as d:
             self.assertEqual(d.name, "disk-cross")
 
+    def test_progress_info(self):
+        with kps.Scene(self.design) as s:
+            seen = []
+            s.solve(progress_info=seen.append)
+            self.assertTrue(seen)
+            fr = [p.fraction for p in seen]
+            self.assertTrue(all(b >= a for a, b in zip(fr, fr[1:])))
+            self.assertEqual(fr[-1], 1.0)
+            self.assertEqual(seen[-1].phase, "final")
+            self.assertTrue(all(p.phase in kps.PHASES for p in seen))
+            self.assertEqual(seen[-1].level, seen[-1].levels)
+
     def test_writers(self):
         with tempfile.TemporaryDirectory(prefix="kps-py-") as tmp:
             for method, name, magic in ((self.scene.write_obj, "a.obj", b"# kps"), (self.scene.write_ply, "a.ply", b"ply"),

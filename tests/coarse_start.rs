@@ -145,3 +145,106 @@ fn seeding_a_scene_from_its_own_equilibrium_reproduces_it() {
         rep2.iterations
     );
 }
+
+/// What the C callbacks saw: (phase, level, levels, stage, stages, iteration, fraction) from
+/// `progress_info` and the iteration numbers of `progress`.
+#[derive(Default)]
+struct Seen {
+    info: Vec<(u32, u32, u32, u32, u32, u32, f64)>,
+    plain: Vec<u32>,
+}
+
+extern "C" fn on_info(p: *const kps::ffi::KpsProgress, user: *mut std::ffi::c_void) -> i32 {
+    // SAFETY: `user` is the &mut Seen passed in the options; `p` is valid during the call.
+    let (seen, p) = unsafe { (&mut *(user as *mut Seen), &*p) };
+    seen.info.push((
+        p.phase,
+        p.level,
+        p.levels,
+        p.stage,
+        p.stages,
+        p.iteration,
+        p.fraction,
+    ));
+    0
+}
+
+extern "C" fn on_plain(it: u32, _r: f64, _e: f64, user: *mut std::ffi::c_void) -> i32 {
+    // SAFETY: as in `on_info`.
+    unsafe { (*(user as *mut Seen)).plain.push(it) };
+    0
+}
+
+/// `progress_info` through the C API: the coarse start's levels come first (coarsest = 1),
+/// then the scene's own mesh; anchored designs report their support stages in order; the
+/// iteration numbers are the plain callback's; the fraction stays in [0, 1], never decreases
+/// and is 1 at the converged end.
+#[test]
+fn progress_reports_phases_and_a_monotone_fraction() {
+    use kps::ffi::*;
+    for (name, coarse) in [("square-frame", 1000u32), ("elastica", 2000)] {
+        let s = common::abi::scene(&common::load(name));
+        let mut o = std::mem::MaybeUninit::<KpsSolveOptions>::uninit();
+        assert_eq!(kps_solve_options_default(o.as_mut_ptr()), KpsStatus::KPS_OK);
+        // SAFETY: initialized by kps_solve_options_default.
+        let mut o = unsafe { o.assume_init() };
+        let mut seen = Seen::default();
+        o.coarse_start_vertices = coarse;
+        o.progress = Some(on_plain);
+        o.progress_info = Some(on_info);
+        o.user_data = &mut seen as *mut Seen as *mut std::ffi::c_void;
+        let mut r = std::mem::MaybeUninit::<KpsSolveReport>::uninit();
+        assert_eq!(kps_scene_solve(s.0, &o, r.as_mut_ptr()), KpsStatus::KPS_OK);
+        let its: Vec<u32> = seen.info.iter().map(|i| i.5).collect();
+        assert_eq!(
+            its, seen.plain,
+            "{name}: both callbacks see the same iterates"
+        );
+        let f: Vec<f64> = seen.info.iter().map(|i| i.6).collect();
+        assert!(
+            f.windows(2).all(|w| w[1] >= w[0]),
+            "{name}: fraction decreased"
+        );
+        assert!(f.iter().all(|&x| (0.0..=1.0).contains(&x)));
+        assert_eq!(*f.last().unwrap(), 1.0, "{name}: converged end");
+        // Phases in order, levels and stages nondecreasing, consistent counts.
+        let key = |i: &(u32, u32, u32, u32, u32, u32, f64)| {
+            (
+                i.1,
+                if i.0 == KPS_PHASE_FINAL {
+                    u32::MAX
+                } else {
+                    i.3
+                },
+            )
+        };
+        assert!(
+            seen.info.windows(2).all(|w| key(&w[1]) >= key(&w[0])),
+            "{name}: phases out of order"
+        );
+        let last = seen.info.last().unwrap();
+        assert_eq!(
+            (last.0, last.1),
+            (KPS_PHASE_FINAL, last.2),
+            "{name}: ends on the own mesh"
+        );
+        let levels = last.2;
+        let phases: std::collections::BTreeSet<u32> = seen.info.iter().map(|i| i.0).collect();
+        eprintln!(
+            "{name}: {} reports, {levels} levels, phases {phases:?}, fraction at half the iterations {:.2}",
+            seen.info.len(),
+            f[f.len() / 2]
+        );
+        if name == "square-frame" {
+            assert!(levels >= 2, "a coarse start from 1000 vertices");
+            assert!(seen
+                .info
+                .iter()
+                .any(|i| i.0 == KPS_PHASE_COARSE && i.1 == 1));
+        } else {
+            assert_eq!(levels, 1, "anchored designs solve directly");
+            let stages = seen.info[0].4;
+            assert!(stages >= 2 && seen.info.iter().any(|i| i.0 == KPS_PHASE_STAGE));
+        }
+    }
+}

@@ -17,6 +17,45 @@ pub type KpsProgressFn = Option<
     extern "C" fn(iteration: u32, residual: f64, energy: f64, user_data: *mut c_void) -> i32,
 >;
 
+/// `KpsProgress::phase`: solving a coarser mesh of the design (the coarse start).
+pub const KPS_PHASE_COARSE: u32 = 0;
+/// `KpsProgress::phase`: an intermediate anchor-continuation stage (supports on their way).
+pub const KPS_PHASE_STAGE: u32 = 1;
+/// `KpsProgress::phase`: the scene's own mesh with the supports at their targets.
+pub const KPS_PHASE_FINAL: u32 = 2;
+
+/// Where a solve is (`KpsSolveOptions::progress_info`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug)]
+pub struct KpsProgress {
+    /// Iterations done so far in the call (coarse levels included), as `KpsProgressFn` gets it.
+    pub iteration: u32,
+    /// Dimensionless residual of the current iterate.
+    pub residual: f64,
+    /// Its energy (N·mm).
+    pub energy: f64,
+    /// `KPS_PHASE_COARSE`, `KPS_PHASE_STAGE` or `KPS_PHASE_FINAL`.
+    pub phase: u32,
+    /// Mesh level, 1 = coarsest, `levels` = the scene's own mesh (1 of 1 without a coarse start).
+    pub level: u32,
+    /// Number of mesh levels of this solve.
+    pub levels: u32,
+    /// Anchor-continuation stage at this level, 1-based, of `stages` (1 of 1 without supports
+    /// to move).
+    pub stage: u32,
+    /// Number of stages at this level.
+    pub stages: u32,
+    /// Estimate of the fraction done, in [0, 1], nondecreasing within a call and 1 at a
+    /// converged end, for a progress bar: levels and stages count equally, each stage by its
+    /// residual's progress on a log scale towards its tolerance.
+    pub fraction: f64,
+}
+
+/// Progress callback with the phase (`KpsProgress`), called with `progress` at every iterate;
+/// a non-zero return cancels the solve.
+pub type KpsProgressInfoFn =
+    Option<extern "C" fn(info: *const KpsProgress, user_data: *mut c_void) -> i32>;
+
 /// Options of `kps_scene_solve`; fill with `kps_solve_options_default`.
 #[repr(C)]
 #[derive(Clone, Copy)]
@@ -35,6 +74,9 @@ pub struct KpsSolveOptions {
     /// levels. Default 2000 (Table 1 sizes: 2–3× faster cold; the result can be a different,
     /// equally stable equilibrium than the direct solve's).
     pub coarse_start_vertices: u32,
+    /// Optional progress callback with the phase and a fraction-done estimate (NULL for
+    /// none); it gets `user_data` too. Both callbacks may be set.
+    pub progress_info: KpsProgressInfoFn,
 }
 
 /// What a step or solve did. Written whenever the solver ran, also when it returns
@@ -88,6 +130,7 @@ pub extern "C" fn kps_solve_options_default(options: *mut KpsSolveOptions) -> Kp
             progress: None,
             user_data: std::ptr::null_mut(),
             coarse_start_vertices: d.coarse_start_vertices as u32,
+            progress_info: None,
         };
         Ok(())
     })
@@ -138,18 +181,37 @@ pub extern "C" fn kps_scene_solve(
                     progress: None,
                     user_data: std::ptr::null_mut(),
                     coarse_start_vertices: d.coarse_start_vertices as u32,
+                    progress_info: None,
                 }
             }
         };
         let set = settings(&opts)?;
         let (rep, res) = with_scene(scene, |s| {
-            let mut cb = |it: u32, r: f64, e: f64| -> bool {
-                match opts.progress {
-                    Some(f) => f(it, r, e, opts.user_data) != 0,
-                    None => false,
-                }
+            let mut cb = |p: &crate::scene::Progress| -> bool {
+                let a = opts
+                    .progress
+                    .is_some_and(|f| f(p.iteration, p.residual, p.energy, opts.user_data) != 0);
+                let b = opts.progress_info.is_some_and(|f| {
+                    let info = KpsProgress {
+                        iteration: p.iteration,
+                        residual: p.residual,
+                        energy: p.energy,
+                        phase: match p.phase {
+                            crate::scene::Phase::Coarse => KPS_PHASE_COARSE,
+                            crate::scene::Phase::Stage => KPS_PHASE_STAGE,
+                            crate::scene::Phase::Final => KPS_PHASE_FINAL,
+                        },
+                        level: p.level,
+                        levels: p.levels,
+                        stage: p.stage,
+                        stages: p.stages,
+                        fraction: p.fraction,
+                    };
+                    f(&info, opts.user_data) != 0
+                });
+                a || b
             };
-            Ok(s.solve(&set, &mut cb))
+            Ok(s.solve_phased(&set, &mut cb))
         })?;
         let st = match &res {
             Ok(()) if rep.stable => KpsStatus::KPS_OK,

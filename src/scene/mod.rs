@@ -51,6 +51,39 @@ pub struct SceneInfo {
     pub parameters: usize,
 }
 
+/// Where a solve is, for `Scene::solve_phased` progress reports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    /// Solving a coarser mesh of the design (the coarse start).
+    Coarse,
+    /// An intermediate anchor-continuation stage on the scene's own mesh.
+    Stage,
+    /// The scene's own mesh with the supports at their targets: the solve proper.
+    Final,
+}
+
+/// One progress report of `Scene::solve_phased`.
+#[derive(Clone, Copy, Debug)]
+pub struct Progress {
+    /// Iterations done so far in the call (coarse levels included), the dimensionless residual
+    /// and the energy (N·mm), as the plain progress callback gets them.
+    pub iteration: u32,
+    pub residual: f64,
+    pub energy: f64,
+    pub phase: Phase,
+    /// Mesh level, 1 = coarsest, `levels` = the scene's own mesh (1 of 1 without a coarse start).
+    pub level: u32,
+    pub levels: u32,
+    /// Anchor-continuation stage at this level, 1-based, of `stages` (1 of 1 without moving
+    /// supports).
+    pub stage: u32,
+    pub stages: u32,
+    /// Estimate of the fraction done, in [0, 1], nondecreasing within a call, 1 at a converged
+    /// end: levels and stages count equally, each stage by its residual's progress on a log
+    /// scale towards its tolerance. An estimate: Newton's residual is not monotone, the bar is.
+    pub fraction: f64,
+}
+
 pub struct Scene {
     pub design: Design,
     pub sampling: Sampling,
@@ -384,6 +417,39 @@ impl Scene {
         settings: &NewtonSettings,
         progress: &mut dyn FnMut(u32, f64, f64) -> bool,
     ) -> (SolveReport, Result<()>) {
+        self.solve_phased(settings, &mut |p: &Progress| {
+            progress(p.iteration, p.residual, p.energy)
+        })
+    }
+
+    /// `solve` with progress reports that say where the solve is (`Progress`: the mesh level
+    /// of a coarse start, the anchor-continuation stage) and estimate the fraction done.
+    pub fn solve_phased(
+        &mut self,
+        settings: &NewtonSettings,
+        progress: &mut dyn FnMut(&Progress) -> bool,
+    ) -> (SolveReport, Result<()>) {
+        let levels = std::cell::Cell::new(0);
+        // The estimate never decreases within a call (a host draws it as a bar).
+        let mut last = 0.0f64;
+        let mut mono = |p: &Progress| {
+            let mut q = *p;
+            q.fraction = q.fraction.max(last).clamp(0.0, 1.0);
+            last = q.fraction;
+            progress(&q)
+        };
+        self.solve_level(settings, 0, &levels, &mut mono)
+    }
+
+    /// One mesh level of `solve_phased`: `depth` 0 is this scene, each coarse start one more;
+    /// `levels` is set by the coarsest level (it is solved first) to the number of levels.
+    fn solve_level(
+        &mut self,
+        settings: &NewtonSettings,
+        depth: u32,
+        levels: &std::cell::Cell<u32>,
+        progress: &mut dyn FnMut(&Progress) -> bool,
+    ) -> (SolveReport, Result<()>) {
         let branch = match self.design.initial {
             crate::design::Initial::Down => Branch::Down,
             _ => Branch::Up,
@@ -402,7 +468,9 @@ impl Scene {
             && self.layout.len() >= settings.coarse_start_vertices
             && settings.max_iterations >= 100
         {
-            if let Some((mut rep, res, vertices, seeded)) = self.coarse_start(settings, progress) {
+            if let Some((mut rep, res, vertices, seeded)) =
+                self.coarse_start(settings, depth, levels, progress)
+            {
                 // A cancel ends the call with the scene untouched (still flat); any other
                 // coarse failure falls back to the solve from the flat layout.
                 if res
@@ -432,6 +500,11 @@ impl Scene {
                 total.history = rep.history;
             }
         }
+        if levels.get() == 0 {
+            levels.set(depth + 1); // no coarser level below this one
+        }
+        let level = levels.get().saturating_sub(depth).max(1);
+        let n_levels = levels.get().max(1);
         if let Err(e) = self.ensure_solver(settings) {
             return (
                 SolveReport {
@@ -481,8 +554,41 @@ impl Scene {
             // After a coarse start the first fine iterate would repeat the coarse levels' last
             // number: skip that call so the numbers stay 0, 1, 2, … (`iterations + 1` calls).
             let skip = k == 0 && !coarse_note.is_empty();
-            let mut cb =
-                |it: u32, r: f64, e: f64| !(skip && it == 0) && progress(offset + it, r, e);
+            let (stage, n_stages) = (k as u32 + 1, stages.len() as u32);
+            let phase = if depth > 0 {
+                Phase::Coarse
+            } else if last {
+                Phase::Final
+            } else {
+                Phase::Stage
+            };
+            let tol = set.tolerance;
+            let mut r_first: Option<f64> = None;
+            let mut cb = |it: u32, r: f64, e: f64| {
+                if skip && it == 0 {
+                    return false;
+                }
+                let r0 = *r_first.get_or_insert(r);
+                // Residual progress of this stage on a log scale, from its first iterate to
+                // the tolerance; stages and levels count equally.
+                let f_stage = if r <= tol || r0 <= tol {
+                    1.0
+                } else {
+                    ((r0 / r).ln() / (r0 / tol).ln()).clamp(0.0, 0.99)
+                };
+                let f_level = ((stage - 1) as f64 + f_stage) / n_stages as f64;
+                progress(&Progress {
+                    iteration: offset + it,
+                    residual: r,
+                    energy: e,
+                    phase,
+                    level,
+                    levels: n_levels,
+                    stage,
+                    stages: n_stages,
+                    fraction: ((level - 1) as f64 + f_level) / n_levels as f64,
+                })
+            };
             let solver = self.solver.as_mut().expect("solver was just built");
             let (rep, res) = solver.solve(&self.model, &mut st, &set, branch, &mut cb);
             // The solver only hands back accepted iterates; keep them if finite, and keep a
@@ -579,7 +685,9 @@ impl Scene {
     fn coarse_start(
         &mut self,
         settings: &NewtonSettings,
-        progress: &mut dyn FnMut(u32, f64, f64) -> bool,
+        depth: u32,
+        levels: &std::cell::Cell<u32>,
+        progress: &mut dyn FnMut(&Progress) -> bool,
     ) -> Option<(SolveReport, Result<()>, usize, bool)> {
         // Supports move by continuation stages, which a seeded start would have to resume.
         if !self.anchors.is_empty() {
@@ -596,7 +704,7 @@ impl Scene {
         // The whole budget: the coarse levels need about as many iterations as a direct solve
         // (≈ 180–540 from flat, nearly independent of the mesh); what they leave goes to
         // this level (≈ 15–50 iterations from the seed, or a solve from flat if they failed).
-        let (rep, res) = coarse.solve(settings, progress);
+        let (rep, res) = coarse.solve_level(settings, depth + 1, levels, progress);
         let seeded = res.is_ok() && rep.stable && self.seed_from(&coarse);
         Some((rep, res, vertices, seeded))
     }
