@@ -446,6 +446,19 @@ enum KpsStatus kps_design_parameter_count(const struct KpsDesign *design, size_t
 // KPS_ERROR_BUFFER_TOO_SMALL).
 enum KpsStatus kps_design_get_parameters(const struct KpsDesign *design, double *p, size_t n);
 
+// The number of control points Q (the parameter count is 4Q).
+enum KpsStatus kps_design_control_point_count(const struct KpsDesign *design, size_t *n);
+
+// Control point `i`'s layout position (mm) into `xy[0..2]`. Errors:
+// KPS_ERROR_INVALID_ARGUMENT (`i` out of range).
+enum KpsStatus kps_design_get_control_point(const struct KpsDesign *design, size_t i, double *xy);
+
+// Move control point `i` to layout position (`x`, `y`) (mm). The new design is fully
+// validated as by `kps_design_set_parameters`; on any error the design is unchanged. Errors:
+// KPS_ERROR_INVALID_ARGUMENT (`i` out of range, a coordinate not finite),
+// KPS_ERROR_INVALID_DESIGN (e.g. rods would cross; the message names them).
+enum KpsStatus kps_design_set_control_point(struct KpsDesign *design, size_t i, double x, double y);
+
 // Replace the parameters (`n` must equal the parameter count). The new design is fully
 // validated (finite values, widths within width_bounds, no crossings, rods inside the
 // fabric); on any error the design is unchanged. Widths become per-control-point arrays.

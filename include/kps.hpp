@@ -204,21 +204,18 @@ class Design : public detail::Handle<KpsDesign, kps_design_free> {
     }
     size_t control_point_count() const {
         size_t n = 0;
-        check(kps_design_parameter_count(p_, &n), "kps_design_parameter_count");
-        return n / 4;
+        check(kps_design_control_point_count(p_, &n), "kps_design_control_point_count");
+        return n;
     }
     // Control point i in the layout (mm).
     std::pair<double, double> control_point(size_t i) const {
-        std::vector<double> p = parameters();
-        if (i >= p.size() / 4) throw Error(KPS_ERROR_INVALID_ARGUMENT, "kps::Design::control_point", "index out of range");
-        return {p[2 * i], p[2 * i + 1]};
+        double xy[2] = {0.0, 0.0};
+        check(kps_design_get_control_point(p_, i, xy), "kps_design_get_control_point");
+        return {xy[0], xy[1]};
     }
+    // Move control point i (validated: on error the design is unchanged).
     void set_control_point(size_t i, double x, double y) {
-        std::vector<double> p = parameters();
-        if (i >= p.size() / 4) throw Error(KPS_ERROR_INVALID_ARGUMENT, "kps::Design::set_control_point", "index out of range");
-        p[2 * i] = x;
-        p[2 * i + 1] = y;
-        set_parameters(p);
+        check(kps_design_set_control_point(p_, i, x, y), "kps_design_set_control_point");
     }
     void set_stretch(double s) { check(kps_design_set_stretch(p_, s), "kps_design_set_stretch"); }
     void set_rod_ghost(size_t rod, bool ghost) { check(kps_design_set_rod_ghost(p_, rod, ghost), "kps_design_set_rod_ghost"); }

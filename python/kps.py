@@ -353,6 +353,9 @@ _DECLS = {
     "kps_design_free": (_st, [_H]),
     "kps_design_clone": (_st, [_H, POINTER(_H)]),
     "kps_design_parameter_count": (_st, [_H, POINTER(c_size_t)]),
+    "kps_design_control_point_count": (_st, [_H, POINTER(c_size_t)]),
+    "kps_design_get_control_point": (_st, [_H, c_size_t, POINTER(c_double)]),
+    "kps_design_set_control_point": (_st, [_H, c_size_t, c_double, c_double]),
     "kps_design_get_parameters": (_st, [_H, POINTER(c_double), c_size_t]),
     "kps_design_set_parameters": (_st, [_H, POINTER(c_double), c_size_t]),
     "kps_design_set_stretch": (_st, [_H, c_double]),
@@ -740,6 +743,23 @@ class Design(_Handle):
         n = c_size_t(0)
         _call("kps_design_parameter_count", self._c(), byref(n))
         return n.value
+
+    @property
+    def control_point_count(self):
+        """Q, the number of control points."""
+        n = c_size_t(0)
+        _call("kps_design_control_point_count", self._c(), byref(n))
+        return n.value
+
+    def control_point(self, i):
+        """Control point ``i``'s layout position (x, y) in mm."""
+        xy = (c_double * 2)()
+        _call("kps_design_get_control_point", self._c(), int(i), xy)
+        return (xy[0], xy[1])
+
+    def set_control_point(self, i, x, y):
+        """Move control point ``i`` to (x, y) mm; the design is validated (unchanged on error)."""
+        _call("kps_design_set_control_point", self._c(), int(i), float(x), float(y))
 
     def get_parameters(self):
         """p = (q₁x, q₁y, …, q_Qx, q_Qy, w_n₁ … w_nQ, w_b₁ … w_bQ) in mm: float64 array or list."""

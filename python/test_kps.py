@@ -363,6 +363,17 @@ class SceneQueryTest(Base):
         with self.scene.design as d:
             self.assertEqual(d.name, "disk-cross")
 
+    def test_control_points_by_index(self):
+        with self.design.clone() as d:
+            q = d.control_point_count
+            self.assertEqual(4 * q, d.parameter_count)
+            p = list(d.get_parameters())
+            self.assertEqual(d.control_point(1), (p[2], p[3]))
+            d.set_control_point(1, p[2] + 0.5, p[3])
+            self.assertEqual(d.control_point(1), (p[2] + 0.5, p[3]))
+            e = self.assertKpsError(Status.ERROR_INVALID_ARGUMENT, d.control_point, q)
+            self.assertIn("does not exist", e.message)
+
     def test_progress_info(self):
         with kps.Scene(self.design) as s:
             seen = []

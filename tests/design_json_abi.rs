@@ -158,3 +158,59 @@ fn messages_print_numbers_readably_and_hint_at_units() {
     assert_eq!(kps_scene_free(s), KpsStatus::KPS_OK);
     assert_eq!(kps_design_free(d), KpsStatus::KPS_OK);
 }
+
+/// Control points by index: the count, get and set agree with the parameter vector; a bad
+/// index or a non-finite coordinate is refused, naming it, with the design unchanged.
+#[test]
+fn control_points_by_index() {
+    let text = std::fs::read_to_string(common::root().join("designs/disk-cross.json")).unwrap();
+    let (st, d) = from_json(&text);
+    assert_eq!(st, KpsStatus::KPS_OK);
+    let (mut q, mut np) = (0usize, 0usize);
+    assert_eq!(kps_design_control_point_count(d, &mut q), KpsStatus::KPS_OK);
+    assert_eq!(kps_design_parameter_count(d, &mut np), KpsStatus::KPS_OK);
+    assert_eq!(4 * q, np);
+    let params = |d: *mut KpsDesign| {
+        let mut p = vec![0.0; np];
+        assert_eq!(
+            kps_design_get_parameters(d, p.as_mut_ptr(), np),
+            KpsStatus::KPS_OK
+        );
+        p
+    };
+    let p0 = params(d);
+    let mut xy = [0.0; 2];
+    for i in 0..q {
+        assert_eq!(
+            kps_design_get_control_point(d, i, xy.as_mut_ptr()),
+            KpsStatus::KPS_OK
+        );
+        assert_eq!(xy, [p0[2 * i], p0[2 * i + 1]]);
+    }
+    assert_eq!(
+        kps_design_set_control_point(d, 1, p0[2] + 0.5, p0[3] - 0.25),
+        KpsStatus::KPS_OK,
+        "{}",
+        last_error()
+    );
+    let p1 = params(d);
+    assert_eq!((p1[2], p1[3]), (p0[2] + 0.5, p0[3] - 0.25));
+    assert_eq!(p1[..2], p0[..2]);
+    assert_eq!(p1[4..], p0[4..]);
+    assert_eq!(
+        kps_design_get_control_point(d, q, xy.as_mut_ptr()),
+        KpsStatus::KPS_ERROR_INVALID_ARGUMENT
+    );
+    assert!(last_error().contains(&format!("control point {q} does not exist")));
+    assert_eq!(
+        kps_design_set_control_point(d, 0, f64::NAN, 0.0),
+        KpsStatus::KPS_ERROR_INVALID_ARGUMENT
+    );
+    assert!(last_error().contains("not finite"));
+    assert_eq!(params(d), p1, "a refused call leaves the design unchanged");
+    assert_eq!(
+        kps_design_get_control_point(d, 0, std::ptr::null_mut()),
+        KpsStatus::KPS_ERROR_NULL_ARGUMENT
+    );
+    assert_eq!(kps_design_free(d), KpsStatus::KPS_OK);
+}

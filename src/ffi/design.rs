@@ -149,6 +149,76 @@ pub extern "C" fn kps_design_get_parameters(
     })
 }
 
+/// The number of control points Q (the parameter count is 4Q).
+#[no_mangle]
+pub extern "C" fn kps_design_control_point_count(
+    design: *const KpsDesign,
+    n: *mut usize,
+) -> KpsStatus {
+    guard("kps_design_control_point_count", || {
+        let o = out(n, "n")?;
+        *o = with_design(design, |d| Ok(d.control_points.len()))?;
+        Ok(())
+    })
+}
+
+/// Control point `i`'s layout position (mm) into `xy[0..2]`. Errors:
+/// KPS_ERROR_INVALID_ARGUMENT (`i` out of range).
+#[no_mangle]
+pub extern "C" fn kps_design_get_control_point(
+    design: *const KpsDesign,
+    i: usize,
+    xy: *mut f64,
+) -> KpsStatus {
+    guard("kps_design_get_control_point", || {
+        let o = super::guard::out_slice(xy, 2, 2, "xy")?;
+        let p = with_design(design, |d| {
+            d.control_points.get(i).copied().ok_or_else(|| {
+                FfiError::invalid(format!(
+                    "i: control point {i} does not exist ({} control points)",
+                    d.control_points.len()
+                ))
+            })
+        })?;
+        o.copy_from_slice(&p);
+        Ok(())
+    })
+}
+
+/// Move control point `i` to layout position (`x`, `y`) (mm). The new design is fully
+/// validated as by `kps_design_set_parameters`; on any error the design is unchanged. Errors:
+/// KPS_ERROR_INVALID_ARGUMENT (`i` out of range, a coordinate not finite),
+/// KPS_ERROR_INVALID_DESIGN (e.g. rods would cross; the message names them).
+#[no_mangle]
+pub extern "C" fn kps_design_set_control_point(
+    design: *mut KpsDesign,
+    i: usize,
+    x: f64,
+    y: f64,
+) -> KpsStatus {
+    guard("kps_design_set_control_point", || {
+        with_design(design, |d| {
+            let q = d.control_points.len();
+            if i >= q {
+                return Err(FfiError::invalid(format!(
+                    "i: control point {i} does not exist ({q} control points)"
+                )));
+            }
+            if !(x.is_finite() && y.is_finite()) {
+                return Err(FfiError::invalid(format!(
+                    "x, y: not finite numbers ({x}, {y})"
+                )));
+            }
+            let mut p = d.parameters();
+            p[2 * i] = x;
+            p[2 * i + 1] = y;
+            let nd = d.with_parameters(&p)?;
+            *d = nd;
+            Ok(())
+        })
+    })
+}
+
 /// Replace the parameters (`n` must equal the parameter count). The new design is fully
 /// validated (finite values, widths within width_bounds, no crossings, rods inside the
 /// fabric); on any error the design is unchanged. Widths become per-control-point arrays.
