@@ -26,6 +26,18 @@ fn goal_distance(x: &[f64], verts: &[u32], goal: &[f64], w: &[f64]) -> f64 {
     e.sqrt()
 }
 
+/// An edit session on `s` with the goal (vertices, positions 3 each, weights) set.
+fn edit_with_goal(s: &CScene, verts: &[u32], goal: &[f64], w: &[f64]) -> CEdit {
+    let mut e: *mut KpsEdit = std::ptr::null_mut();
+    assert_eq!(kps_edit_new(s.0, &mut e), KpsStatus::KPS_OK);
+    let e = CEdit(e);
+    assert_eq!(
+        kps_edit_set_goal(e.0, verts.as_ptr(), goal.as_ptr(), w.as_ptr(), verts.len()),
+        KpsStatus::KPS_OK
+    );
+    e
+}
+
 struct Outcome {
     target: KpsTargetReport,
     x_target: Vec<f64>,
@@ -39,13 +51,7 @@ struct Outcome {
 /// Edit session on `s` with the goal; target, then the result with `rest_weight`.
 fn drag(s: &CScene, verts: &[u32], goal: &[f64], w: &[f64], rest_weight: f64) -> Outcome {
     let x0 = s.positions_flat();
-    let mut e: *mut KpsEdit = std::ptr::null_mut();
-    assert_eq!(kps_edit_new(s.0, &mut e), KpsStatus::KPS_OK);
-    let e = CEdit(e);
-    assert_eq!(
-        kps_edit_set_goal(e.0, verts.as_ptr(), goal.as_ptr(), w.as_ptr(), verts.len()),
-        KpsStatus::KPS_OK
-    );
+    let e = edit_with_goal(s, verts, goal, w);
     let n = x0.len();
     let mut xt = vec![0.0; n];
     let mut tr = KpsTargetReport::default();
@@ -165,13 +171,7 @@ fn soft_lift(s: &CScene, cp: usize, r: f64, dz: f64) -> (Vec<u32>, Vec<f64>, Vec
 fn progressive_steps_approach_a_large_drag() {
     let s = solved(&star());
     let (verts, goal, w) = soft_lift(&s, 1, 15.0, 6.0);
-    let mut e: *mut KpsEdit = std::ptr::null_mut();
-    assert_eq!(kps_edit_new(s.0, &mut e), KpsStatus::KPS_OK);
-    let e = CEdit(e);
-    assert_eq!(
-        kps_edit_set_goal(e.0, verts.as_ptr(), goal.as_ptr(), w.as_ptr(), verts.len()),
-        KpsStatus::KPS_OK
-    );
+    let e = edit_with_goal(&s, &verts, &goal, &w);
     // No target yet: a clear error.
     let mut ar = std::mem::MaybeUninit::<KpsAdvanceReport>::uninit();
     assert_eq!(
@@ -446,13 +446,7 @@ fn a_result_cut_short_by_the_mesh_says_so_and_remeshing_continues() {
 fn any_positions_array_exports_as_obj() {
     let s = solved(&star());
     let (verts, goal, w) = soft_lift(&s, 1, 15.0, 3.0);
-    let mut e: *mut KpsEdit = std::ptr::null_mut();
-    assert_eq!(kps_edit_new(s.0, &mut e), KpsStatus::KPS_OK);
-    let e = CEdit(e);
-    assert_eq!(
-        kps_edit_set_goal(e.0, verts.as_ptr(), goal.as_ptr(), w.as_ptr(), verts.len()),
-        KpsStatus::KPS_OK
-    );
+    let e = edit_with_goal(&s, &verts, &goal, &w);
     let n = 3 * s.info().vertices;
     let mut xt = vec![0.0; n];
     let mut tr = KpsTargetReport::default();

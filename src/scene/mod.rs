@@ -942,17 +942,21 @@ impl Scene {
             }
         }
         // Remesh: the new mesh starts from the current deployed shape (seed.rs).
-        let mut fresh = Scene::new(d)?;
-        fresh.use_sensitivity_predictor = self.use_sensitivity_predictor;
-        fresh.seed_from(self);
-        *self = fresh;
+        self.rebuild_for(d)?;
         Ok(false)
     }
 
     /// Rebuild the mesh for the current design and seed it from the current deployed shape
     /// (`seed_from`; a flat scene stays flat). On error the scene is unchanged.
     pub fn remesh(&mut self) -> Result<()> {
-        let mut fresh = Scene::new(&self.design)?;
+        let d = self.design.clone();
+        self.rebuild_for(&d)
+    }
+
+    /// Replace the scene by a fresh one for `d` seeded from the current deployed shape
+    /// (`seed_from`). On error the scene is unchanged.
+    fn rebuild_for(&mut self, d: &Design) -> Result<()> {
+        let mut fresh = Scene::new(d)?;
         fresh.use_sensitivity_predictor = self.use_sensitivity_predictor;
         fresh.seed_from(self);
         *self = fresh;
