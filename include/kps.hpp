@@ -380,8 +380,8 @@ class Scene : public detail::Handle<KpsScene, kps_scene_free> {
         s.resize(len > 0 ? len - 1 : 0);
         return s;
     }
-    // The compensated design and its report; throws at the iteration limit too (the C call's
-    // best design is freed then: use the C API to keep it).
+    // The compensated design and its report; throws at the iteration limit and when no width
+    // change helps, too (the C call's best design is freed then: use the C API to keep it).
     std::pair<Design, KpsStretchReport> compensate_stretch(double stretch) {
         KpsDesign *d = nullptr;
         KpsStretchReport r{};

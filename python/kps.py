@@ -109,7 +109,7 @@ class KpsError(Exception):
     ``"rods[0].points[3]: control point 9 does not exist (4 control points)"``), ``function``
     (the C function that failed, or None) and ``report`` (a :class:`SolveReport` when a solve
     or step failed after running; (design, :data:`StretchReport`) when a stretch compensation
-    stopped at its iteration limit; else None).
+    stopped at its iteration limit or found no width change that helps; else None).
     """
 
     def __init__(self, status, name, message, function=None, report=None):
@@ -1100,9 +1100,10 @@ class Scene(_Handle):
         chosen so that the re-solved deployed shape changes least (rigidly aligned RMS per
         vertex), and its :data:`StretchReport`: first-order predictions and the re-solved
         changes of the stretch alone and of the returned design (never worse). Needs a
-        converged, stable equilibrium; the scene is left as it was. At the iteration limit
-        raises ERROR_NOT_CONVERGED (the message says how far it got;
-        the error's ``report`` is the pair (best design, report))."""
+        converged, stable equilibrium; the scene is left as it was. At the iteration limit,
+        or when no width change lowers the re-solved change by 5 % (the design is then the
+        stretch alone), raises ERROR_NOT_CONVERGED (the message says how far it got and what
+        the trials re-solved to; the error's ``report`` is the pair (best design, report))."""
         h = c_void_p()
         r = _StretchReport()
         st = _lib().kps_scene_compensate_stretch(self._c(), float(stretch), byref(h), byref(r))
@@ -1112,7 +1113,7 @@ class Scene(_Handle):
             r.resolved_compensated, r.max_relative_width_change, r.clamped, r.iterations,
             r.solves, r.seconds, r.status) if design is not None else None
         if st != Status.OK:
-            # At the iteration limit the best design so far travels with the error.
+            # At the iteration limit (or with no gain) the best design travels with the error.
             raise _error(st, "kps_scene_compensate_stretch", (design, rep))
         return design, rep
 

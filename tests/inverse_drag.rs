@@ -380,6 +380,55 @@ fn stretch_compensation_is_never_worse_than_the_stretch_alone() {
     }
 }
 
+/// Stretch compensation that cannot compensate: the star with both widths pinned by
+/// `width_bounds` [1, 1] (square 1 mm rods), 1.35 → 1.45. No width may change, so the
+/// stretch alone is the best design: the call must return it with KPS_ERROR_NOT_CONVERGED
+/// (the request, a smaller shape change, is not met) and a message that says so, not KPS_OK,
+/// with the report's re-solved change equal to the stretch alone's, measured here.
+#[test]
+fn stretch_compensation_that_gains_nothing_is_not_ok() {
+    let mut d = star();
+    d.width_bounds = [1.0, 1.0];
+    let np = d.parameter_count();
+    let nq = d.control_points.len();
+    let mut p = d.parameters();
+    for w in &mut p[2 * nq..np] {
+        *w = 1.0;
+    }
+    let d = kps::design::edit::set_stretch(&d.with_parameters(&p).unwrap(), 1.35).unwrap();
+    let s = solved(&d);
+    let x0 = s.positions_flat();
+    let mut c: *mut KpsDesign = std::ptr::null_mut();
+    let mut rep = std::mem::MaybeUninit::<KpsStretchReport>::uninit();
+    let st = kps_scene_compensate_stretch(s.0, 1.45, &mut c, rep.as_mut_ptr());
+    let msg = last_error();
+    assert_eq!(st, KpsStatus::KPS_ERROR_NOT_CONVERGED, "{msg}");
+    assert!(msg.contains("not compensated"), "{msg}");
+    assert!(!c.is_null(), "the stretch alone is returned: {msg}");
+    // SAFETY: written whenever a design is returned.
+    let rep = unsafe { rep.assume_init() };
+    assert_eq!(rep.status, st);
+    assert_eq!(rep.max_relative_width_change, 0.0);
+    let t = solved(&d);
+    assert_eq!(kps_scene_set_design(t.0, c), KpsStatus::KPS_OK);
+    t.solve();
+    let bare = aligned_rms(&t.positions_flat(), &x0);
+    eprintln!(
+        "pinned widths: bare {bare:.4} mm, report predicted {:.4} / {:.4}, re-solved {:.4} / {:.4}: {msg}",
+        rep.predicted_uncompensated,
+        rep.predicted_compensated,
+        rep.resolved_uncompensated,
+        rep.resolved_compensated
+    );
+    assert!(bare > 0.01, "the stretch changes the shape ({bare:.4} mm)");
+    // The continuation candidate reaches the same state by another path: the star's soft
+    // mode (λ_min ≈ 1e-9) leaves equilibria of different paths ~1e-3 mm apart, three orders
+    // below the change itself.
+    assert!((rep.resolved_compensated - bare).abs() <= 1e-2);
+    assert!((rep.resolved_compensated - rep.resolved_uncompensated).abs() <= 1e-2);
+    assert_eq!(kps_design_free(c), KpsStatus::KPS_OK);
+}
+
 /// A drag the fabric mesh cannot follow: disk-cross, the rim region of control point 0 lifted
 /// by 5 % of the diameter with nothing else selected. The optimizer's steps move control points
 /// until the moved layout would need a remesh; the result must say so (NOT_CONVERGED with

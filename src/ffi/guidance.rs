@@ -132,8 +132,10 @@ pub struct KpsStretchReport {
     pub solves: u32,
     /// Wall time of the call (s).
     pub seconds: f64,
-    /// KPS_OK when the compensation converged (the re-solved change stopped decreasing),
-    /// KPS_ERROR_NOT_CONVERGED at the iteration limit.
+    /// KPS_OK when the compensation converged (the re-solved change stopped decreasing, at
+    /// least 5 % below `resolved_uncompensated`); KPS_ERROR_NOT_CONVERGED at the iteration
+    /// limit, or when no width change lowered the re-solved change by 5 % (the design is then
+    /// the stretch alone, and the message says what the candidates did).
     pub status: KpsStatus,
 }
 
@@ -146,8 +148,9 @@ pub struct KpsStretchReport {
 /// re-solved change polish the best, each trial an equilibrium solve, keeping the best; the returned design is never worse than the stretch
 /// alone (it is the stretch alone if no width change helps). Apply it with
 /// `kps_scene_set_design` and re-solve. The scene ends at the state it started in.
-/// `*out_design` is set on KPS_OK and when the iteration limit is reached
-/// (KPS_ERROR_NOT_CONVERGED: the best design so far, the message says so), and left untouched
+/// `*out_design` is set on KPS_OK and on KPS_ERROR_NOT_CONVERGED with a report (the iteration
+/// limit: the best design so far; or no width change helped: the stretch alone; the message
+/// says which, and what the trials re-solved to), and left untouched
 /// otherwise: initialize it to NULL and free it when set. `report` (may be NULL) is written
 /// whenever a design is returned. Errors: KPS_ERROR_NOT_CONVERGED (not at a converged, stable
 /// equilibrium, or the stretched design does not re-solve — no design then), KPS_ERROR_INVALID_ARGUMENT

@@ -26,7 +26,9 @@
 //! (5) a stop of (1) or (2) short of the goal while steps of the last `REFUSAL_WINDOW`
 //! iterations were refused because the mesh or the design could not follow them is not
 //! converged (`LIMIT_MESH`, `LIMIT_INVALID_DESIGN`: the optimum of the problem lies beyond what
-//! this mesh can represent). In every case the scene ends at the best accepted iterate (the start if none was), and the
+//! this mesh can represent); (6) steps refused within the last `REFUSAL_WINDOW` iterations
+//! while the objective fell by less than `STALL_FRACTION` over them (not converged, same
+//! limits). In every case the scene ends at the best accepted iterate (the start if none was), and the
 //! report gives the goal distance before and after.
 
 use super::edit::Edit;
@@ -148,6 +150,10 @@ pub const LIMIT_CONSTRAINTS: u32 = 16;
 /// Iterations looked back on for `LIMIT_MESH` / `LIMIT_INVALID_DESIGN`: refusals there mean
 /// the steps the optimizer wanted were cut short by them.
 const REFUSAL_WINDOW: usize = 3;
+
+/// Relative objective decrease over `REFUSAL_WINDOW` iterations with refused steps, below
+/// which the run stops (not converged): the limit, not the optimizer, sets the pace.
+const STALL_FRACTION: f64 = 0.01;
 
 struct Iterate {
     p: Vec<f64>,
@@ -588,6 +594,25 @@ fn run(
         rep.goal_distance_after = best.goal_d;
         rep.objectives.push(best.f);
         rep.parameters.push(best.p.clone());
+        // Cut short by the mesh or the design validity in the last iterations while the
+        // objective hardly moves: more iterations only creep along the limit (measured,
+        // a 2 % drag on Car: 5e-5 of the objective per iteration after the refusals began,
+        // 1.1 s each).
+        let n_obj = rep.objectives.len();
+        let window = &refusals[refusals.len().saturating_sub(REFUSAL_WINDOW)..];
+        if window.len() == REFUSAL_WINDOW
+            && window.iter().any(|(m, i)| m + i > 0)
+            && n_obj > REFUSAL_WINDOW
+            && rep.objectives[n_obj - 1 - REFUSAL_WINDOW] - best.f
+                < STALL_FRACTION * rep.objectives[n_obj - 1 - REFUSAL_WINDOW]
+        {
+            rep.message = format!(
+                "stopped: steps were refused in the last {REFUSAL_WINDOW} iterations and the objective fell by less than {:.0} % over them",
+                100.0 * STALL_FRACTION
+            );
+            result = Err(Error::new(ErrorKind::NotConverged, rep.message.clone()));
+            break;
+        }
         if gain <= set.objective_tolerance * (best.f + gain) {
             rep.message = format!(
                 "converged: the objective fell by {:.1e} of itself in the last iteration (≤ {:.0e}), objective {:.3e}",

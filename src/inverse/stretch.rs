@@ -23,7 +23,11 @@
 //! Stop: converged when e is below `tolerance` of the diameter, when an accepted step lowers e
 //! by less than `min_gain` of itself, when the model predicts less than that, or when no
 //! damped trial lowers e; not converged at the iteration limit (the best design is still
-//! returned). The scene ends where it started.
+//! returned), and not converged when the best is not `min_gain` below the bare stretch: then
+//! nothing was compensated (measured, Car 1.3 → 1.4: the first-order compensation predicted
+//! 0.067 mm, yet every compensated design re-solved to another state 39–43 mm away or did
+//! not converge, so the bare stretch's 16.0 mm stood), and the message says what the
+//! candidates re-solved to. The scene ends where it started.
 
 use crate::align::kabsch;
 use crate::design::{edit, Design};
@@ -100,6 +104,59 @@ pub struct CompensationReport {
     pub message: String,
 }
 
+/// What the rejected candidates and trials did (for the message when nothing helps).
+#[derive(Default)]
+struct Tally {
+    /// Re-solved, to no smaller change: the smallest and largest such change (mm).
+    worse: Option<(f64, f64)>,
+    worse_count: u32,
+    /// Did not converge within the trial budget, or converged to an unstable state.
+    not_converged: u32,
+    unstable: u32,
+    /// Would need a remesh (the layout change inverts or flattens a fabric triangle).
+    remesh: u32,
+}
+
+impl Tally {
+    fn worse(&mut self, change: f64) {
+        self.worse_count += 1;
+        let (lo, hi) = self.worse.unwrap_or((change, change));
+        self.worse = Some((lo.min(change), hi.max(change)));
+    }
+
+    /// "3 re-solved to a larger change (2.1–43.4 mm), 1 did not converge within 100 iterations".
+    fn describe(&self, budget: u32) -> String {
+        let mut parts = Vec::new();
+        if let Some((lo, hi)) = self.worse {
+            parts.push(if self.worse_count == 1 {
+                format!("1 re-solved to no smaller change ({lo:.4} mm)")
+            } else {
+                format!(
+                    "{} re-solved to no smaller change ({lo:.4}–{hi:.4} mm)",
+                    self.worse_count
+                )
+            });
+        }
+        if self.not_converged > 0 {
+            parts.push(format!(
+                "{} did not converge (trials get {budget} Newton iterations)",
+                self.not_converged
+            ));
+        }
+        if self.unstable > 0 {
+            parts.push(format!("{} re-solved to an unstable state", self.unstable));
+        }
+        if self.remesh > 0 {
+            parts.push(format!("{} would need a remesh", self.remesh));
+        }
+        if parts.is_empty() {
+            "no trial was made".into()
+        } else {
+            parts.join(", ")
+        }
+    }
+}
+
 /// The best design found so far and its equilibrium.
 struct Best {
     design: Design,
@@ -109,7 +166,8 @@ struct Best {
 
 /// Compensate the stretch change to `stretch` on the scene's (converged, stable) equilibrium.
 /// Returns the report, the best design (None only when the bare stretch itself could not be
-/// re-solved or the arguments are invalid) and whether the iteration converged.
+/// re-solved or the arguments are invalid) and whether the compensation converged to a
+/// design at least `min_gain` better than the bare stretch.
 pub fn compensate(
     scene: &mut Scene,
     stretch: f64,
@@ -168,17 +226,24 @@ fn trial(
     x0: &[f64],
     set: &CompensationSettings,
     rep: &mut CompensationReport,
+    tally: &mut Tally,
 ) -> Result<Option<(State, f64)>> {
     if scene.design != from.design || scene.state.z != from.state.z {
         scene.restore(&from.design, from.state.clone(), true)?;
     }
     if scene.warm_layout(d)?.is_none() {
+        tally.remesh += 1;
         return Ok(None);
     }
     scene.set_design(d)?;
     rep.solves += 1;
     let (sr, res) = scene.solve(&set.newton, &mut crate::solve::newton::no_progress);
     if res.is_err() || !sr.stable {
+        if res.is_err() {
+            tally.not_converged += 1;
+        } else {
+            tally.unstable += 1;
+        }
         scene.restore(&from.design, from.state.clone(), true)?;
         return Ok(None);
     }
@@ -191,11 +256,11 @@ fn trial(
 fn continuation(
     scene: &mut Scene,
     start: &Best,
-    s0: f64,
-    stretch: f64,
+    [s0, stretch]: [f64; 2],
     steps: usize,
     x0: &[f64],
     rep: &mut CompensationReport,
+    tally: &mut Tally,
 ) -> Result<Option<(Design, State, f64)>> {
     scene.restore(&start.design, start.state.clone(), true)?;
     // Each step is a full solve (default settings): near-singular soft modes (the star
@@ -210,6 +275,7 @@ fn continuation(
             return Ok(None);
         };
         if scene.warm_layout(&c.design)?.is_none() {
+            tally.remesh += 1;
             return Ok(None);
         }
         scene.set_design(&c.design)?;
@@ -219,6 +285,11 @@ fn continuation(
             &mut crate::solve::newton::no_progress,
         );
         if res.is_err() || !sr.stable {
+            if res.is_err() {
+                tally.not_converged += 1;
+            } else {
+                tally.unstable += 1;
+            }
             scene.restore(&start.design, start.state.clone(), true)?;
             return Ok(None);
         }
@@ -263,7 +334,9 @@ fn run(
         },
         ..set.clone()
     };
-    let Some((state, change)) = trial(scene, &bare, &start, &x0, &bare_set, rep)? else {
+    let mut tally = Tally::default();
+    let Some((state, change)) = trial(scene, &bare, &start, &x0, &bare_set, rep, &mut tally)?
+    else {
         return Err(Error::new(
             ErrorKind::NotConverged,
             format!(
@@ -297,7 +370,12 @@ fn run(
             .filter(|(a, b)| *a != *b && (**a <= lo || **a >= hi))
             .count();
     };
-    if let Some((state, change)) = trial(scene, &fo.design, &best, &x0, set, rep)? {
+    // The failures of the bare stretch are not the candidates' (it returned above if any).
+    tally = Tally::default();
+    if let Some((state, change)) = trial(scene, &fo.design, &best, &x0, set, rep, &mut tally)? {
+        if change >= best.change {
+            tally.worse(change);
+        }
         if change < best.change {
             best = Best {
                 design: fo.design.clone(),
@@ -314,8 +392,11 @@ fn run(
     let steps = ((stretch - s0).abs() / set.continuation_step).ceil() as usize;
     if steps >= 2 {
         if let Some((design, state, change)) =
-            continuation(scene, &start, s0, stretch, steps, &x0, rep)?
+            continuation(scene, &start, [s0, stretch], steps, &x0, rep, &mut tally)?
         {
+            if change >= best.change {
+                tally.worse(change);
+            }
             if change < best.change {
                 best = Best {
                     design,
@@ -396,7 +477,7 @@ fn run(
                     continue;
                 }
             };
-            match trial(scene, &d, &best, &x0, set, rep)? {
+            match trial(scene, &d, &best, &x0, set, rep, &mut tally)? {
                 Some((state, change)) if change < best.change => {
                     accepted = Some(Best {
                         design: d,
@@ -406,7 +487,11 @@ fn run(
                     lambda = (lambda / 3.0).max(1e-6);
                     break;
                 }
-                _ => lambda *= 10.0,
+                Some((_, change)) => {
+                    tally.worse(change);
+                    lambda *= 10.0
+                }
+                None => lambda *= 10.0,
             }
         }
         let Some(next) = accepted else {
@@ -435,6 +520,20 @@ fn run(
         }
     }
     finish(&best, rep);
+    // A stop that kept (nearly) the bare stretch did not compensate: the request is not met.
+    let bare_change = rep.resolved_uncompensated;
+    if result.is_ok()
+        && bare_change > set.tolerance * diameter
+        && best.change > (1.0 - set.min_gain) * bare_change
+    {
+        rep.message = format!(
+            "not compensated: no width change lowers the re-solved shape change by {:.0} % or more; of the candidates and trials, {} (the first-order compensation predicted {:.4} mm)",
+            100.0 * set.min_gain,
+            tally.describe(set.newton.max_iterations),
+            rep.predicted_compensated
+        );
+        result = Err(Error::new(ErrorKind::NotConverged, rep.message.clone()));
+    }
     if rep.message.is_empty() {
         if let Err(e) = &result {
             rep.message = e.message.clone();
