@@ -32,9 +32,9 @@ pc: lib
 		"$(CURDIR)" "$(LIBDIR)" "$(CURDIR)/include" "$(VERSION)" > $(LIBDIR)/kps.pc
 	@echo "wrote $(LIBDIR)/kps.pc"
 
-$(OUT)/deploy: examples_c/deploy.c include/kps.h lib
+$(OUT)/deploy: examples_c/deploy.c examples_c/render.h include/kps.h lib
 	@mkdir -p $(OUT)
-	$(CC) -std=c11 -O2 -Wall -Wextra -Werror -Iinclude $< -L$(LIBDIR) -lkps -Wl,-rpath,$(LIBDIR) -o $@
+	$(CC) -std=c11 -O2 -Wall -Wextra -Werror -Iinclude $< -L$(LIBDIR) -lkps -lm -Wl,-rpath,$(LIBDIR) -o $@
 
 deploy: $(OUT)/deploy
 	./$(OUT)/deploy $(DESIGN) $(OUT)

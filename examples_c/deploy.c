@@ -1,11 +1,57 @@
 /* Deploy a bundled design through the C API: load, mesh, solve for static equilibrium,
- * report stability, write the deployed shape (OBJ, PLY) and the print layout (SVG).
+ * report stability, write the deployed shape (OBJ, PLY), the print layout (SVG) and a preview
+ * picture (deployed.png: the shape coloured by height, labelled with the design, its size and
+ * the solve).
  *   usage: deploy DESIGN.json OUTDIR
  */
 #include <kps.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include "render.h"
+
+/* The preview: one oblique view of the deployed shape (triangles shaded and coloured by height,
+   rods dark), two label lines at the top. */
+static int write_preview(KpsScene *scene, const KpsSceneInfo *info, const double *xyz, const char *design_path,
+                         const KpsSolveReport *rep, KpsStatus st, const char *path) {
+    const int pw = 720, ph = 540, px = 3;
+    size_t nv = info->vertices, nt = info->triangles, i;
+    uint32_t *tri = (uint32_t *)xmalloc((3 * nt + 1) * sizeof(uint32_t));
+    double *col = (double *)xmalloc((nv + 1) * sizeof(double)), lo[3], hi[3], c[3], diam = 0;
+    const char *name = strrchr(design_path, '/');
+    char line[256];
+    Canvas cv = canvas_new(1, pw, ph);
+    int k, bad = 0;
+    name = name ? name + 1 : design_path;
+    if (nt && kps_scene_triangles(scene, tri, 3 * nt) != KPS_OK) bad = 1;
+    for (k = 0; k < 3; k++) lo[k] = hi[k] = xyz[k];
+    for (i = 0; i < nv; i++)
+        for (k = 0; k < 3; k++) {
+            lo[k] = fmin(lo[k], xyz[3 * i + k]);
+            hi[k] = fmax(hi[k], xyz[3 * i + k]);
+        }
+    for (k = 0; k < 3; k++) {
+        c[k] = 0.5 * (lo[k] + hi[k]);
+        diam += (hi[k] - lo[k]) * (hi[k] - lo[k]);
+    }
+    diam = sqrt(diam);
+    for (i = 0; i < nv; i++) col[i] = hi[2] > lo[2] ? (xyz[3 * i + 2] - lo[2]) / (hi[2] - lo[2]) : 0.5;
+    if (!bad) bad = render_panel(&cv, 0, xyz, col, tri, nt, scene, info->rods, c, 0.75 * pw / fmax(diam, 1e-9));
+    if (!bad) {
+        snprintf(line, sizeof line, "%s: %zu vertices, %zu rods", name, nv, info->rods);
+        draw_text(&cv, 12, 12, px, line);
+        snprintf(line, sizeof line, "%s, %u iterations, %.2f s, height %.1f mm%s", kps_status_name(st),
+                 rep->iterations, rep->seconds, hi[2] - lo[2], rep->stable ? ", stable" : ", not stable");
+        draw_text(&cv, 12, 12 + 7 * px, px, line);
+        bad = write_png(path, cv.rgb, cv.w, cv.h);
+    }
+    free(cv.rgb);
+    free(cv.depth);
+    free(col);
+    free(tri);
+    return bad;
+}
 
 static int fail(const char *what, KpsStatus st) {
     char msg[1024];
@@ -84,6 +130,10 @@ int main(int argc, char **argv) {
             }
         printf("  deployed size: footprint %.3f x %.3f mm, height %.3f mm (z from %.3f to %.3f)\n",
                hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2], lo[2], hi[2]);
+        char path[4096];
+        snprintf(path, sizeof path, "%s/deployed.png", argv[2]);
+        if (write_preview(scene, &info, xyz, argv[1], &rep, st, path)) return 1; /* says why on stderr */
+        printf("  wrote %s\n", path);
     }
     free(xyz);
 

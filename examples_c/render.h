@@ -1,7 +1,8 @@
 /*
  * Small self-contained output helpers shared by the C examples: OBJ writing (triangles + rod
- * polylines), a PNG encoder (stored deflate blocks, no zlib needed) and a z-buffered triangle
- * rasterizer with an oblique view. Header-only (static functions); include after kps.h.
+ * polylines), a PNG encoder (stored deflate blocks, no zlib needed), a z-buffered triangle
+ * rasterizer with an oblique view and a 3x5 pixel font for labels. Header-only (static
+ * functions); include after kps.h.
  */
 #ifndef KPS_EXAMPLES_RENDER_H
 #define KPS_EXAMPLES_RENDER_H
@@ -12,7 +13,14 @@
 #include <stdlib.h>
 #include <string.h>
 
-static void *xmalloc(size_t n) {
+/* Each program uses some of these helpers: the others must not warn (-Wunused-function). */
+#if defined(__GNUC__) || defined(__clang__)
+#define RENDER_UNUSED __attribute__((unused))
+#else
+#define RENDER_UNUSED
+#endif
+
+static RENDER_UNUSED void *xmalloc(size_t n) {
     void *p = malloc(n ? n : 1);
     if (!p) {
         fprintf(stderr, "out of memory\n");
@@ -23,7 +31,7 @@ static void *xmalloc(size_t n) {
 
 /* ---- OBJ ------------------------------------------------------------------------------------ */
 
-static int write_obj(const char *path, const double *x, size_t nv, const uint32_t *tri, size_t nt,
+static RENDER_UNUSED int write_obj(const char *path, const double *x, size_t nv, const uint32_t *tri, size_t nt,
                      KpsScene *s, size_t rods) {
     FILE *f = fopen(path, "w");
     size_t i, r;
@@ -54,7 +62,7 @@ static int write_obj(const char *path, const double *x, size_t nv, const uint32_
 
 static uint32_t crc_table[256];
 
-static void crc_init(void) {
+static RENDER_UNUSED void crc_init(void) {
     uint32_t n, c;
     int k;
     for (n = 0; n < 256; n++) {
@@ -64,20 +72,20 @@ static void crc_init(void) {
     }
 }
 
-static uint32_t crc(uint32_t c, const unsigned char *b, size_t n) {
+static RENDER_UNUSED uint32_t crc(uint32_t c, const unsigned char *b, size_t n) {
     size_t i;
     for (i = 0; i < n; i++) c = crc_table[(c ^ b[i]) & 0xFF] ^ (c >> 8);
     return c;
 }
 
-static void put32(unsigned char *p, uint32_t v) {
+static RENDER_UNUSED void put32(unsigned char *p, uint32_t v) {
     p[0] = (unsigned char)(v >> 24);
     p[1] = (unsigned char)(v >> 16);
     p[2] = (unsigned char)(v >> 8);
     p[3] = (unsigned char)v;
 }
 
-static void chunk(FILE *f, const char *type, const unsigned char *data, size_t n) {
+static RENDER_UNUSED void chunk(FILE *f, const char *type, const unsigned char *data, size_t n) {
     unsigned char h[8];
     uint32_t c;
     put32(h, (uint32_t)n);
@@ -90,7 +98,7 @@ static void chunk(FILE *f, const char *type, const unsigned char *data, size_t n
     fwrite(h, 1, 4, f);
 }
 
-static int write_png(const char *path, const unsigned char *rgb, int w, int h) {
+static RENDER_UNUSED int write_png(const char *path, const unsigned char *rgb, int w, int h) {
     size_t raw_n = (size_t)h * (size_t)(3 * w + 1), nblocks = (raw_n + 65534) / 65535, i, o = 0;
     size_t z_n = 2 + raw_n + 5 * nblocks + 4;
     unsigned char *raw = (unsigned char *)xmalloc(raw_n), *z = (unsigned char *)xmalloc(z_n), ihdr[13];
@@ -150,7 +158,7 @@ typedef struct {
 } Canvas;
 
 /* Oblique view: rotate about z by 30°, tilt by 55°; returns screen (u, v) and depth d. */
-static void project(const double *p, const double *c, double scale, int pw, int ph, double *u, double *v,
+static RENDER_UNUSED void project(const double *p, const double *c, double scale, int pw, int ph, double *u, double *v,
                     double *d) {
     const double az = 0.5235987756, el = 0.9599310886;
     double x = p[0] - c[0], y = p[1] - c[1], z = p[2] - c[2];
@@ -161,7 +169,7 @@ static void project(const double *p, const double *c, double scale, int pw, int 
     *d = yv;
 }
 
-static void colormap(double t, double shade, unsigned char *out) {
+static RENDER_UNUSED void colormap(double t, double shade, unsigned char *out) {
     /* blue → white → red */
     double r, g, b;
     if (t < 0) t = 0;
@@ -180,7 +188,7 @@ static void colormap(double t, double shade, unsigned char *out) {
     out[2] = (unsigned char)(255.0 * fmin(1.0, b * shade));
 }
 
-static void fill_triangle(Canvas *cv, const double *su, const double *sv, const double *sd, const double *col,
+static RENDER_UNUSED void fill_triangle(Canvas *cv, const double *su, const double *sv, const double *sd, const double *col,
                           double shade) {
     int minx = (int)floor(fmin(su[0], fmin(su[1], su[2]))), maxx = (int)ceil(fmax(su[0], fmax(su[1], su[2])));
     int miny = (int)floor(fmin(sv[0], fmin(sv[1], sv[2]))), maxy = (int)ceil(fmax(sv[0], fmax(sv[1], sv[2])));
@@ -207,7 +215,7 @@ static void fill_triangle(Canvas *cv, const double *su, const double *sv, const 
         }
 }
 
-static void draw_line(Canvas *cv, double u0, double v0, double d0, double u1, double v1, double d1) {
+static RENDER_UNUSED void draw_line(Canvas *cv, double u0, double v0, double d0, double u1, double v1, double d1) {
     int n = (int)ceil(fmax(fabs(u1 - u0), fabs(v1 - v0))) + 1, i, dx, dy;
     for (i = 0; i <= n; i++) {
         double t = (double)i / n, u = u0 + t * (u1 - u0), v = v0 + t * (v1 - v0), d = d0 + t * (d1 - d0) - 1e-3;
@@ -229,7 +237,7 @@ static void draw_line(Canvas *cv, double u0, double v0, double d0, double u1, do
 
 /* Render positions y (3 per vertex) into panel `panel` of the canvas: triangles shaded and
    coloured by col[v] ∈ [0, 1], rods drawn as dark lines. c/scale: view centre and pixels/mm. */
-static int render_panel(Canvas *cv, int panel, const double *y, const double *col, const uint32_t *tri,
+static RENDER_UNUSED int render_panel(Canvas *cv, int panel, const double *y, const double *col, const uint32_t *tri,
                         size_t nt, KpsScene *s, size_t rods, const double *c, double scale) {
     size_t t, q;
     cv->x0 = panel * cv->pw;
@@ -270,7 +278,7 @@ static int render_panel(Canvas *cv, int panel, const double *y, const double *co
     return 0;
 }
 
-static Canvas canvas_new(int panels, int pw, int ph) {
+static RENDER_UNUSED Canvas canvas_new(int panels, int pw, int ph) {
     Canvas cv;
     size_t i;
     cv.w = pw * panels;
@@ -283,6 +291,49 @@ static Canvas canvas_new(int panels, int pw, int ph) {
     for (i = 0; i < (size_t)cv.w * cv.h; i++) cv.depth[i] = 1e30f;
     crc_init();
     return cv;
+}
+
+/* ---- labels: a 3×5 pixel font (upper case, digits, a little punctuation) -------------------- */
+
+/* One glyph: 5 rows of 3 bits (the top row in the high bits, the left column in each row's high
+   bit). Lower-case letters are drawn as upper case; characters without a glyph as a space. */
+static RENDER_UNUSED uint16_t glyph(char ch) {
+    static const char *const keys = "0123456789ABCDEFGHIJKLMNOPQRSTUVWXYZ.,-:/()%=+_";
+    static const uint16_t rows[] = {
+        /* 0-9 */
+        0x7B6F, 0x2C97, 0x73E7, 0x73CF, 0x5BC9, 0x79CF, 0x79EF, 0x7249, 0x7BEF, 0x7BCF,
+        /* A-Z */
+        0x2BED, 0x6BAE, 0x3923, 0x6B6E, 0x79A7, 0x79A4, 0x396B, 0x5BED, 0x7497, 0x126A, 0x5BAD, 0x4927,
+        0x5FED, 0x6B6D, 0x2B6A, 0x6BA4, 0x2B73, 0x6BAD, 0x388E, 0x7492, 0x5B6F, 0x5B6A, 0x5BFD, 0x5AAD,
+        0x5A92, 0x72A7,
+        /* . , - : / ( ) % = + _ */
+        0x0002, 0x0014, 0x01C0, 0x0410, 0x12A4, 0x1491, 0x4494, 0x52A5, 0x0E38, 0x05D0, 0x0007};
+    const char *p;
+    if (ch >= 'a' && ch <= 'z') ch = (char)(ch - 'a' + 'A');
+    p = ch ? strchr(keys, ch) : NULL;
+    return p ? rows[p - keys] : 0;
+}
+
+/* Draw `text` with its top-left corner at pixel (x, y) of the whole canvas, each font pixel a
+   `px`-square, in dark grey. Returns the x after the last character. */
+static RENDER_UNUSED int draw_text(Canvas *cv, int x, int y, int px, const char *text) {
+    for (; *text; text++, x += 4 * px) {
+        uint16_t g = glyph(*text);
+        int r, c, dx, dy;
+        for (r = 0; r < 5; r++)
+            for (c = 0; c < 3; c++) {
+                if (!((g >> (3 * (4 - r) + (2 - c))) & 1)) continue;
+                for (dy = 0; dy < px; dy++)
+                    for (dx = 0; dx < px; dx++) {
+                        int u = x + c * px + dx, v = y + r * px + dy;
+                        unsigned char *o;
+                        if (u < 0 || v < 0 || u >= cv->w || v >= cv->h) continue;
+                        o = cv->rgb + 3 * ((size_t)v * cv->w + (size_t)u);
+                        o[0] = o[1] = o[2] = 40;
+                    }
+            }
+    }
+    return x;
 }
 
 #endif

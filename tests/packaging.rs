@@ -323,6 +323,7 @@ fn build_deploy_c(inst: &Install, dir: &Path, link: &[String]) -> PathBuf {
         .args(split(&pkg_config(inst, &["--cflags"])))
         .arg(root().join("examples_c/deploy.c"))
         .args(link)
+        .arg("-lm") // the preview's rasterizer (examples_c/render.h)
         .arg("-o")
         .arg(&exe);
     run(c, "gcc examples_c/deploy.c");
@@ -337,6 +338,62 @@ fn run_deploy(exe: &Path, dir: &Path, what: &str) {
     for f in ["deployed.obj", "deployed.ply", "layout.svg"] {
         assert!(dir.join(f).is_file(), "{what}: wrote no {f}");
     }
+    assert_preview(&dir.join("deployed.png"), what);
+}
+
+/// The preview deploy.c writes: a PNG (signature, IHDR) of 720 × 540 RGB pixels, decoded here
+/// (zlib stored blocks, filter 0 rows, as examples_c/render.h writes them), with dark label
+/// pixels (grey 40) in the label band at the top left and a shaded shape below it (pixels that
+/// are neither the background 245 nor the label).
+fn assert_preview(path: &Path, what: &str) {
+    let b = std::fs::read(path).unwrap_or_else(|e| panic!("{what}: {}: {e}", path.display()));
+    assert_eq!(&b[..8], b"\x89PNG\r\n\x1a\n", "{what}: not a PNG");
+    let be = |o: usize| u32::from_be_bytes([b[o], b[o + 1], b[o + 2], b[o + 3]]) as usize;
+    let (mut o, mut size, mut z) = (8, (0, 0), Vec::new());
+    while o + 8 <= b.len() {
+        let (n, kind) = (be(o), &b[o + 4..o + 8]);
+        let data = &b[o + 8..o + 8 + n];
+        match kind {
+            b"IHDR" => {
+                size = (be(o + 8), be(o + 12));
+                assert_eq!((data[8], data[9]), (8, 2), "{what}: 8-bit RGB");
+            }
+            b"IDAT" => z.extend_from_slice(data),
+            _ => {}
+        }
+        o += 12 + n;
+    }
+    assert_eq!(size, (720, 540), "{what}: preview size");
+    let (w, h) = size;
+    let mut raw = Vec::new();
+    let mut p = 2; // zlib header
+    loop {
+        let last = z[p] & 1;
+        let len = u16::from_le_bytes([z[p + 1], z[p + 2]]) as usize;
+        raw.extend_from_slice(&z[p + 5..p + 5 + len]);
+        p += 5 + len;
+        if last == 1 {
+            break;
+        }
+    }
+    assert_eq!(raw.len(), h * (3 * w + 1), "{what}: pixel data");
+    let px = |x: usize, y: usize| {
+        let i = y * (3 * w + 1) + 1 + 3 * x;
+        [raw[i], raw[i + 1], raw[i + 2]]
+    };
+    let label = (12..27)
+        .flat_map(|y| (12..300).map(move |x| (x, y)))
+        .filter(|&(x, y)| px(x, y) == [40, 40, 40])
+        .count();
+    assert!(label > 200, "{what}: label pixels in the top band: {label}");
+    let shape = (60..h)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .filter(|&(x, y)| {
+            let c = px(x, y);
+            c != [245, 245, 245] && c != [40, 40, 40]
+        })
+        .count();
+    assert!(shape > w * h / 50, "{what}: shape pixels: {shape}");
 }
 
 #[test]
