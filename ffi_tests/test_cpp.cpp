@@ -135,6 +135,8 @@ void scenes_callbacks_and_edits() {
     CHECK(x_star.size() == 3 * info.vertices && std::fabs(tr.initial_error - 1.0) < 1e-9);
     CHECK(e.target_parameters().size() == info.parameters);
     s.write_obj("cpp_target.obj", x_star);  // the mesh at the target's positions
+    s.write_obj_solids("cpp_solids.obj");
+    s.write_stl("cpp_solids.stl");
     bool short_refused = false;
     try {
         s.write_obj("cpp_target.obj", std::vector<double>(3));

@@ -363,8 +363,10 @@ typedef struct KpsStretchReport {
   uint32_t solves;
   // Wall time of the call (s).
   double seconds;
-  // KPS_OK when the compensation converged (the re-solved change stopped decreasing),
-  // KPS_ERROR_NOT_CONVERGED at the iteration limit.
+  // KPS_OK when the compensation converged (the re-solved change stopped decreasing, at
+  // least 5 % below `resolved_uncompensated`); KPS_ERROR_NOT_CONVERGED at the iteration
+  // limit, or when no width change lowered the re-solved change by 5 % (the design is then
+  // the stretch alone, and the message says what the candidates did).
   enum KpsStatus status;
 } KpsStretchReport;
 
@@ -608,8 +610,9 @@ enum KpsStatus kps_scene_design_report(const struct KpsScene *scene, char *buf, 
 // re-solved change polish the best, each trial an equilibrium solve, keeping the best; the returned design is never worse than the stretch
 // alone (it is the stretch alone if no width change helps). Apply it with
 // `kps_scene_set_design` and re-solve. The scene ends at the state it started in.
-// `*out_design` is set on KPS_OK and when the iteration limit is reached
-// (KPS_ERROR_NOT_CONVERGED: the best design so far, the message says so), and left untouched
+// `*out_design` is set on KPS_OK and on KPS_ERROR_NOT_CONVERGED with a report (the iteration
+// limit: the best design so far; or no width change helped: the stretch alone; the message
+// says which, and what the trials re-solved to), and left untouched
 // otherwise: initialize it to NULL and free it when set. `report` (may be NULL) is written
 // whenever a design is returned. Errors: KPS_ERROR_NOT_CONVERGED (not at a converged, stable
 // equilibrium, or the stretched design does not re-solve — no design then), KPS_ERROR_INVALID_ARGUMENT
@@ -758,6 +761,20 @@ enum KpsStatus kps_scene_write_obj_positions(const struct KpsScene *scene, const
 // Write the current shape as Wavefront OBJ (vertices in mm, fabric triangles, each design
 // rod as a polyline `l` in group `rod_<id>`). Errors: KPS_ERROR_IO.
 enum KpsStatus kps_scene_write_obj(const struct KpsScene *scene, const char *path);
+
+// Write the current shape as `kps_scene_write_obj` does, plus every printed (non-ghost) rod as
+// a solid: its rectangular cross-section (the binormal width along the material frame's first
+// director, in the fabric plane at rest; the normal width along the second, the fabric normal
+// at rest; centred on the centreline) swept along the deployed rod, closed by end caps on open
+// rods, quads with outward normals. The solid's corners follow the mesh vertices (4 per rod
+// vertex, so the mesh's vertex numbering is unchanged); faces in group `rod_<id>_solid`.
+// Errors: KPS_ERROR_IO.
+enum KpsStatus kps_scene_write_obj_solids(const struct KpsScene *scene, const char *path);
+
+// Write the current shape as binary STL (mm, f32): the fabric triangles (a surface without
+// thickness) and the rod solids of `kps_scene_write_obj_solids`, each quad as two triangles,
+// with unit normals. Errors: KPS_ERROR_IO.
+enum KpsStatus kps_scene_write_stl(const struct KpsScene *scene, const char *path);
 
 // Write the current shape as ASCII PLY with per-vertex `min_stretch` (fabric minimum
 // principal stretch relative to its rest; < 1 = sagging; NaN off fabric) and `rod_strain`

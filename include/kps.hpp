@@ -396,6 +396,12 @@ class Scene : public detail::Handle<KpsScene, kps_scene_free> {
         check(kps_scene_write_obj_positions(p_, xyz.data(), xyz.size(), path.c_str()), "kps_scene_write_obj_positions");
     }
     void write_ply(const std::string &path) const { check(kps_scene_write_ply(p_, path.c_str()), "kps_scene_write_ply"); }
+    // The OBJ plus every printed rod as a solid (swept rectangle in its material frame).
+    void write_obj_solids(const std::string &path) const {
+        check(kps_scene_write_obj_solids(p_, path.c_str()), "kps_scene_write_obj_solids");
+    }
+    // Fabric triangles and rod solids as binary STL (mm).
+    void write_stl(const std::string &path) const { check(kps_scene_write_stl(p_, path.c_str()), "kps_scene_write_stl"); }
     void write_svg_layout(const std::string &path) const {
         check(kps_scene_write_svg_layout(p_, path.c_str()), "kps_scene_write_svg_layout");
     }

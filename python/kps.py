@@ -383,6 +383,8 @@ _DECLS = {
     "kps_scene_write_obj": (_st, [_H, c_char_p]),
     "kps_scene_write_obj_positions": (_st, [_H, POINTER(c_double), c_size_t, c_char_p]),
     "kps_scene_write_ply": (_st, [_H, c_char_p]),
+    "kps_scene_write_obj_solids": (_st, [_H, c_char_p]),
+    "kps_scene_write_stl": (_st, [_H, c_char_p]),
     "kps_print_options_default": (_st, [POINTER(_PrintOptions)]),
     "kps_scene_write_print_paths": (_st, [_H, POINTER(_PrintOptions), c_char_p]),
     "kps_solve_options_default": (_st, [POINTER(_SolveOptions)]),
@@ -1025,6 +1027,16 @@ class Scene(_Handle):
         buf, ptr, n = _in_doubles(positions)
         _call("kps_scene_write_obj_positions", self._c(), ptr, n, _path_arg(path))
         del buf
+
+    def write_obj_solids(self, path):
+        """As :meth:`write_obj`, plus each printed rod as a solid (its rectangular section swept
+        in the rod's material frame, group ``rod_<id>_solid``; corners after the mesh
+        vertices)."""
+        _call("kps_scene_write_obj_solids", self._c(), _path_arg(path))
+
+    def write_stl(self, path):
+        """The fabric triangles and the rod solids as binary STL (mm)."""
+        _call("kps_scene_write_stl", self._c(), _path_arg(path))
 
     def write_ply(self, path):
         """The current shape as ASCII PLY with per-vertex min_stretch and rod_strain."""

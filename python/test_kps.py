@@ -389,7 +389,9 @@ class SceneQueryTest(Base):
     def test_writers(self):
         with tempfile.TemporaryDirectory(prefix="kps-py-") as tmp:
             for method, name, magic in ((self.scene.write_obj, "a.obj", b"# kps"), (self.scene.write_ply, "a.ply", b"ply"),
-                                        (self.scene.write_svg_layout, "a.svg", b"<?xml")):
+                                        (self.scene.write_svg_layout, "a.svg", b"<?xml"),
+                                        (self.scene.write_obj_solids, "s.obj", b"# kps"),
+                                        (self.scene.write_stl, "a.stl", b"kps ")):
                 path = os.path.join(tmp, name)
                 method(path)
                 with open(path, "rb") as fh:

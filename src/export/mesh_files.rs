@@ -1,7 +1,8 @@
-//! OBJ (triangles plus rods as polylines) and ASCII PLY (with per-vertex guidance fields) of
-//! the deployed shape.
+//! OBJ (triangles plus rods as polylines, optionally as solids), ASCII PLY (with per-vertex
+//! guidance fields) and binary STL (fabric and rod solids) of the deployed shape.
 
 use super::fields;
+use super::rod_solids::{rod_solids, RodSolid};
 use crate::scene::Scene;
 use std::fmt::Write;
 
@@ -48,6 +49,72 @@ pub fn obj_of(scene: &Scene, positions: &[[f64; 3]], what: &str) -> String {
         let _ = writeln!(s);
     }
     s
+}
+
+/// `obj` plus each printed rod as a solid (`rod_solids`): its corners appended after the mesh
+/// vertices, its quads in group `rod_<id>_solid`.
+pub fn obj_with_solids(scene: &Scene) -> String {
+    let mut s = obj(scene);
+    let mut base = scene.layout.len() + 1;
+    for sol in rod_solids(scene) {
+        let _ = writeln!(s, "g rod_{}_solid", sol.rod);
+        for c in &sol.corners {
+            let _ = writeln!(s, "v {:.9} {:.9} {:.9}", c[0], c[1], c[2]);
+        }
+        for q in &sol.quads {
+            let _ = writeln!(
+                s,
+                "f {} {} {} {}",
+                q[0] + base,
+                q[1] + base,
+                q[2] + base,
+                q[3] + base
+            );
+        }
+        base += sol.corners.len();
+    }
+    s
+}
+
+/// Binary STL (little-endian; 80-byte header, triangle count, per triangle the unit normal,
+/// three corners as f32 mm and a zero attribute): the fabric triangles (a surface without
+/// thickness, normals by the mesh's orientation) and every printed rod's solid, each quad as
+/// two triangles.
+pub fn stl(scene: &Scene) -> Vec<u8> {
+    let x = scene.reported_positions();
+    let solids: Vec<RodSolid> = rod_solids(scene);
+    let mut tris: Vec<[[f64; 3]; 3]> = scene
+        .triangles()
+        .iter()
+        .map(|t| [x[t[0]], x[t[1]], x[t[2]]])
+        .collect();
+    for sol in &solids {
+        for q in &sol.quads {
+            let c = |i: usize| sol.corners[q[i]];
+            tris.push([c(0), c(1), c(2)]);
+            tris.push([c(0), c(2), c(3)]);
+        }
+    }
+    let mut out = Vec::with_capacity(84 + 50 * tris.len());
+    let mut header = format!(
+        "kps {} STL of \"{}\" (mm)",
+        env!("CARGO_PKG_VERSION"),
+        scene.design.name
+    )
+    .into_bytes();
+    header.resize(80, b' ');
+    out.extend_from_slice(&header);
+    out.extend_from_slice(&(tris.len() as u32).to_le_bytes());
+    for t in &tris {
+        let v = |i: usize| nalgebra::Vector3::from(t[i]);
+        let n = (v(1) - v(0)).cross(&(v(2) - v(0)));
+        let n = if n.norm() > 0.0 { n.normalize() } else { n };
+        for c in n.iter().chain(t.iter().flatten()) {
+            out.extend_from_slice(&(*c as f32).to_le_bytes());
+        }
+        out.extend_from_slice(&0u16.to_le_bytes());
+    }
+    out
 }
 
 /// ASCII PLY with per-vertex `min_stretch` / `max_stretch` (fabric principal stretches; NaN off

@@ -1,5 +1,5 @@
 //! Writers: the print sheet (SVG of the flat layout) and the print paths (G-code or polylines);
-//! OBJ and PLY of the deployed shape; guidance fields.
+//! OBJ, PLY and STL of the deployed shape (the rods also as solids); guidance fields.
 
 pub mod fields;
 pub mod mesh_files;
@@ -8,6 +8,7 @@ pub mod print_gcode;
 pub mod print_path;
 pub mod print_polylines;
 pub mod report;
+pub mod rod_solids;
 pub mod svg;
 mod svg_sheet;
 

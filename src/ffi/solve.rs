@@ -301,9 +301,9 @@ pub extern "C" fn kps_scene_remesh(scene: *mut KpsScene) -> KpsStatus {
     })
 }
 
-fn write_file(
+fn write_file<T: AsRef<[u8]>>(
     path: *const c_char,
-    text: impl FnOnce() -> Result<String, FfiError>,
+    text: impl FnOnce() -> Result<T, FfiError>,
 ) -> Result<(), FfiError> {
     let p = cstr(path, "path")?;
     let t = text()?;
@@ -353,6 +353,37 @@ pub extern "C" fn kps_scene_write_obj(scene: *const KpsScene, path: *const c_cha
     guard("kps_scene_write_obj", || {
         write_file(path, || {
             with_scene(scene, |s| Ok(crate::export::mesh_files::obj(s)))
+        })
+    })
+}
+
+/// Write the current shape as `kps_scene_write_obj` does, plus every printed (non-ghost) rod as
+/// a solid: its rectangular cross-section (the binormal width along the material frame's first
+/// director, in the fabric plane at rest; the normal width along the second, the fabric normal
+/// at rest; centred on the centreline) swept along the deployed rod, closed by end caps on open
+/// rods, quads with outward normals. The solid's corners follow the mesh vertices (4 per rod
+/// vertex, so the mesh's vertex numbering is unchanged); faces in group `rod_<id>_solid`.
+/// Errors: KPS_ERROR_IO.
+#[no_mangle]
+pub extern "C" fn kps_scene_write_obj_solids(
+    scene: *const KpsScene,
+    path: *const c_char,
+) -> KpsStatus {
+    guard("kps_scene_write_obj_solids", || {
+        write_file(path, || {
+            with_scene(scene, |s| Ok(crate::export::mesh_files::obj_with_solids(s)))
+        })
+    })
+}
+
+/// Write the current shape as binary STL (mm, f32): the fabric triangles (a surface without
+/// thickness) and the rod solids of `kps_scene_write_obj_solids`, each quad as two triangles,
+/// with unit normals. Errors: KPS_ERROR_IO.
+#[no_mangle]
+pub extern "C" fn kps_scene_write_stl(scene: *const KpsScene, path: *const c_char) -> KpsStatus {
+    guard("kps_scene_write_stl", || {
+        write_file(path, || {
+            with_scene(scene, |s| Ok(crate::export::mesh_files::stl(s)))
         })
     })
 }

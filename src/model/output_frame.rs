@@ -251,6 +251,20 @@ impl OutputFrame {
         Placements { per_part }
     }
 
+    /// Per vertex, the rotation `apply` turns it by (identity where a part is reported as
+    /// solved): directions attached to the shape (rod material frames) map with it.
+    pub fn rotations(&self, pl: &Placements) -> Vec<Matrix3<f64>> {
+        let mut out = vec![Matrix3::identity(); self.n_vertices];
+        for (p, q) in self.parts.iter().zip(&pl.per_part) {
+            if let Some(q) = q {
+                for &v in &p.vertices {
+                    out[v] = q.r;
+                }
+            }
+        }
+        out
+    }
+
     /// Positions `x` (solver frame) in the output frame.
     pub fn apply(&self, pl: &Placements, x: &[[f64; 3]]) -> Vec<[f64; 3]> {
         let mut out = x.to_vec();

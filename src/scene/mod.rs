@@ -227,18 +227,32 @@ impl Scene {
     /// solved. What the C API reports and exports write; `positions` is the solver's gauge
     /// frame.
     pub fn reported_positions(&self) -> Vec<[f64; 3]> {
-        // Before a solve: the layout itself (plus `initial.z`), as documented, not its
-        // round-off-rotated overlay.
+        match self.output_placements() {
+            Some(pl) => self.frame.apply(&pl, &self.positions),
+            None => self.positions.clone(),
+        }
+    }
+
+    /// The output frame's placements at the current state, or None where positions are
+    /// reported as solved: before a solve the layout itself (plus `initial.z`), as
+    /// documented, not its round-off-rotated overlay.
+    fn output_placements(&self) -> Option<crate::model::output_frame::Placements> {
         let untouched = self
             .positions
             .iter()
             .zip(&self.layout)
             .all(|(p, l)| p[0] == l[0] && p[1] == l[1]);
-        if !self.frame.moves_anything() || untouched {
-            return self.positions.clone();
+        (self.frame.moves_anything() && !untouched)
+            .then(|| self.frame.place(&self.positions, &self.layout))
+    }
+
+    /// Per vertex, the rotation from the solver frame to the output frame of
+    /// `reported_positions` (identity where it reports positions as solved).
+    pub fn reported_rotations(&self) -> Vec<nalgebra::Matrix3<f64>> {
+        match self.output_placements() {
+            Some(pl) => self.frame.rotations(&pl),
+            None => vec![nalgebra::Matrix3::identity(); self.positions.len()],
         }
-        let pl = self.frame.place(&self.positions, &self.layout);
-        self.frame.apply(&pl, &self.positions)
     }
 
     /// `reported_positions` flattened (3 per vertex), as goals and S columns are laid out.
