@@ -84,8 +84,11 @@ pub struct ResultSettings {
     /// weight 1 (default 0: the rest is free).
     pub rest_weight: f64,
     /// Newton settings of the equilibrium solves (tolerance 1e-11: the objective compares
-    /// equilibria to ~1e-6 of an edit; at most 100 iterations: a trial that needs more is a step
-    /// too far and is rejected like one that does not decrease F).
+    /// equilibria to ~1e-6 of an edit; at most 30 iterations: a trial that needs more is a step
+    /// too far and is rejected like one that does not decrease F. Measured, a 2 % drag on Car
+    /// with the rest kept: the 14 converged trials (10 accepted) took 5–24 iterations, the 4 others ran
+    /// into the former cap of 100 (13–19 s each; one converged, to an objective 10× higher):
+    /// 87 → 47 s for the same iterates).
     pub newton: NewtonSettings,
 }
 
@@ -104,7 +107,7 @@ impl Default for ResultSettings {
             max_trials: 8,
             newton: NewtonSettings {
                 tolerance: 1e-11,
-                max_iterations: 100,
+                max_iterations: 30,
                 ..Default::default()
             },
         }
