@@ -189,7 +189,9 @@ typedef struct KpsProgress {
   uint32_t stages;
   // Estimate of the fraction done, in [0, 1], nondecreasing within a call and 1 at a
   // converged end, for a progress bar: levels and stages count equally, each stage by its
-  // residual's progress on a log scale towards its tolerance.
+  // iterations (0.85·i/(i + 30)) until its residual is within 3 decades of the tolerance,
+  // then by the decades left (0.9 at 2, 0.95 at 1). Measured on the bundled designs, the
+  // mean |fraction − i/N| over a solve of N iterations is 0.16.
   double fraction;
 } KpsProgress;
 

@@ -248,3 +248,36 @@ fn progress_reports_phases_and_a_monotone_fraction() {
         }
     }
 }
+
+/// The fraction done tracks the iterations, not the residual's first fast decades: on
+/// square-frame solved directly (106 iterations), the fraction after 2 iterations stays below
+/// 0.1 (measured 0.05; the former log-residual rule said 0.41) and the mean |fraction − i/N|
+/// over the solve is at most 0.2 (measured 0.12; the former rule 0.24).
+#[test]
+fn progress_fraction_follows_the_iterations() {
+    let mut s = kps::Scene::new(&common::load("square-frame")).unwrap();
+    let set = kps::solve::newton::NewtonSettings {
+        coarse_start_vertices: 0,
+        ..Default::default()
+    };
+    let mut f: Vec<f64> = Vec::new();
+    let (rep, res) = s.solve_phased(&set, &mut |p| {
+        f.push(p.fraction);
+        false
+    });
+    assert!(res.is_ok() && rep.stable, "{}", rep.message);
+    let n = f.len();
+    let dev = f
+        .iter()
+        .enumerate()
+        .map(|(i, x)| (x - i as f64 / (n - 1) as f64).abs())
+        .sum::<f64>()
+        / n as f64;
+    eprintln!(
+        "square-frame: {} iterations, fraction after 2: {:.3}, mean |f - i/N| {dev:.3}",
+        rep.iterations, f[2]
+    );
+    assert!(f[2] < 0.1, "fraction after 2 iterations: {}", f[2]);
+    assert!(dev <= 0.2, "mean deviation {dev}");
+    assert_eq!(*f.last().unwrap(), 1.0);
+}

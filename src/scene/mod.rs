@@ -79,8 +79,9 @@ pub struct Progress {
     pub stage: u32,
     pub stages: u32,
     /// Estimate of the fraction done, in [0, 1], nondecreasing within a call, 1 at a converged
-    /// end: levels and stages count equally, each stage by its residual's progress on a log
-    /// scale towards its tolerance. An estimate: Newton's residual is not monotone, the bar is.
+    /// end: levels and stages count equally, each stage by its residual (decades left to the
+    /// tolerance, through the profile measured on the bundled designs) and its iteration count
+    /// (`stage_fraction`). An estimate: Newton's residual is not monotone, the bar is.
     pub fraction: f64,
 }
 
@@ -583,12 +584,10 @@ impl Scene {
                     return false;
                 }
                 let r0 = *r_first.get_or_insert(r);
-                // Residual progress of this stage on a log scale, from its first iterate to
-                // the tolerance; stages and levels count equally.
                 let f_stage = if r <= tol || r0 <= tol {
                     1.0
                 } else {
-                    ((r0 / r).ln() / (r0 / tol).ln()).clamp(0.0, 0.99)
+                    stage_fraction(it, r0, r, tol)
                 };
                 let f_level = ((stage - 1) as f64 + f_stage) / n_stages as f64;
                 progress(&Progress {
@@ -1322,6 +1321,34 @@ impl Scene {
     pub fn rod_vertex_widths(&self) -> (Vec<f64>, Vec<f64>) {
         rod_widths(&self.design, &self.sampling)
     }
+}
+
+/// Estimated fraction done of one solve stage at iteration `it`, residual `r` (first `r0`,
+/// tolerance `tol`): the larger of a residual part and an iteration part, below 1 until the
+/// stage converges. Newton's residual falls fast at first and then creeps, by a profile that
+/// differs from design to design: measured on the bundled designs (tolerance 1e-9), the
+/// residual first reached 1e-4 within 1–3 % of the iterations on six of nine, at 77–95 % on
+/// Fig. 2's frame, and 1e-7 between 3 % and 82 %. So the residual counts little until the last
+/// decades before the tolerance (d = log₁₀(r/tol): up to 0.05 on a log scale from r0 to
+/// d = 3, then 0.9 at d = 2, 0.95 at d = 1), and the creep is covered by the iteration part
+/// 0.85·it/(it + 30). Measured over the bundled designs and flower and butterfly, the mean
+/// |fraction − i/N| over a solve's N iterations is 0.16 (0.05–0.28; 30 fitted among 20–80,
+/// which give 0.16–0.19); the previous rule, the log-residual progress alone, gave 0.22
+/// (0.10–0.35) and showed square-frame 41 % done after 2 of its 106 iterations.
+fn stage_fraction(it: u32, r0: f64, r: f64, tol: f64) -> f64 {
+    let d = (r / tol).log10();
+    let d0 = (r0 / tol).log10().max(3.0 + 1e-9);
+    let res_part = if d >= 3.0 {
+        0.05 * ((d0 - d) / (d0 - 3.0)).clamp(0.0, 1.0)
+    } else if d >= 2.0 {
+        0.05 + (3.0 - d) * 0.85
+    } else if d >= 1.0 {
+        0.9 + (2.0 - d) * 0.05
+    } else {
+        0.95 + (1.0 - d.max(0.0)) * 0.04
+    };
+    let it_part = 0.85 * it as f64 / (it as f64 + 30.0);
+    res_part.max(it_part).min(0.99)
 }
 
 /// The output-frame rule of a model: weights from `layout`; anchored components as solved, or
