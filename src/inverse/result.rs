@@ -84,11 +84,13 @@ pub struct ResultSettings {
     /// weight 1 (default 0: the rest is free).
     pub rest_weight: f64,
     /// Newton settings of the equilibrium solves (tolerance 1e-11: the objective compares
-    /// equilibria to ~1e-6 of an edit; at most 30 iterations: a trial that needs more is a step
-    /// too far and is rejected like one that does not decrease F. Measured, a 2 % drag on Car
-    /// with the rest kept: the 14 converged trials (10 accepted) took 5–24 iterations, the 4 others ran
-    /// into the former cap of 100 (13–19 s each; one converged, to an objective 10× higher):
-    /// 87 → 47 s for the same iterates).
+    /// equilibria to ~1e-6 of an edit; at most 50 iterations: a trial that needs more is a step
+    /// too far and is rejected like one that does not decrease F). Measured, 10 SQP
+    /// iterations: a 2 % drag on Car with the rest kept had 4 trials run into the former cap
+    /// of 100 (13–19 s each, all refused: one converged, to an objective 10× higher), 87 s;
+    /// with 50 the same iterates in 63 s. A cap of 30 (47 s there) refused trials the soft
+    /// bundled designs need: square-ghost-split and Fig. 2's frame, 5 % drags, ended 32.7 and
+    /// 26.2 mm from the goal instead of 1.2–1.4 and 2.0–2.2 mm at 50–100.
     pub newton: NewtonSettings,
 }
 
@@ -107,7 +109,7 @@ impl Default for ResultSettings {
             max_trials: 8,
             newton: NewtonSettings {
                 tolerance: 1e-11,
-                max_iterations: 30,
+                max_iterations: 50,
                 ..Default::default()
             },
         }
