@@ -14,6 +14,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "util.h"
+
 /* Helpers a program may leave unused (-Wall -Werror builds). */
 #if defined(__GNUC__)
 #define KPS_CHECK_MAYBE_UNUSED __attribute__((unused))
@@ -78,37 +80,19 @@ KPS_CHECK_MAYBE_UNUSED static int check_msg_impl(const char *fragment, const cha
 #define CHECK_OK(expr) CHECK_STATUS(expr, KPS_OK)
 #define CHECK_MSG(fragment) check_msg_impl((fragment), __FILE__, __LINE__)
 
-KPS_CHECK_MAYBE_UNUSED static void *xmalloc(size_t n) {
-    void *p = malloc(n ? n : 1);
-    if (!p) {
-        fprintf(stderr, "out of memory\n");
-        exit(3);
-    }
-    return p;
-}
-
 /* Repository root (argv[1] of the harness). */
 static const char *g_root = ".";
 
 /* The file <g_root>/<rel>, NUL-terminated (exits on an I/O error: the harness cannot run). */
 KPS_CHECK_MAYBE_UNUSED static char *read_repo_text(const char *rel) {
     char path[4096];
-    FILE *f;
-    long n;
     char *buf;
     snprintf(path, sizeof path, "%s/%s", g_root, rel);
-    f = fopen(path, "rb");
-    if (!f) {
-        fprintf(stderr, "cannot open %s\n", path);
+    buf = read_file(path, NULL);
+    if (!buf) {
+        fprintf(stderr, "cannot read %s\n", path);
         exit(2);
     }
-    fseek(f, 0, SEEK_END);
-    n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    buf = (char *)xmalloc((size_t)n + 1);
-    if (fread(buf, 1, (size_t)n, f) != (size_t)n) exit(2);
-    buf[n] = '\0';
-    fclose(f);
     return buf;
 }
 

@@ -48,44 +48,6 @@ static const double SENTINEL_DOUBLE = -7.0e300;
 /* Small utilities                                                                            */
 /* ------------------------------------------------------------------------------------------ */
 
-static char *xstrdup(const char *s) {
-    size_t n = strlen(s) + 1;
-    char *p = (char *)xmalloc(n);
-    memcpy(p, s, n);
-    return p;
-}
-
-static char *join_path(const char *a, const char *b) {
-    size_t na = strlen(a), nb = strlen(b);
-    char *p = (char *)xmalloc(na + nb + 2);
-    memcpy(p, a, na);
-    p[na] = '/';
-    memcpy(p + na + 1, b, nb + 1);
-    return p;
-}
-
-/* Whole file, NUL-terminated; *len gets the byte count without the NUL. NULL on error. */
-static char *read_file(const char *path, size_t *len) {
-    FILE *f = fopen(path, "rb");
-    char *buf;
-    long n;
-    if (!f) return NULL;
-    if (fseek(f, 0, SEEK_END) != 0 || (n = ftell(f)) < 0 || fseek(f, 0, SEEK_SET) != 0) {
-        fclose(f);
-        return NULL;
-    }
-    buf = (char *)xmalloc((size_t)n + 1);
-    if (fread(buf, 1, (size_t)n, f) != (size_t)n) {
-        fclose(f);
-        free(buf);
-        return NULL;
-    }
-    fclose(f);
-    buf[n] = '\0';
-    if (len) *len = (size_t)n;
-    return buf;
-}
-
 static int cmp_str(const void *a, const void *b) {
     return strcmp(*(const char *const *)a, *(const char *const *)b);
 }

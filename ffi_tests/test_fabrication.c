@@ -21,26 +21,6 @@
 #include <math.h>
 #include <stdint.h>
 
-/* The whole file `path` (NULL if it cannot be read). */
-static char *slurp(const char *path) {
-    FILE *f = fopen(path, "rb");
-    long n;
-    char *buf;
-    if (!f) return NULL;
-    fseek(f, 0, SEEK_END);
-    n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    buf = (char *)xmalloc((size_t)n + 1);
-    if (fread(buf, 1, (size_t)n, f) != (size_t)n) {
-        fclose(f);
-        free(buf);
-        return NULL;
-    }
-    buf[n] = '\0';
-    fclose(f);
-    return buf;
-}
-
 static int exists(const char *path) {
     FILE *f = fopen(path, "rb");
     if (f) fclose(f);
@@ -67,7 +47,7 @@ static char *write_paths(KpsScene *s, const KpsPrintOptions *o, const char *path
         CHECK(!exists(path)); /* nothing written on error */
         return NULL;
     }
-    return slurp(path);
+    return read_file(path, NULL);
 }
 
 static void print_paths(KpsScene *s) {
@@ -148,7 +128,7 @@ static void print_sheet(KpsScene *s) {
     g_context = "kps_scene_write_svg_layout: print sheet";
     remove("fab.svg");
     if (!CHECK_OK(kps_scene_write_svg_layout(s, "fab.svg"))) return;
-    t = slurp("fab.svg");
+    t = read_file("fab.svg", NULL);
     if (CHECK(t != NULL)) {
         CHECK(strncmp(t, "<?xml", 5) == 0 && strstr(t, "</svg>") != NULL);
         CHECK(strstr(t, "<path id=\"rod-0\" class=\"rod-outline open\"") != NULL);

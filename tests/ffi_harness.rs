@@ -13,11 +13,12 @@
 //! the product. Run with `cargo test --release --test ffi_harness`.
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Command;
 use std::sync::OnceLock;
 
 mod common;
 use common::cdylib;
+use common::process::run;
 
 /// Where the compiled harnesses go and the library they load.
 struct Setup {
@@ -62,30 +63,6 @@ fn setup() -> &'static Setup {
 /// Fail clearly when a compiler or python3 is not installed.
 fn require_tool(tool: &str, purpose: &str) {
     cdylib::require_tool(tool, purpose, "e.g. apt-get install gcc g++ python3");
-}
-
-fn show(cmd: &Command, o: &Output) -> String {
-    format!(
-        "command: {:?}\nstatus: {}\n--- stdout ---\n{}\n--- stderr ---\n{}",
-        cmd,
-        o.status,
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
-
-fn run(mut cmd: Command, what: &str) -> Output {
-    let o = cmd
-        .output()
-        .unwrap_or_else(|e| panic!("{what}: cannot start {:?}: {e}", cmd));
-    assert!(o.status.success(), "{what} failed\n{}", show(&cmd, &o));
-    // On success still show what ran (visible with --nocapture), including findings on stderr.
-    println!("{what}: ok\n{}", String::from_utf8_lossy(&o.stdout));
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    if !stderr.trim().is_empty() {
-        println!("--- {what}: stderr ---\n{stderr}");
-    }
-    o
 }
 
 /// Compile `ffi_tests/<source>` with `compiler` and `lang_flags` into `name`, then run it.

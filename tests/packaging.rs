@@ -25,6 +25,7 @@ use std::process::{Command, Output};
 use std::sync::OnceLock;
 
 mod common;
+use common::process::{run, show};
 use common::root;
 
 const VERSION: &str = env!("CARGO_PKG_VERSION");
@@ -76,30 +77,6 @@ fn clean(mut cmd: Command) -> Command {
 
 fn cmd(program: impl AsRef<std::ffi::OsStr>) -> Command {
     clean(Command::new(program))
-}
-
-fn show(cmd: &Command, o: &Output) -> String {
-    format!(
-        "command: {:?}\nstatus: {}\n--- stdout ---\n{}\n--- stderr ---\n{}",
-        cmd,
-        o.status,
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
-
-/// Run, require success, echo the output (visible with --nocapture).
-fn run(mut c: Command, what: &str) -> Output {
-    let o = c
-        .output()
-        .unwrap_or_else(|e| panic!("{what}: cannot start {c:?}: {e}"));
-    assert!(o.status.success(), "{what} failed\n{}", show(&c, &o));
-    println!("{what}: ok\n{}", String::from_utf8_lossy(&o.stdout));
-    let err = String::from_utf8_lossy(&o.stderr);
-    if !err.trim().is_empty() {
-        println!("--- {what}: stderr ---\n{err}");
-    }
-    o
 }
 
 fn stdout(o: &Output) -> String {

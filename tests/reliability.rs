@@ -30,10 +30,10 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
-use std::time::Instant;
 
 mod common;
 use common::cdylib;
+use common::process::{show, tail};
 
 struct Setup {
     /// Private copy of the library: `libkps.so` and `libkps.so.MAJOR`.
@@ -79,30 +79,6 @@ fn setup() -> &'static Setup {
 
 use cdylib::require_tool;
 
-/// The last `max` bytes of a text, on a char boundary.
-fn tail(s: &str, max: usize) -> &str {
-    if s.len() <= max {
-        return s;
-    }
-    let mut i = s.len() - max;
-    while !s.is_char_boundary(i) {
-        i += 1;
-    }
-    &s[i..]
-}
-
-fn show(cmd: &Command, o: &Output) -> String {
-    let out = String::from_utf8_lossy(&o.stdout);
-    let err = String::from_utf8_lossy(&o.stderr);
-    format!(
-        "command: {:?}\nstatus: {}\n--- stdout (tail) ---\n{}\n--- stderr (tail) ---\n{}",
-        cmd,
-        o.status,
-        tail(&out, 12000),
-        tail(&err, 20000)
-    )
-}
-
 /// cargo test puts target/<profile> on LD_LIBRARY_PATH; the programs must load the private copy of
 /// the library from their rpath instead, so every command runs without it.
 fn output(cmd: &mut Command, what: &str) -> Output {
@@ -111,21 +87,10 @@ fn output(cmd: &mut Command, what: &str) -> Output {
         .unwrap_or_else(|e| panic!("{what}: cannot start {:?}: {e}", cmd))
 }
 
-/// Run; require success; print what ran (visible with --nocapture).
+/// Run without LD_LIBRARY_PATH (see `output`); require success; print what ran.
 fn run_ok(mut cmd: Command, what: &str) -> Output {
-    let t = Instant::now();
-    let o = output(&mut cmd, what);
-    assert!(o.status.success(), "{what} failed\n{}", show(&cmd, &o));
-    println!(
-        "=== {what}: ok ({:.1} s)\n{}",
-        t.elapsed().as_secs_f64(),
-        tail(&String::from_utf8_lossy(&o.stdout), 12000)
-    );
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    if !stderr.trim().is_empty() {
-        println!("--- {what}: stderr ---\n{}", tail(&stderr, 12000));
-    }
-    o
+    cmd.env_remove("LD_LIBRARY_PATH");
+    common::process::run(cmd, what)
 }
 
 #[derive(Clone, Copy, PartialEq)]

@@ -25,6 +25,8 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "../util.h"
+
 #if defined(__GNUC__)
 #define REL_UNUSED __attribute__((unused))
 #define REL_PRINTF(a, b) __attribute__((format(printf, a, b)))
@@ -134,62 +136,6 @@ static REL_UNUSED void init_strict(void) {
 /* ------------------------------------------------------------------------------------------ */
 /* Utilities                                                                                  */
 /* ------------------------------------------------------------------------------------------ */
-
-static REL_UNUSED void *xmalloc(size_t n) {
-    void *p = malloc(n ? n : 1);
-    if (!p) {
-        fprintf(stderr, "out of memory (%lu bytes)\n", (unsigned long)n);
-        exit(3);
-    }
-    return p;
-}
-
-static REL_UNUSED void *xrealloc(void *p, size_t n) {
-    void *q = realloc(p, n ? n : 1);
-    if (!q) {
-        fprintf(stderr, "out of memory (%lu bytes)\n", (unsigned long)n);
-        exit(3);
-    }
-    return q;
-}
-
-static REL_UNUSED char *xstrdup(const char *s) {
-    size_t n = strlen(s) + 1;
-    char *p = (char *)xmalloc(n);
-    memcpy(p, s, n);
-    return p;
-}
-
-static REL_UNUSED char *join_path(const char *a, const char *b) {
-    size_t na = strlen(a), nb = strlen(b);
-    char *p = (char *)xmalloc(na + nb + 2);
-    memcpy(p, a, na);
-    p[na] = '/';
-    memcpy(p + na + 1, b, nb + 1);
-    return p;
-}
-
-/* Whole file, NUL-terminated; *len gets the byte count without the NUL. NULL on error. */
-static REL_UNUSED char *read_file(const char *path, size_t *len) {
-    FILE *f = fopen(path, "rb");
-    char *buf;
-    long n;
-    if (!f) return NULL;
-    if (fseek(f, 0, SEEK_END) != 0 || (n = ftell(f)) < 0 || fseek(f, 0, SEEK_SET) != 0) {
-        fclose(f);
-        return NULL;
-    }
-    buf = (char *)xmalloc((size_t)n + 1);
-    if (fread(buf, 1, (size_t)n, f) != (size_t)n) {
-        fclose(f);
-        free(buf);
-        return NULL;
-    }
-    fclose(f);
-    buf[n] = '\0';
-    if (len) *len = (size_t)n;
-    return buf;
-}
 
 static REL_UNUSED int write_file(const char *path, const char *data, size_t len) {
     FILE *f = fopen(path, "wb");

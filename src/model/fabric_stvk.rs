@@ -225,16 +225,6 @@ fn deformation_gradient(
     Matrix3x2::from_columns(&[x1 - x0, x2 - x0]) * dm_inv
 }
 
-/// Deformation gradient `F = [x1 − x0, x2 − x0] Dm⁻¹` (3×2).
-pub fn deformation_gradient_of(
-    x0: &Vector3<f64>,
-    x1: &Vector3<f64>,
-    x2: &Vector3<f64>,
-    rest: &CstRest,
-) -> Matrix3x2<f64> {
-    deformation_gradient(x0, x1, x2, &rest.dm_inv)
-}
-
 #[inline]
 fn green_voigt(f: &Matrix3x2<f64>) -> Vector3<f64> {
     let f1 = f.column(0);

@@ -428,20 +428,6 @@ impl Model {
         })
     }
 
-    /// Rebuild the fabric rest geometry for pre-stretch `s` (rest = layout / s), keeping the
-    /// topology. Used by stretch continuation and by forward edits of the pre-stretch.
-    pub fn set_fabric_stretch(&mut self, layout: &[[f64; 2]], s: f64) {
-        let r = |v: usize| Vector2::new(layout[v][0], layout[v][1]) / s;
-        if let Fabric::Stvk { csts, .. } = &mut self.fabric {
-            for c in csts.iter_mut() {
-                c.rest = stvk::rest(&r(c.v[0]), &r(c.v[1]), &r(c.v[2]));
-            }
-        }
-        for h in self.hinges.iter_mut() {
-            h.rest = hinge::rest(&r(h.v[0]), &r(h.v[1]), &r(h.v[2]), &r(h.v[3]));
-        }
-    }
-
     /// The rest-state frames for positions `x` (flat layout, θ = 0): a1 = ẑ × t̄, m_ref = 0,
     /// junction rotations identity.
     pub fn initial_state(&self, x: &[[f64; 3]]) -> State {

@@ -405,11 +405,6 @@ impl Scene {
         self.sensitivity_buffers.take()
     }
 
-    /// The cached S, if any (no computation).
-    pub fn cached_sensitivity(&self) -> Option<&Sensitivity> {
-        self.sensitivity.as_ref()
-    }
-
     pub fn ensure_solver_default(&mut self) -> Result<()> {
         self.ensure_solver(&NewtonSettings::default())
     }

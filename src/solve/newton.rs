@@ -59,8 +59,8 @@ pub struct NewtonSettings {
     /// 1 mm edit spent 51 steps (≈ 0.4 s) there on a direction the Newton step beat. With
     /// 20: that re-solve 559 instead of 952 ms; catenoid, elastica and mask unchanged; the
     /// Fig. 2 frame 364 instead of 359 iterations, in less time.
-    pub inverse_iterations: usize,
-    /// The Lanczos step cap instead of `inverse_iterations` where the residual is above
+    pub escape_lanczos_steps: usize,
+    /// The Lanczos step cap instead of `escape_lanczos_steps` where the residual is above
     /// `FAR_ESCAPE_RESIDUAL` (far from any stationary point, where the escape direction only
     /// competes with the regularized Newton step and rarely wins: Car's direct cold solve took
     /// it once in 27 indefinite iterations, whose Lanczos runs mostly hit the cap of 20 and
@@ -171,7 +171,7 @@ impl Default for NewtonSettings {
             max_twist_increment: std::f64::consts::FRAC_PI_2,
             escape_residual: f64::INFINITY,
             escape_fraction: 0.05,
-            inverse_iterations: 20,
+            escape_lanczos_steps: 20,
             far_escape_steps: 8,
             coarse_start_vertices: 2000,
             projected_step_mu: 1e-2,
@@ -639,12 +639,12 @@ impl Solver {
                 }
                 self.newton_direction(&mut step);
             } else {
-                // Regularize: H + μ D, D = |diag| (floored), μ adapted ×10. Each attempt shifts
-                // and restores only the diagonal, so the assembled matrix stays H.
+                // Regularize: H + μ D, D = |diag| (floored). Each attempt shifts and restores
+                // only the diagonal, so the assembled matrix stays H.
                 let dscale = dscale.unwrap_or_else(|| self.regularization_scale());
-                // Smallest μ (to a factor 10^(1/16)) that makes H + μD positive definite: grow
-                // ×10 from the last value, then bisect in log scale. A μ near the threshold
-                // keeps the regularized step undamped and makes inverse iteration fast.
+                // μ near the smallest that makes H + μD positive definite (found as below): a
+                // μ near the threshold keeps the regularized step undamped and the escape's
+                // Lanczos run short.
                 let try_mu = |this: &mut Self, m: f64| -> bool {
                     // Certain failure (with a margin for the factorization's round-off).
                     if m < lb - INDEFINITE_CERTIFICATE {
@@ -716,7 +716,7 @@ impl Solver {
                     let steps = if res > FAR_ESCAPE_RESIDUAL {
                         set.far_escape_steps
                     } else {
-                        set.inverse_iterations
+                        set.escape_lanczos_steps
                     };
                     let (d, lambda) = self.negative_curvature(&dscale, steps);
                     rep.min_eigenvalue = lambda;

@@ -3,6 +3,7 @@ use std::path::PathBuf;
 
 pub mod abi;
 pub mod cdylib;
+pub mod process;
 
 pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

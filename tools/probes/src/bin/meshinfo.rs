@@ -1,3 +1,4 @@
+//! Developer probe: mesh sizes and meshing times of design files (arguments).
 fn main() {
     for path in std::env::args().skip(1) {
         let text = std::fs::read_to_string(&path).unwrap();

@@ -1,5 +1,5 @@
 //! Developer tool: Newton history of one hard case (tests/hard_cases/cases.rs).
-#[path = "../tests/hard_cases/cases.rs"]
+#[path = "../../../../tests/hard_cases/cases.rs"]
 mod cases;
 fn main() {
     let name = std::env::args().nth(1).unwrap();
