@@ -177,8 +177,8 @@ extern "C" fn on_plain(it: u32, _r: f64, _e: f64, user: *mut std::ffi::c_void) -
 
 /// `progress_info` through the C API: the coarse start's levels come first (coarsest = 1),
 /// then the scene's own mesh; anchored designs report their support stages in order; the
-/// iteration numbers are the plain callback's; the fraction stays in [0, 1], never decreases
-/// and is 1 at the converged end.
+/// iteration numbers are the plain callback's; the fraction stays in [0, 1], never decreases,
+/// is 1 at the converged end, and gives the coarsest level the first 70 %.
 #[test]
 fn progress_reports_phases_and_a_monotone_fraction() {
     use kps::ffi::*;
@@ -237,6 +237,14 @@ fn progress_reports_phases_and_a_monotone_fraction() {
         );
         if name == "square-frame" {
             assert!(levels >= 2, "a coarse start from 1000 vertices");
+            // The coarsest level is the first 70 % of the bar (it takes most of the time).
+            for i in &seen.info {
+                if i.1 == 1 {
+                    assert!(i.6 <= 0.7 + 1e-12, "coarsest level at {}", i.6);
+                } else {
+                    assert!(i.6 >= 0.7 - 1e-12, "level {} at {}", i.1, i.6);
+                }
+            }
             assert!(seen
                 .info
                 .iter()

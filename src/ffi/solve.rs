@@ -46,7 +46,8 @@ pub struct KpsProgress {
     /// Number of stages at this level.
     pub stages: u32,
     /// Estimate of the fraction done, in [0, 1], nondecreasing within a call and 1 at a
-    /// converged end, for a progress bar: levels and stages count equally, each stage by its
+    /// converged end, for a progress bar: the coarsest level of a coarse start counts 70 %, the
+    /// finer levels share the rest, stages of a level count equally, each stage by its
     /// iterations (0.85·i/(i + 30)) until its residual is within 3 decades of the tolerance,
     /// then by the decades left (0.9 at 2, 0.95 at 1). Measured on the bundled designs, the
     /// mean |fraction − i/N| over a solve of N iterations is 0.16.

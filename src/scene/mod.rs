@@ -79,9 +79,10 @@ pub struct Progress {
     pub stage: u32,
     pub stages: u32,
     /// Estimate of the fraction done, in [0, 1], nondecreasing within a call, 1 at a converged
-    /// end: levels and stages count equally, each stage by its residual (decades left to the
-    /// tolerance, through the profile measured on the bundled designs) and its iteration count
-    /// (`stage_fraction`). An estimate: Newton's residual is not monotone, the bar is.
+    /// end: the coarsest level of a coarse start 70 %, the finer ones the rest (`level_share`),
+    /// stages of a level equally, each stage by its iteration count and, in its last decades,
+    /// its residual (`stage_fraction`). An estimate: Newton's residual is not monotone, the bar
+    /// is.
     pub fraction: f64,
 }
 
@@ -594,7 +595,7 @@ impl Scene {
                     levels: n_levels,
                     stage,
                     stages: n_stages,
-                    fraction: ((level - 1) as f64 + f_level) / n_levels as f64,
+                    fraction: level_start(level, n_levels) + level_share(level, n_levels) * f_level,
                 })
             };
             let solver = self.solver.as_mut().expect("solver was just built");
@@ -1316,6 +1317,24 @@ impl Scene {
     pub fn rod_vertex_widths(&self) -> (Vec<f64>, Vec<f64>) {
         rod_widths(&self.design, &self.sampling)
     }
+}
+
+/// Share of the progress bar of mesh level `level` (1 = coarsest) of `n`: with a coarse start
+/// the coarsest level is 70 % and the finer ones split the rest. Measured, default solves: the
+/// coarsest level took 70–77 % of the time (flower 166 of 205 iterations on its 2000-vertex
+/// level; butterfly 189 of 206), where the coarse start finds the shape and the finer levels
+/// polish it in 7–39 iterations each.
+fn level_share(level: u32, n: u32) -> f64 {
+    match (n, level) {
+        (0 | 1, _) => 1.0,
+        (_, 1) => 0.7,
+        _ => 0.3 / (n - 1) as f64,
+    }
+}
+
+/// Where level `level`'s share starts on the bar (`level_share`).
+fn level_start(level: u32, n: u32) -> f64 {
+    (1..level).map(|l| level_share(l, n)).sum()
 }
 
 /// Estimated fraction done of one solve stage at iteration `it`, residual `r` (first `r0`,
