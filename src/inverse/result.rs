@@ -84,13 +84,13 @@ pub struct ResultSettings {
     /// weight 1 (default 0: the rest is free).
     pub rest_weight: f64,
     /// Newton settings of the equilibrium solves (tolerance 1e-11: the objective compares
-    /// equilibria to ~1e-6 of an edit; at most 50 iterations: a trial that needs more is a step
-    /// too far and is rejected like one that does not decrease F). Measured, 10 SQP
-    /// iterations: a 2 % drag on Car with the rest kept had 4 trials run into the former cap
-    /// of 100 (13–19 s each, all refused: one converged, to an objective 10× higher), 87 s;
-    /// with 50 the same iterates in 63 s. A cap of 30 (47 s there) refused trials the soft
-    /// bundled designs need: square-ghost-split and Fig. 2's frame, 5 % drags, ended 32.7 and
-    /// 26.2 mm from the goal instead of 1.2–1.4 and 2.0–2.2 mm at 50–100.
+    /// equilibria to ~1e-6 of an edit; at most 100 iterations: a trial that needs more is a step
+    /// too far and is rejected like one that does not decrease F). Why not fewer: a lower cap
+    /// refuses trials the soft designs need. Measured over the drag benchmark (72 drags, 10 SQP
+    /// iterations), a cap of 50 cut the total time 1391 → 970 s but ended 12 drags farther
+    /// from their goals (disk-spokes 2 %: 0.25 → 3.1 mm; Car 5 %: 66 → 164 mm; Car 10 % with
+    /// the rest kept: 161 → 449 mm), 3 closer; a cap of 30 was worse (square-ghost-split 5 %:
+    /// 1.2 → 32.7 mm).
     pub newton: NewtonSettings,
 }
 
@@ -109,7 +109,7 @@ impl Default for ResultSettings {
             max_trials: 8,
             newton: NewtonSettings {
                 tolerance: 1e-11,
-                max_iterations: 50,
+                max_iterations: 100,
                 ..Default::default()
             },
         }
