@@ -12,25 +12,20 @@
 #include "render.h"
 
 /* The preview: one oblique view of the deployed shape (triangles shaded and coloured by height,
-   rods dark), two label lines at the top. */
-static int write_preview(KpsScene *scene, const KpsSceneInfo *info, const double *xyz, const char *design_path,
-                         const KpsSolveReport *rep, KpsStatus st, const char *path) {
+   rods dark), two label lines at the top. lo/hi: the shape's bounding box. */
+static int write_preview(KpsScene *scene, const KpsSceneInfo *info, const double *xyz, const double *lo,
+                         const double *hi, const char *design_path, const KpsSolveReport *rep, KpsStatus st,
+                         const char *path) {
     const int pw = 720, ph = 540, px = 3;
     size_t nv = info->vertices, nt = info->triangles, i;
     uint32_t *tri = (uint32_t *)xmalloc((3 * nt + 1) * sizeof(uint32_t));
-    double *col = (double *)xmalloc((nv + 1) * sizeof(double)), lo[3], hi[3], c[3], diam = 0;
+    double *col = (double *)xmalloc((nv + 1) * sizeof(double)), c[3], diam = 0;
     const char *name = strrchr(design_path, '/');
     char line[256];
     Canvas cv = canvas_new(1, pw, ph);
     int k, bad = 0;
     name = name ? name + 1 : design_path;
     if (nt && kps_scene_triangles(scene, tri, 3 * nt) != KPS_OK) bad = 1;
-    for (k = 0; k < 3; k++) lo[k] = hi[k] = xyz[k];
-    for (i = 0; i < nv; i++)
-        for (k = 0; k < 3; k++) {
-            lo[k] = fmin(lo[k], xyz[3 * i + k]);
-            hi[k] = fmax(hi[k], xyz[3 * i + k]);
-        }
     for (k = 0; k < 3; k++) {
         c[k] = 0.5 * (lo[k] + hi[k]);
         diam += (hi[k] - lo[k]) * (hi[k] - lo[k]);
@@ -132,7 +127,7 @@ int main(int argc, char **argv) {
                hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2], lo[2], hi[2]);
         char path[4096];
         snprintf(path, sizeof path, "%s/deployed.png", argv[2]);
-        if (write_preview(scene, &info, xyz, argv[1], &rep, st, path)) return 1; /* says why on stderr */
+        if (write_preview(scene, &info, xyz, lo, hi, argv[1], &rep, st, path)) return 1; /* says why on stderr */
         printf("  wrote %s\n", path);
     }
     free(xyz);

@@ -37,6 +37,26 @@ fn edge_normal(a: [f64; 2], b: [f64; 2]) -> Option<[f64; 2]> {
     (l > 0.0 && l.is_finite()).then(|| [-dy / l, dx / l])
 }
 
+/// Indices of the vertices before and after vertex `i` of a polyline of `n` vertices (a loop
+/// when `closed`): None past an open end.
+pub fn neighbours(i: usize, n: usize, closed: bool) -> (Option<usize>, Option<usize>) {
+    let prev = if i > 0 {
+        Some(i - 1)
+    } else if closed && n > 1 {
+        Some(n - 1)
+    } else {
+        None
+    };
+    let next = if i + 1 < n {
+        Some(i + 1)
+    } else if closed && n > 1 {
+        Some(0)
+    } else {
+        None
+    };
+    (prev, next)
+}
+
 /// Mitre of every vertex of the polyline `p` (a loop when `closed`). Zero-length edges are
 /// skipped; a polyline with no usable edge gets the +y direction with scale 1.
 pub fn mitres(p: &[[f64; 2]], closed: bool) -> Vec<Mitre> {
@@ -50,13 +70,7 @@ pub fn mitres(p: &[[f64; 2]], closed: bool) -> Vec<Mitre> {
     };
     let mut out = Vec::with_capacity(n);
     for i in 0..n {
-        let prev = if i > 0 {
-            edge(i - 1)
-        } else if closed {
-            edge(n - 1)
-        } else {
-            None
-        };
+        let prev = neighbours(i, n, closed).0.and_then(edge);
         let next = edge(i);
         let m = match (prev, next) {
             (Some(a), Some(b)) => mitre_of(a, b),

@@ -7,6 +7,7 @@
 //! mean of its edges' m₁, made orthogonal to the vertex tangent. The section is centred on the
 //! centreline (the model's rod axis). Output-frame positions, like the mesh's.
 
+use super::outline::neighbours;
 use crate::scene::Scene;
 use nalgebra::Vector3;
 use std::collections::HashMap;
@@ -56,36 +57,16 @@ pub fn rod_solids(scene: &Scene) -> Vec<RodSolid> {
             continue;
         }
         let closed = rod.closed && n > 2;
+        let nb = |k: usize| neighbours(k, n, closed);
+        // The edge from vertex k to the next one (None past an open end).
         let edges: Vec<Option<usize>> = (0..n)
-            .map(|k| {
-                let next = if k + 1 < n {
-                    vs[k + 1]
-                } else if closed {
-                    vs[0]
-                } else {
-                    return None;
-                };
-                edge_of.get(&[vs[k], next]).copied()
-            })
+            .map(|k| nb(k).1.and_then(|j| edge_of.get(&[vs[k], vs[j]]).copied()))
             .collect();
         let mut corners = Vec::with_capacity(4 * n);
         for k in 0..n {
-            let prev = if k > 0 {
-                Some(k - 1)
-            } else if closed {
-                Some(n - 1)
-            } else {
-                None
-            };
+            let (prev, next) = nb(k);
             let (before, after) = (prev.and_then(|j| edges[j]), edges[k]);
-            let ia = prev.map_or(vs[k], |j| vs[j]);
-            let ib = if k + 1 < n {
-                vs[k + 1]
-            } else if closed {
-                vs[0]
-            } else {
-                vs[k]
-            };
+            let (ia, ib) = (vs[prev.unwrap_or(k)], vs[next.unwrap_or(k)]);
             let t = (p(ib) - p(ia)).normalize();
             let mut d1 = before.map_or(Vector3::zeros(), m1) + after.map_or(Vector3::zeros(), m1);
             d1 -= t * t.dot(&d1);

@@ -139,7 +139,7 @@ impl Tally {
         }
         if self.not_converged > 0 {
             parts.push(format!(
-                "{} did not converge (trials get {budget} Newton iterations)",
+                "{} did not converge (a trial gets {budget} Newton iterations, a continuation step a full solve's)",
                 self.not_converged
             ));
         }
