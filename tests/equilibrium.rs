@@ -148,7 +148,7 @@ fn bounding_the_watchdog_rise_only_drops_discarded_iterates() {
     for (j, b) in bounded.history.iter().enumerate() {
         while i < free.history.len() && free.history[i].energy.to_bits() != b.energy.to_bits() {
             assert!(
-                free.history[i].restored,
+                free.history[i].kind == kps::solve::newton::StepKind::Restored,
                 "record {i} of the unbounded solve (bounded {j}) differs and was not discarded"
             );
             dropped += 1;

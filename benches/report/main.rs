@@ -811,6 +811,9 @@ fn main() {
     hard_cases(&mut md, quick);
     drags::drags(&mut md, quick);
     drags::compensation(&mut md, quick);
+    // The measurements behind the solver's defaults (hand-written, kept with the report).
+    md.push('\n');
+    md.push_str(include_str!("../../bench/TUNING.md"));
     let summary = goals(&t1, &acc, &sc);
     let md = md.replacen(
         "\n## Table 1 sizes",

@@ -140,23 +140,14 @@ pub extern "C" fn kps_solve_options_default(options: *mut KpsSolveOptions) -> Kp
 }
 
 pub(crate) fn settings(o: &KpsSolveOptions) -> Result<NewtonSettings, FfiError> {
-    if !(o.tolerance.is_finite() && o.tolerance > 0.0) {
-        return Err(FfiError::invalid(format!(
-            "options.tolerance: must be a positive finite number, got {}",
-            o.tolerance
-        )));
-    }
-    if o.max_iterations == 0 {
-        return Err(FfiError::invalid(
-            "options.max_iterations: must be at least 1",
-        ));
-    }
-    Ok(NewtonSettings {
+    let set = NewtonSettings {
         tolerance: o.tolerance,
         max_iterations: o.max_iterations,
         coarse_start_vertices: o.coarse_start_vertices as usize,
         ..Default::default()
-    })
+    };
+    set.validate("options")?;
+    Ok(set)
 }
 
 /// Run Newton to static equilibrium from the current state (warm after an edit; the flat

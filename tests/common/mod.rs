@@ -38,7 +38,7 @@ pub fn aligned(x: &[f64], t: &[f64]) -> Vec<f64> {
 }
 
 /// The iterates of a history run that stand: all but the watchdog iterates (those after a
-/// `relaxed` step, `NewtonSettings::watchdog`), whose energy may exceed the point before;
+/// watchdog step, `NewtonSettings::watchdog`), whose energy may exceed the point before;
 /// along these the energy never increases (the iterate after a watchdog iterate is again
 /// below the point the watchdog step left).
 #[allow(dead_code)]
@@ -47,7 +47,7 @@ pub fn standing(
 ) -> Vec<&kps::solve::newton::IterationRecord> {
     part.iter()
         .enumerate()
-        .filter(|(k, _)| *k == 0 || !part[k - 1].relaxed)
+        .filter(|(k, _)| *k == 0 || part[k - 1].kind != kps::solve::newton::StepKind::Watchdog)
         .map(|(_, r)| r)
         .collect()
 }

@@ -40,8 +40,8 @@ fn main() {
         if std::env::var("KPS_HIST").is_ok() && r.iterations > 20 {
             for (i, h) in r.history.iter().enumerate() {
                 println!(
-                    "  {i}: res {:.3e} E {:.10e} alpha {:.2e} mu {:.1e} escape {} proj {}",
-                    h.residual, h.energy, h.alpha, h.regularization, h.escape, h.projected
+                    "  {i}: res {:.3e} E {:.10e} alpha {:.2e} mu {:.1e} {:?}",
+                    h.residual, h.energy, h.alpha, h.regularization, h.kind
                 );
             }
         }

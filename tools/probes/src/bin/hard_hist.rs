@@ -12,8 +12,8 @@ fn main() {
     let (rep, _) = s.solve(&set, &mut kps::solve::newton::no_progress);
     for (i, h) in rep.history.iter().enumerate() {
         println!(
-            "{i}: res {:.3e} E {:.12e} alpha {:.2e} mu {:.1e} esc {}",
-            h.residual, h.energy, h.alpha, h.regularization, h.escape
+            "{i}: res {:.3e} E {:.12e} alpha {:.2e} mu {:.1e} {:?}",
+            h.residual, h.energy, h.alpha, h.regularization, h.kind
         );
     }
     println!("{}", rep.message);

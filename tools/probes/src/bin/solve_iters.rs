@@ -50,8 +50,8 @@ fn main() {
         })
     {
         println!(
-            "  {i}: res {:.3e} E {:.10e} alpha {:.2e} mu {:.1e} escape {} proj {} relaxed {}",
-            h.residual, h.energy, h.alpha, h.regularization, h.escape, h.projected, h.relaxed
+            "  {i}: res {:.3e} E {:.10e} alpha {:.2e} mu {:.1e} {:?}",
+            h.residual, h.energy, h.alpha, h.regularization, h.kind
         );
     }
     if let Some(sol) = s.solver.as_ref() {

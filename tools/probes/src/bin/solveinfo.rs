@@ -20,8 +20,8 @@ fn main() {
         if std::env::var("HIST").is_ok() {
             for (i, h) in rep.history.iter().enumerate() {
                 println!(
-                    "  {i}: res {:.3e} E {:.9e} alpha {:.2e} mu {:.1e} escape {}",
-                    h.residual, h.energy, h.alpha, h.regularization, h.escape
+                    "  {i}: res {:.3e} E {:.9e} alpha {:.2e} mu {:.1e} {:?}",
+                    h.residual, h.energy, h.alpha, h.regularization, h.kind
                 );
             }
         }
