@@ -77,6 +77,35 @@ fn solves_are_bit_for_bit_deterministic() {
     assert!(a.positions == b.positions && a.state == b.state);
 }
 
+/// A solve depends on its model, start and settings only, not on what earlier calls on the
+/// scene left behind (inverse design runs many trial solves on one scene and restores the
+/// best state between them). Scene a first runs 3 capped iterations off the flat layout,
+/// which regularize (μ > 0) and find a negative-curvature direction; both scenes are then
+/// put back at the flat layout and solved. Bit-for-bit equality is the reference: the same
+/// arithmetic from the same inputs.
+#[test]
+fn a_solve_does_not_depend_on_what_earlier_calls_left_behind() {
+    let d = common::load("disk-cross");
+    let mut a = Scene::new(&d).unwrap();
+    let flat = a.state.clone();
+    let capped = NewtonSettings {
+        max_iterations: 3,
+        ..Default::default()
+    };
+    let (rep, _) = a.solve(&capped, &mut no_progress);
+    assert!(
+        rep.history.iter().any(|h| h.regularization > 0.0),
+        "the capped iterations must leave a regularization level behind"
+    );
+    a.restore(&d, flat.clone(), false).unwrap();
+    let ra = solve(&mut a);
+    let mut b = Scene::new(&d).unwrap();
+    b.restore(&d, flat, false).unwrap();
+    let rb = solve(&mut b);
+    assert_eq!(ra.iterations, rb.iterations);
+    assert!(a.positions == b.positions && a.state == b.state);
+}
+
 /// Skipping the factorizations that the last negative-curvature direction certifies to fail
 /// (`skip_certified_failures`) must leave every iterate bit for bit as it is without the skip,
 /// and must save failed factorizations where indefinite iterations follow each other: the

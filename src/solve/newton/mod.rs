@@ -47,7 +47,8 @@ pub struct Solver {
     gabs: Vec<f64>,
     /// Design diameter (mm), for the escape step size.
     pub diameter: f64,
-    /// Current regularization level (adapted across iterations and calls).
+    /// Current regularization level (adapted across iterations; carried to the next call
+    /// only when it resumes, see `resume_z`).
     mu: f64,
     /// Last negative-curvature direction (warm start of the next escape's Lanczos process).
     last_dir: Vec<f64>,
@@ -61,9 +62,17 @@ pub struct Solver {
     /// converged solve's final state, or `factor_at`; for a state positive definite to
     /// round-off, H + ROUNDOFF_SHIFT·D); None once it holds anything else.
     factored_z: Option<Vec<f64>>,
-    /// The point a watchdog step left, while the step is on trial (kept across calls, so
-    /// that n single steps equal one n-iteration solve).
+    /// The point a watchdog step left, while the step is on trial (kept for a call that
+    /// resumes, `resume_z`).
     watch: Option<Watch>,
+    /// The state the last call ended at without converging, on the model it was solved on.
+    /// A call that starts there resumes it: μ, the last negative-curvature direction and a
+    /// watchdog step on trial carry over, so that n single steps equal one n-iteration
+    /// solve. Any other call (another start, an edited model, after a converged solve)
+    /// starts afresh, so that a solve depends only on its model, start and settings, not on
+    /// what earlier calls left behind (inverse design's trial solves on one scene gave
+    /// different results than from a fresh scene).
+    resume_z: Option<Vec<f64>>,
 }
 
 /// A progress callback that never cancels.
@@ -120,6 +129,7 @@ impl Solver {
             diag_scratch: Vec::new(),
             factored_z: None,
             watch: None,
+            resume_z: None,
         })
     }
 
@@ -158,6 +168,7 @@ impl Solver {
     /// The model changed (an edit): the factorization at hand belongs to the old one.
     pub fn forget_factored_state(&mut self) {
         self.factored_z = None;
+        self.resume_z = None;
     }
 
     /// The first-order warm start after an edit: z − H₀⁻¹ g over the free DOFs, H₀ the
@@ -247,7 +258,11 @@ impl Solver {
         let mut trial = st.z.clone();
         let mut trial_p = st.z.clone();
         let projection_suits = model.suits_psd_projection();
-        // μ persists across calls so that n single steps equal one n-iteration solve.
+        if self.resume_z.take().is_none_or(|z| z != st.z) {
+            self.mu = 0.0;
+            self.last_dir.clear();
+            self.watch = None;
+        }
         let mut mu = self.mu;
         if self.watch.as_ref().is_some_and(|w| w.relaxed_z != st.z) || !set.watchdog {
             self.watch = None;
@@ -418,6 +433,8 @@ impl Solver {
             }
         };
         self.mu = mu;
+        let resumable = !stop.converged() && st.z.iter().all(|v| v.is_finite());
+        self.resume_z = resumable.then(|| st.z.clone());
         if let Some(h) = rep.history.last_mut() {
             h.seconds = t_iterate.elapsed().as_secs_f64();
         }
