@@ -178,6 +178,24 @@ void compensation() {
     CHECK(c.to_json().find("\"stretch\": 1.36") != std::string::npos);
 }
 
+void states() {
+    g_context = "kps::Scene::find_states";
+    kps::Scene s(kps::Design::from_file(path("designs/elastica.json")));
+    s.solve();
+    KpsStateSearchOptions o = kps::state_search_options();
+    o.probes = 2;
+    KpsStateSearchReport rep = s.find_states(o);
+    // The pinned elastica has one stable shape (it turns freely about its pins' line).
+    CHECK(rep.probes == 2 && rep.solved == 2 && rep.current == 2 && rep.states == 0);
+    bool threw = false;
+    try {
+        s.found_state(0);
+    } catch (const kps::Error &err) {
+        threw = err.status() == KPS_ERROR_INVALID_ARGUMENT;
+    }
+    CHECK(threw);
+}
+
 }  // namespace
 
 int main(int argc, char **argv) {
@@ -191,6 +209,7 @@ int main(int argc, char **argv) {
         designs_and_errors();
         scenes_callbacks_and_edits();
         compensation();
+        states();
     } catch (const std::exception &ex) {
         fprintf(stderr, "uncaught: %s\n", ex.what());
         CHECK(false);

@@ -411,6 +411,73 @@ typedef struct KpsSolveReport {
   enum KpsStatus status;
 } KpsSolveReport;
 
+// Called before each probe of `kps_scene_find_states` with the probe's number (0-based) and
+// the number of probes; a non-zero return cancels the search (KPS_ERROR_CANCELLED; the
+// states found so far are kept).
+typedef int32_t (*KpsStateSearchProgressFn)(uint32_t probe, uint32_t probes, void *user_data);
+
+// Options of `kps_scene_find_states`; fill with `kps_state_search_options_default`.
+typedef struct KpsStateSearchOptions {
+  // Number of probes, 1 … 64 (default 6). Each is one cold deploy of a perturbed copy of
+  // the design plus a re-solve on this scene's mesh: about 1–2 cold solves of time.
+  uint32_t probes;
+  // Control-point move of a probe, mm (default 1e-6: the same design to any printer).
+  double perturbation;
+  // States whose control points lie within this RMS distance (mm, after the best rigid
+  // alignment) are one state (default 0.5).
+  double distinct;
+  // States whose energies agree to this relative difference are one state drifting along
+  // a near-zero-energy mode, however far apart (default 1e-7).
+  double same_energy;
+  // Newton settings of every solve (NULL: `kps_solve_options_default`; callbacks in it
+  // are not called).
+  const struct KpsSolveOptions *solve;
+  // Optional callback before each probe (NULL for none).
+  KpsStateSearchProgressFn progress;
+  // Passed unchanged to `progress`.
+  void *user_data;
+} KpsStateSearchOptions;
+
+// What `kps_scene_find_states` did. Written on KPS_OK and on KPS_ERROR_CANCELLED.
+typedef struct KpsStateSearchReport {
+  // Probes run.
+  uint32_t probes;
+  // Probes that reached a stable state on this scene's mesh.
+  uint32_t solved;
+  // Probes that came back to the current state.
+  uint32_t current;
+  // Largest control-point RMS distance (mm) among those: how far the shape drifts along
+  // near-zero-energy modes (0 when none came back).
+  double current_spread;
+  // Distinct other stable states found (`kps_scene_found_state`).
+  uint32_t states;
+  // Energy of the current state (N·mm).
+  double current_energy;
+  // Lowest energy among the current and the found states (N·mm).
+  double lowest_energy;
+  // Wall time, seconds.
+  double seconds;
+} KpsStateSearchReport;
+
+// One found stable state (`kps_scene_found_state`).
+typedef struct KpsFoundState {
+  // Energy (N·mm).
+  double energy;
+  // Smallest Hessian eigenvalue estimate of its stability check (DOF units, > 0).
+  double min_eigenvalue;
+  // RMS distance of its control points from the current state's (mm), after the best
+  // rigid alignment.
+  double rms;
+  // Largest control-point distance from the current state (mm), same alignment.
+  double max;
+  // The probe that found it first (0-based).
+  uint32_t probe;
+  // How many probes reached it.
+  uint32_t hits;
+  // Largest control-point RMS distance (mm) of a probe result counted as this state.
+  double spread;
+} KpsFoundState;
+
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
@@ -783,6 +850,34 @@ enum KpsStatus kps_scene_write_stl(const struct KpsScene *scene, const char *pat
 // principal stretch relative to its rest; < 1 = sagging; NaN off fabric) and `rod_strain`
 // (rod axial strain; < 0 = compression; 0 off rods). Errors: KPS_ERROR_IO.
 enum KpsStatus kps_scene_write_ply(const struct KpsScene *scene, const char *path);
+
+// Default options: 6 probes, 1e-6 mm, distinct beyond 0.5 mm and 1e-7 in energy, default
+// solve options, no callback.
+enum KpsStatus kps_state_search_options_default(struct KpsStateSearchOptions *options);
+
+// Look for other stable states of the scene's design. Which stable state a cold deploy
+// reaches can hinge on round-off (a control point moved by 1e-9 mm changes the mesh and the
+// path off the flat layout); each probe deploys a copy of the design with one control point
+// moved by `perturbation` (first, where the problem is not symmetric about the layout plane,
+// the opposite `initial`), carries that shape onto this scene's mesh and re-solves it here,
+// so every state found is a stable equilibrium of exactly this design and mesh. The scene
+// must be at a stable equilibrium (a solve that returned KPS_OK) and is left exactly as it
+// was. Results are kept on the scene until its state or design changes: read them with
+// `kps_scene_found_state`, switch with `kps_scene_adopt_state`. `options` may be NULL
+// (defaults). Errors: KPS_ERROR_NOT_CONVERGED (not at a stable equilibrium),
+// KPS_ERROR_INVALID_ARGUMENT (an option out of range, named), KPS_ERROR_CANCELLED.
+enum KpsStatus kps_scene_find_states(struct KpsScene *scene, const struct KpsStateSearchOptions *options, struct KpsStateSearchReport *report_out);
+
+// Found state `index` of the last `kps_scene_find_states` (lowest energy first; the count is
+// the report's `states`). KPS_ERROR_INVALID_ARGUMENT when `index` is out of range (also once
+// the state or design changed, which clears the list).
+enum KpsStatus kps_scene_found_state(const struct KpsScene *scene, uint32_t index, struct KpsFoundState *state_out);
+
+// Make found state `index` the scene's state (positions, exports, S and edits then refer to
+// it). The state it replaces takes its place in the list (the order is kept), so adopting
+// the same index again goes back; distances are then measured from the new state. Errors:
+// KPS_ERROR_INVALID_ARGUMENT (`index` out of range).
+enum KpsStatus kps_scene_adopt_state(struct KpsScene *scene, uint32_t index);
 
 // The name of a status code as a static NUL-terminated string ("KPS_OK", ...), or
 // "KPS_UNKNOWN_STATUS" for a value that is not a status. Never NULL; thread-safe. Takes

@@ -153,6 +153,11 @@ inline KpsSolveOptions solve_options() {
     check(kps_solve_options_default(&o), "kps_solve_options_default");
     return o;
 }
+inline KpsStateSearchOptions state_search_options() {
+    KpsStateSearchOptions o{};
+    check(kps_state_search_options_default(&o), "kps_state_search_options_default");
+    return o;
+}
 inline KpsResultOptions result_options() {
     KpsResultOptions o{};
     check(kps_result_options_default(&o), "kps_result_options_default");
@@ -380,6 +385,19 @@ class Scene : public detail::Handle<KpsScene, kps_scene_free> {
         s.resize(len > 0 ? len - 1 : 0);
         return s;
     }
+    // Other stable states of the design (kps_scene_find_states): the report, then
+    // found_state(i) for i < report.states; adopt_state(i) switches (again: back).
+    KpsStateSearchReport find_states(KpsStateSearchOptions options = state_search_options()) {
+        KpsStateSearchReport r{};
+        check(kps_scene_find_states(p_, &options, &r), "kps_scene_find_states");
+        return r;
+    }
+    KpsFoundState found_state(uint32_t i) const {
+        KpsFoundState f{};
+        check(kps_scene_found_state(p_, i, &f), "kps_scene_found_state");
+        return f;
+    }
+    void adopt_state(uint32_t i) { check(kps_scene_adopt_state(p_, i), "kps_scene_adopt_state"); }
     // The compensated design and its report; throws at the iteration limit and when no width
     // change helps, too (the C call's best design is freed then: use the C API to keep it).
     std::pair<Design, KpsStretchReport> compensate_stretch(double stretch) {

@@ -295,6 +295,54 @@ class _StretchReport(ctypes.Structure):
     ]
 
 
+_StateSearchProgressFn = ctypes.CFUNCTYPE(c_int32, c_uint32, c_uint32, c_void_p)
+
+
+class _StateSearchOptions(ctypes.Structure):
+    _fields_ = [
+        ("probes", c_uint32),
+        ("perturbation", c_double),
+        ("distinct", c_double),
+        ("same_energy", c_double),
+        ("solve", POINTER(_SolveOptions)),
+        ("progress", _StateSearchProgressFn),
+        ("user_data", c_void_p),
+    ]
+
+
+class _StateSearchReport(ctypes.Structure):
+    _fields_ = [
+        ("probes", c_uint32),
+        ("solved", c_uint32),
+        ("current", c_uint32),
+        ("current_spread", c_double),
+        ("states", c_uint32),
+        ("current_energy", c_double),
+        ("lowest_energy", c_double),
+        ("seconds", c_double),
+    ]
+
+
+class _FoundState(ctypes.Structure):
+    _fields_ = [
+        ("energy", c_double),
+        ("min_eigenvalue", c_double),
+        ("rms", c_double),
+        ("max", c_double),
+        ("probe", c_uint32),
+        ("hits", c_uint32),
+        ("spread", c_double),
+    ]
+
+
+#: What :meth:`Scene.find_states` reports (``KpsStateSearchReport``).
+StateSearchReport = collections.namedtuple(
+    "StateSearchReport", "probes solved current current_spread states current_energy "
+    "lowest_energy seconds")
+#: One other stable state (``KpsFoundState``).
+FoundState = collections.namedtuple(
+    "FoundState", "energy min_eigenvalue rms max probe hits spread")
+
 #: What :meth:`Scene.rod_strain` reports (``KpsRodStrain``).
 RodStrain = collections.namedtuple("RodStrain", "min mean max min_vertex")
 #: What :meth:`Scene.compensate_stretch` reports (``KpsStretchReport``).
@@ -391,6 +439,10 @@ _DECLS = {
     "kps_scene_solve": (_st, [_H, POINTER(_SolveOptions), POINTER(_SolveReport)]),
     "kps_scene_step": (_st, [_H, POINTER(_SolveReport)]),
     "kps_scene_set_design": (_st, [_H, _H]),
+    "kps_state_search_options_default": (_st, [POINTER(_StateSearchOptions)]),
+    "kps_scene_find_states": (_st, [_H, POINTER(_StateSearchOptions), POINTER(_StateSearchReport)]),
+    "kps_scene_found_state": (_st, [_H, c_uint32, POINTER(_FoundState)]),
+    "kps_scene_adopt_state": (_st, [_H, c_uint32]),
     "kps_scene_remesh": (_st, [_H]),
     "kps_scene_sensitivity": (_st, [_H, POINTER(c_double), c_size_t, c_size_t]),
     "kps_scene_modes": (_st, [_H, c_size_t, POINTER(_H)]),
@@ -1009,6 +1061,77 @@ class Scene(_Handle):
                 return report
             raise _error(st, "kps_scene_solve", report)
         raise _error(st, "kps_scene_solve")
+
+    def find_states(self, probes=None, perturbation=None, distinct=None, same_energy=None,
+                    progress=None):
+        """Look for other stable states of this design; returns a :data:`StateSearchReport`.
+
+        Each of ``probes`` (default 6) probes deploys a copy of the design with one control
+        point moved by ``perturbation`` mm (default 1e-6; first, where the problem is not
+        symmetric about the layout plane, the opposite ``initial``), carries that shape onto
+        this scene's mesh and re-solves it here, so each state found is a stable equilibrium of
+        exactly this design and mesh. States within ``distinct`` mm RMS at the control points
+        (default 0.5, after the best rigid alignment) or with energies equal to ``same_energy``
+        relative (default 1e-7: a drift along a near-zero-energy mode) count as one. Needs a
+        converged, stable state (else ERROR_NOT_CONVERGED) and leaves the scene there.
+        ``progress(probe, probes)`` is called before each probe; a true return cancels
+        (ERROR_CANCELLED, the states found so far are kept). Read the states with
+        :meth:`found_states`, switch with :meth:`adopt_state`."""
+        lib = _lib()
+        opts = _StateSearchOptions()
+        st = lib.kps_state_search_options_default(byref(opts))
+        if st != Status.OK:
+            raise _error(st, "kps_state_search_options_default")
+        if probes is not None:
+            if probes < 0:
+                raise KpsError(Status.ERROR_INVALID_ARGUMENT, "KPS_ERROR_INVALID_ARGUMENT",
+                               "probes %d is negative" % probes, "kps_scene_find_states")
+            opts.probes = int(probes)
+        for name, value in (("perturbation", perturbation), ("distinct", distinct),
+                            ("same_energy", same_energy)):
+            if value is not None:
+                setattr(opts, name, float(value))
+        raised = []
+        cb = None
+        if progress is not None:
+            def trampoline(probe, n, _user_data):
+                try:
+                    return 1 if progress(probe, n) else 0
+                except BaseException as e:
+                    raised.append(e)
+                    return 1
+
+            cb = _StateSearchProgressFn(trampoline)
+            opts.progress = cb
+        r = _StateSearchReport()
+        st = lib.kps_scene_find_states(self._c(), byref(opts), byref(r))
+        if raised:
+            raise raised[0]
+        if st != Status.OK:
+            raise _error(st, "kps_scene_find_states")
+        return StateSearchReport(*(getattr(r, f) for f, _ in _StateSearchReport._fields_))
+
+    def found_states(self):
+        """The other stable states of the last :meth:`find_states`, as :data:`FoundState`
+        tuples (lowest energy first; cleared when the state or design changes)."""
+        out = []
+        lib = _lib()
+        while True:
+            f = _FoundState()
+            st = lib.kps_scene_found_state(self._c(), len(out), byref(f))
+            if st == Status.ERROR_INVALID_ARGUMENT:
+                return out
+            if st != Status.OK:
+                raise _error(st, "kps_scene_found_state")
+            out.append(FoundState(*(getattr(f, n) for n, _ in _FoundState._fields_)))
+
+    def adopt_state(self, index):
+        """Make found state ``index`` the scene's state; the replaced state takes its place in
+        :meth:`found_states`, so adopting ``index`` again goes back."""
+        if index < 0:
+            raise KpsError(Status.ERROR_INVALID_ARGUMENT, "KPS_ERROR_INVALID_ARGUMENT",
+                           "index %d is negative" % index, "kps_scene_adopt_state")
+        _call("kps_scene_adopt_state", self._c(), int(index))
 
     def step(self):
         """One Newton iteration; returns its :data:`SolveReport` (``stable`` only if converged)."""

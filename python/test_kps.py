@@ -639,6 +639,33 @@ class SolveControlTest(Base):
             self.assertIn(r.status, (Status.OK, Status.ERROR_NOT_CONVERGED))
 
 
+class StatesTest(Base):
+    """Other stable states (find_states) on the pinned elastica: one stable shape."""
+
+    def test_find_states_and_errors(self):
+        with kps.Scene.from_file(os.path.join(DESIGNS, "elastica.json")) as s:
+            self.assertKpsError(Status.ERROR_NOT_CONVERGED, s.find_states, probes=1)
+            s.solve()
+            x0 = s.positions()
+            seen = []
+            r = s.find_states(probes=2, progress=lambda k, n: seen.append((k, n)))
+            self.assertIsInstance(r, kps.StateSearchReport)
+            self.assertEqual(seen, [(0, 2), (1, 2)])
+            self.assertEqual((r.probes, r.solved, r.current, r.states), (2, 2, 2, 0))
+            self.assertLess(r.current_spread, 0.1)
+            self.assertEqual(s.found_states(), [])
+            # The scene is left exactly where it was (bit for bit).
+            self.assertEqual([float(v) for p in s.positions() for v in p],
+                             [float(v) for p in x0 for v in p])
+            self.assertKpsError(Status.ERROR_INVALID_ARGUMENT, s.adopt_state, 0)
+            e = self.assertKpsError(Status.ERROR_INVALID_ARGUMENT, s.find_states, probes=0)
+            self.assertIn("options.probes", e.message)
+            e = self.assertKpsError(Status.ERROR_INVALID_ARGUMENT, s.find_states, distinct=-1)
+            self.assertIn("options.distinct", e.message)
+            self.assertKpsError(Status.ERROR_CANCELLED, s.find_states, probes=3,
+                                progress=lambda k, n: k == 1)
+
+
 class EditTest(Base):
     """Inverse design through the bindings (numerics: ffi_tests/test_inverse.c): a feasible
     goal — the scene's own equilibrium — gives a zero-change target; a drag reports a force."""

@@ -19,6 +19,7 @@ mod handles;
 mod scene;
 mod sensitivity;
 mod solve;
+mod states;
 mod status;
 mod version;
 
@@ -30,5 +31,6 @@ pub use guidance::*;
 pub use scene::*;
 pub use sensitivity::*;
 pub use solve::*;
+pub use states::*;
 pub use status::*;
 pub use version::*;

@@ -14,6 +14,8 @@ use crate::sensitivity::Sensitivity;
 use crate::solve::newton::{Branch, NewtonSettings, SolveReport, Solver};
 
 mod seed;
+mod states;
+pub use states::{FoundState, StateSearch, StateSearchReport};
 
 /// Largest support displacement per anchor-continuation stage, as a fraction of the design
 /// diameter.
@@ -135,6 +137,9 @@ pub struct Scene {
     frame: OutputFrame,
     /// The output-frame derivative of the reported positions at the cached S.
     frame_jacobian: Option<FrameJacobian>,
+    /// Other stable states of the last `find_states` (states.rs; cleared with S whenever
+    /// the state or the design changes).
+    found_states: Vec<FoundState>,
 }
 
 impl Scene {
@@ -221,6 +226,7 @@ impl Scene {
             sensitivity_buffers: None,
             frame,
             frame_jacobian: None,
+            found_states: Vec::new(),
         })
     }
 
@@ -393,9 +399,10 @@ impl Scene {
 
     /// Invalidate the cached S, keeping its storage for the next computation (S and the solve's
     /// right-hand sides are dense n_dofs × 4Q: first-touching them costs ~40 ms each at Car
-    /// size).
+    /// size), and the found states (both belong to the state and design at hand).
     fn drop_sensitivity(&mut self) {
         self.frame_jacobian = None;
+        self.found_states.clear();
         if let Some(s) = self.sensitivity.take() {
             self.sensitivity_buffers = Some(s.into_buffers());
         }

@@ -1,0 +1,235 @@
+//! Other stable states through the C ABI (`kps_scene_find_states`, `kps_scene_found_state`,
+//! `kps_scene_adopt_state`): each reported state must be what the test measures itself after
+//! adopting it — an equilibrium (a re-solve takes no iteration), stable, with the reported
+//! energy, at the reported distance (the test's own rigid alignment: Horn's quaternion
+//! method, independent of the library's SVD-based one).
+
+mod common;
+use common::abi::{last_error, scene, CScene};
+use kps::ffi::*;
+use nalgebra::{Matrix3, Matrix4, SymmetricEigen, Vector3};
+
+fn options(probes: u32) -> KpsStateSearchOptions {
+    let mut o = std::mem::MaybeUninit::<KpsStateSearchOptions>::uninit();
+    assert_eq!(
+        kps_state_search_options_default(o.as_mut_ptr()),
+        KpsStatus::KPS_OK
+    );
+    // SAFETY: initialized by kps_state_search_options_default.
+    let mut o = unsafe { o.assume_init() };
+    o.probes = probes;
+    o
+}
+
+fn found(s: &CScene, i: u32) -> KpsFoundState {
+    let mut f = KpsFoundState::default();
+    assert_eq!(kps_scene_found_state(s.0, i, &mut f), KpsStatus::KPS_OK);
+    f
+}
+
+/// Control-point positions (reported) of `s`.
+fn control_points(s: &CScene, n: usize) -> Vec<Vector3<f64>> {
+    let x = s.positions();
+    (0..n).map(|i| x[s.cp_vertex(i)]).collect()
+}
+
+/// RMS distance between point sets `a` and `b` after the best rigid motion of `b` (Horn 1987:
+/// the optimal rotation is the unit quaternion of the largest eigenvalue of a 4×4 symmetric
+/// matrix built from the cross-covariance).
+fn aligned_rms(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> f64 {
+    let n = a.len() as f64;
+    let ca = a.iter().sum::<Vector3<f64>>() / n;
+    let cb = b.iter().sum::<Vector3<f64>>() / n;
+    let mut m = Matrix3::zeros();
+    for (p, q) in a.iter().zip(b) {
+        m += (q - cb) * (p - ca).transpose();
+    }
+    let (sxx, sxy, sxz) = (m[(0, 0)], m[(0, 1)], m[(0, 2)]);
+    let (syx, syy, syz) = (m[(1, 0)], m[(1, 1)], m[(1, 2)]);
+    let (szx, szy, szz) = (m[(2, 0)], m[(2, 1)], m[(2, 2)]);
+    let k = Matrix4::new(
+        sxx + syy + szz,
+        syz - szy,
+        szx - sxz,
+        sxy - syx,
+        syz - szy,
+        sxx - syy - szz,
+        sxy + syx,
+        szx + sxz,
+        szx - sxz,
+        sxy + syx,
+        -sxx + syy - szz,
+        syz + szy,
+        sxy - syx,
+        szx + sxz,
+        syz + szy,
+        -sxx - syy + szz,
+    );
+    let e = SymmetricEigen::new(k);
+    let i = e.eigenvalues.imax();
+    let q = e.eigenvectors.column(i);
+    let r = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+        q[0], q[1], q[2], q[3],
+    ));
+    let sum: f64 = a
+        .iter()
+        .zip(b)
+        .map(|(p, q)| ((r * (q - cb)) - (p - ca)).norm_squared())
+        .sum();
+    (sum / n).sqrt()
+}
+
+/// Fig. 2's frame has thin rods that snap between states: a control point moved by 1e-6 mm
+/// deploys it to another stable state (docs/DESIGN.md §5). Two probes must find at least one
+/// other state, and every reported state must check out when adopted.
+#[test]
+fn found_states_are_stable_equilibria_at_the_reported_energy_and_distance() {
+    let d = common::load("square-frame-fig2");
+    let n = d.control_points.len();
+    let s = scene(&d);
+    let base = s.solve();
+    let x0 = control_points(&s, n);
+    let p0 = s.positions();
+    let o = options(2);
+    let mut rep = KpsStateSearchReport::default();
+    assert_eq!(
+        kps_scene_find_states(s.0, &o, &mut rep),
+        KpsStatus::KPS_OK,
+        "{}",
+        last_error()
+    );
+    assert_eq!(rep.probes, 2);
+    assert!(rep.states >= 1, "Fig. 2's frame must show another state");
+    assert!(rep.solved >= rep.current + rep.states);
+    // The scene is left where it was.
+    assert!(s.positions() == p0);
+    let again = s.solve();
+    assert_eq!(again.iterations, 0);
+    assert!((rep.current_energy - base.energy).abs() <= 1e-12 * base.energy.abs());
+    for i in 0..rep.states {
+        let f = found(&s, i);
+        assert!(
+            f.rms > o.distinct
+                && (f.energy - base.energy).abs() > o.same_energy * base.energy.abs(),
+            "state {i} must be distinct: {f:?}"
+        );
+        assert!(f.max >= f.rms && f.min_eigenvalue > 0.0 && f.hits >= 1);
+        assert_eq!(kps_scene_adopt_state(s.0, i), KpsStatus::KPS_OK);
+        // An equilibrium: the re-solve takes no iteration, is stable, has the reported energy.
+        let r = s.solve();
+        assert_eq!(r.iterations, 0, "state {i}");
+        // The energy the solve reports is assembled the same way: equal to round-off.
+        assert!(
+            (r.energy - f.energy).abs() <= 1e-12 * f.energy.abs(),
+            "state {i}: energy {} reported {}",
+            r.energy,
+            f.energy
+        );
+        // The distance, measured by the test on the reported positions. Reported positions
+        // are the state in the output frame (a rigid motion of the solver's), so after
+        // alignment they agree with the library's to round-off of the alignment (≪ 1e-9 mm).
+        let xi = control_points(&s, n);
+        let rms = aligned_rms(&x0, &xi);
+        assert!(
+            (rms - f.rms).abs() <= 1e-6 * f.rms.max(1.0),
+            "state {i}: rms {rms} reported {}",
+            f.rms
+        );
+        // The replaced state took its place: adopting it again goes back, bit for bit.
+        let back = found(&s, i);
+        assert!((back.energy - base.energy).abs() <= 1e-12 * base.energy.abs());
+        assert!((back.rms - f.rms).abs() <= 1e-9 * f.rms.max(1.0));
+        assert_eq!(kps_scene_adopt_state(s.0, i), KpsStatus::KPS_OK);
+        assert!(
+            s.positions() == p0,
+            "state {i}: adopting again must go back"
+        );
+    }
+    // A change of the state clears the list.
+    s.set_design(&d);
+    let mut f = KpsFoundState::default();
+    assert_eq!(
+        kps_scene_found_state(s.0, 0, &mut f),
+        KpsStatus::KPS_ERROR_INVALID_ARGUMENT
+    );
+}
+
+#[test]
+fn bad_state_search_input_names_the_argument() {
+    let d = common::load("elastica");
+    let s = scene(&d);
+    let mut rep = KpsStateSearchReport::default();
+    // Not at an equilibrium yet.
+    assert_eq!(
+        kps_scene_find_states(s.0, std::ptr::null(), &mut rep),
+        KpsStatus::KPS_ERROR_NOT_CONVERGED
+    );
+    assert!(last_error().contains("solve it first"), "{}", last_error());
+    s.solve();
+    for (field, o) in [
+        (
+            "probes",
+            KpsStateSearchOptions {
+                probes: 0,
+                ..options(1)
+            },
+        ),
+        (
+            "perturbation",
+            KpsStateSearchOptions {
+                perturbation: f64::NAN,
+                ..options(1)
+            },
+        ),
+        (
+            "distinct",
+            KpsStateSearchOptions {
+                distinct: -1.0,
+                ..options(1)
+            },
+        ),
+        (
+            "same_energy",
+            KpsStateSearchOptions {
+                same_energy: f64::INFINITY,
+                ..options(1)
+            },
+        ),
+    ] {
+        assert_eq!(
+            kps_scene_find_states(s.0, &o, &mut rep),
+            KpsStatus::KPS_ERROR_INVALID_ARGUMENT
+        );
+        assert!(
+            last_error().contains(&format!("options.{field}")),
+            "{}",
+            last_error()
+        );
+    }
+    let mut f = KpsFoundState::default();
+    assert_eq!(
+        kps_scene_found_state(s.0, 0, &mut f),
+        KpsStatus::KPS_ERROR_INVALID_ARGUMENT
+    );
+    assert!(last_error().contains("index"), "{}", last_error());
+    assert_eq!(
+        kps_scene_adopt_state(s.0, 3),
+        KpsStatus::KPS_ERROR_INVALID_ARGUMENT
+    );
+    assert_eq!(
+        kps_scene_found_state(s.0, 0, std::ptr::null_mut()),
+        KpsStatus::KPS_ERROR_NULL_ARGUMENT
+    );
+    assert_eq!(
+        kps_scene_adopt_state(std::ptr::null_mut(), 0),
+        KpsStatus::KPS_ERROR_NULL_ARGUMENT
+    );
+    // The pinned elastica turns freely about the line through its pins: probes come back to
+    // the same shape, at most a rigid turn away (spread at discretization level or below).
+    assert_eq!(
+        kps_scene_find_states(s.0, &options(2), &mut rep),
+        KpsStatus::KPS_OK
+    );
+    assert_eq!((rep.solved, rep.current, rep.states), (2, 2, 0));
+    assert!(rep.current_spread < 0.1, "{rep:?}");
+}
