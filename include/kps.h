@@ -424,7 +424,7 @@ typedef struct KpsStateSearchOptions {
   // Control-point move of a probe, mm (default 1e-6: the same design to any printer).
   double perturbation;
   // States whose control points lie within this RMS distance (mm, after the best rigid
-  // alignment) are one state (default 0.5).
+  // alignment of each part) are one state (default 0.5).
   double distinct;
   // States whose energies agree to this relative difference are one state drifting along
   // a near-zero-energy mode, however far apart (default 1e-7).
@@ -466,7 +466,7 @@ typedef struct KpsFoundState {
   // Smallest Hessian eigenvalue estimate of its stability check (DOF units, > 0).
   double min_eigenvalue;
   // RMS distance of its control points from the current state's (mm), after the best
-  // rigid alignment.
+  // rigid alignment of each part (disconnected parts move independently).
   double rms;
   // Largest control-point distance from the current state (mm), same alignment.
   double max;

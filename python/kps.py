@@ -1071,7 +1071,7 @@ class Scene(_Handle):
         symmetric about the layout plane, the opposite ``initial``), carries that shape onto
         this scene's mesh and re-solves it here, so each state found is a stable equilibrium of
         exactly this design and mesh. States within ``distinct`` mm RMS at the control points
-        (default 0.5, after the best rigid alignment) or with energies equal to ``same_energy``
+        (default 0.5, after the best rigid alignment of each part) or with energies equal to ``same_energy``
         relative (default 1e-7: a drift along a near-zero-energy mode) count as one. Needs a
         converged, stable state (else ERROR_NOT_CONVERGED) and leaves the scene there.
         ``progress(probe, probes)`` is called before each probe; a true return cancels

@@ -61,12 +61,12 @@ fn soft_lift(s: &Scene, c: usize, r: f64, dz: f64) -> (Vec<u32>, Vec<f64>, Vec<f
     (verts, goal, w)
 }
 
-struct Case<'a> {
-    name: &'a str,
-    design: Design,
+pub struct Case<'a> {
+    pub name: &'a str,
+    pub design: Design,
 }
 
-fn cases(quick: bool) -> Vec<Case<'static>> {
+pub fn cases(quick: bool) -> Vec<Case<'static>> {
     let mut cases: Vec<Case> = Vec::new();
     let bundled = [
         "square-frame",

@@ -10,6 +10,7 @@ mod cases;
 mod designs;
 mod drags;
 mod plot;
+mod states;
 
 use accuracy::Solution;
 use kps::solve::newton::{no_progress, NewtonSettings, SolveReport};
@@ -791,7 +792,13 @@ fn main() {
                 drags::compensation(&mut sec, quick);
                 "\n## Stretch compensation"
             }
-            other => panic!("KPS_BENCH_ONLY={other}: known sections are drags, compensation"),
+            "states" => {
+                states::states(&mut sec, quick);
+                "\n## Other stable states and continuity"
+            }
+            other => {
+                panic!("KPS_BENCH_ONLY={other}: known sections are drags, compensation, states")
+            }
         };
         let old = std::fs::read_to_string("bench/REPORT.md").unwrap_or_default();
         let start = old.find(title);
@@ -811,6 +818,7 @@ fn main() {
     hard_cases(&mut md, quick);
     drags::drags(&mut md, quick);
     drags::compensation(&mut md, quick);
+    states::states(&mut md, quick);
     // The measurements behind the solver's defaults (hand-written, kept with the report).
     md.push('\n');
     md.push_str(include_str!("../../bench/TUNING.md"));

@@ -24,7 +24,7 @@ pub struct KpsStateSearchOptions {
     /// Control-point move of a probe, mm (default 1e-6: the same design to any printer).
     pub perturbation: f64,
     /// States whose control points lie within this RMS distance (mm, after the best rigid
-    /// alignment) are one state (default 0.5).
+    /// alignment of each part) are one state (default 0.5).
     pub distinct: f64,
     /// States whose energies agree to this relative difference are one state drifting along
     /// a near-zero-energy mode, however far apart (default 1e-7).
@@ -70,7 +70,7 @@ pub struct KpsFoundState {
     /// Smallest Hessian eigenvalue estimate of its stability check (DOF units, > 0).
     pub min_eigenvalue: f64,
     /// RMS distance of its control points from the current state's (mm), after the best
-    /// rigid alignment.
+    /// rigid alignment of each part (disconnected parts move independently).
     pub rms: f64,
     /// Largest control-point distance from the current state (mm), same alignment.
     pub max: f64,

@@ -434,7 +434,7 @@ fn run(
         }
         let x = flat(&scene.positions);
         let (r, rot) = aligned_residual(&x, &x0);
-        let t = crate::inverse::edit::rigid_modes(&x);
+        let t = crate::align::rigid_modes(&x);
         let p = best.design.parameters();
         let sens = scene.sensitivity()?;
         let mut cols = width_columns(sens, &p, nq, nv, &t);

@@ -24,7 +24,7 @@ pub struct StateSearch {
     /// resolution, so every probe is the same design in practice.
     pub perturbation: f64,
     /// Two stable states are distinct when their control points lie farther apart than
-    /// this (RMS, mm, after the best rigid alignment).
+    /// this (RMS, mm, after the best rigid alignment of each part).
     /// Default 0.5 mm: above the discretization level (the same state on two meshes of
     /// one resolution differs by ≲ 0.1 mm).
     pub distinct: f64,
@@ -361,8 +361,9 @@ impl Scene {
     }
 
     /// RMS and largest distance (mm) between the control-point vertices of two states, after
-    /// the best rigid alignment of `b` onto `a`. Also with anchors: what anchors leave free
-    /// (a rod pinned at two points turns about their line at no cost) is a rigid motion, and
+    /// the best rigid alignment of each part of `b` onto `a` (`align::aligned_distance_by_part`:
+    /// disconnected parts move independently). Also with anchors: what anchors leave free (a
+    /// rod pinned at two points turns about their line at no cost) is a rigid motion, and
     /// states of different shape stay apart after any alignment.
     fn control_point_distance(&self, a: &State, b: &State) -> (f64, f64) {
         let (xa, xb) = (self.model.positions(a), self.model.positions(b));
@@ -371,17 +372,7 @@ impl Scene {
             .collect();
         let pa: Vec<f64> = verts.iter().flat_map(|&v| xa[v]).collect();
         let pb: Vec<f64> = verts.iter().flat_map(|&v| xb[v]).collect();
-        let pb = if verts.len() >= 3 {
-            crate::align::aligned(&pb, &pa)
-        } else {
-            pb
-        };
-        let (mut sum, mut max) = (0.0, 0.0f64);
-        for (p, q) in pa.chunks_exact(3).zip(pb.chunks_exact(3)) {
-            let d2: f64 = (0..3).map(|k| (p[k] - q[k]).powi(2)).sum();
-            sum += d2;
-            max = max.max(d2.sqrt());
-        }
-        ((sum / verts.len().max(1) as f64).sqrt(), max)
+        let part: Vec<usize> = verts.iter().map(|&v| self.model.component[v]).collect();
+        crate::align::aligned_distance_by_part(&pb, &pa, &part)
     }
 }

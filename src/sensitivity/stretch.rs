@@ -204,7 +204,7 @@ pub fn compensate(scene: &mut Scene, stretch: f64) -> Result<StretchCompensation
     let nq = scene.design.control_points.len();
     let p0 = scene.design.parameters();
     let x: Vec<f64> = scene.positions.iter().flatten().copied().collect();
-    let t = crate::inverse::edit::rigid_modes(&x);
+    let t = crate::align::rigid_modes(&x);
     let mut b: Vec<f64> = xs[..3 * nv].iter().map(|v| v * ds).collect();
     project(&t, &mut b);
     let sens: &Sensitivity = scene.sensitivity()?;
