@@ -56,6 +56,19 @@ fn run(name: &str) -> Scene {
                 e.message
             );
             assert!(!e.message.is_empty() && !rep.message.is_empty());
+            // An iteration limit says whether the energy was still falling, as measured here
+            // from the history: the lowest energy of the last 20 iterations against the first.
+            if rep.iteration_limit && rep.history.len() > 21 {
+                let w = &rep.history[rep.history.len() - 21..];
+                let low = w.iter().map(|h| h.energy).fold(f64::INFINITY, f64::min);
+                let falling = (w[0].energy - low) / w[0].energy.abs() > 1e-9;
+                let want = if falling {
+                    "still descending"
+                } else {
+                    "stalled"
+                };
+                assert!(e.message.contains(want), "{name}: {want}? {}", e.message);
+            }
             // The state is the last accepted iterate: its energy is the report's.
             let nd = s.model.n_dofs();
             let (mut g, mut gabs) = (vec![0.0; nd], vec![0.0; nd]);

@@ -440,7 +440,42 @@ impl Solver {
         }
         rep.seconds = t0.elapsed().as_secs_f64();
         rep.message = stop.message(set);
+        if matches!(stop, Termination::IterationLimit { .. }) {
+            rep.message.push_str(&limit_trend(&rep.history));
+        }
         let result = stop.result(&rep.message);
         (rep, result)
     }
+}
+
+/// Iterations over which an iteration-limit report measures the trend.
+const TREND_WINDOW: usize = 20;
+
+/// What the last `TREND_WINDOW` iterations of a solve stopped by its iteration limit did, so
+/// that NOT_CONVERGED says whether more iterations could help: the energy's relative fall
+/// (the lowest energy of the window against its first, watchdog rises included) and the
+/// residual's range. "Still descending" above 1e-9 relative (the energies of a converging
+/// tail change by far less), else stalled. Empty for shorter solves (single steps).
+fn limit_trend(history: &[IterationRecord]) -> String {
+    let n = history.len();
+    if n <= TREND_WINDOW {
+        return String::new();
+    }
+    let w = &history[n - 1 - TREND_WINDOW..];
+    let e0 = w[0].energy;
+    let lowest = w.iter().map(|h| h.energy).fold(f64::INFINITY, f64::min);
+    let fall = (e0 - lowest) / e0.abs().max(1e-300);
+    let (rmin, rmax) = w.iter().fold((f64::INFINITY, 0.0f64), |(a, b), h| {
+        (a.min(h.residual), b.max(h.residual))
+    });
+    let verdict = if fall > 1e-9 {
+        "still descending: more iterations may converge"
+    } else {
+        "stalled: more iterations are unlikely to help"
+    };
+    format!(
+        "; over the last {TREND_WINDOW} iterations the energy fell by {:.2e} relative and the \
+         residual stayed within {rmin:.1e}…{rmax:.1e} ({verdict})",
+        fall.max(0.0)
+    )
 }
