@@ -9,6 +9,21 @@ use common::abi::{last_error, scene, CScene};
 use kps::ffi::*;
 use nalgebra::{Matrix3, Matrix4, SymmetricEigen, Vector3};
 
+/// The design report (`kps_scene_design_report`) parsed.
+fn design_report(s: &CScene) -> serde_json::Value {
+    let mut len = 0usize;
+    assert_eq!(
+        kps_scene_design_report(s.0, std::ptr::null_mut(), 0, &mut len),
+        KpsStatus::KPS_OK
+    );
+    let mut buf = vec![0u8; len];
+    assert_eq!(
+        kps_scene_design_report(s.0, buf.as_mut_ptr() as *mut _, len, &mut len),
+        KpsStatus::KPS_OK
+    );
+    serde_json::from_slice(&buf[..len - 1]).unwrap()
+}
+
 fn options(probes: u32) -> KpsStateSearchOptions {
     let mut o = std::mem::MaybeUninit::<KpsStateSearchOptions>::uninit();
     assert_eq!(
@@ -90,6 +105,7 @@ fn found_states_are_stable_equilibria_at_the_reported_energy_and_distance() {
     let base = s.solve();
     let x0 = control_points(&s, n);
     let p0 = s.positions();
+    assert!(design_report(&s)["other_stable_states"].is_null());
     let o = options(2);
     let mut rep = KpsStateSearchReport::default();
     assert_eq!(
@@ -106,6 +122,17 @@ fn found_states_are_stable_equilibria_at_the_reported_energy_and_distance() {
     let again = s.solve();
     assert_eq!(again.iterations, 0);
     assert!((rep.current_energy - base.energy).abs() <= 1e-12 * base.energy.abs());
+    // The design report lists the same states; a lower energy comes with `adopt_state`.
+    let dr = design_report(&s);
+    let listed = dr["other_stable_states"]["states"].as_array().unwrap();
+    assert_eq!(listed.len(), rep.states as usize);
+    for (i, v) in listed.iter().enumerate() {
+        let f = found(&s, i as u32);
+        assert_eq!(v["energy"].as_f64().unwrap(), f.energy);
+        assert_eq!(v["rms_mm"].as_f64().unwrap(), f.rms);
+        let adopt = v["suggestions"][0]["action"] == "adopt_state";
+        assert_eq!(adopt, f.energy < rep.current_energy, "{v}");
+    }
     for i in 0..rep.states {
         let f = found(&s, i);
         assert!(
@@ -145,8 +172,9 @@ fn found_states_are_stable_equilibria_at_the_reported_energy_and_distance() {
             "state {i}: adopting again must go back"
         );
     }
-    // A change of the state clears the list.
+    // A change of the state clears the list and the report's entry.
     s.set_design(&d);
+    assert!(design_report(&s)["other_stable_states"].is_null());
     let mut f = KpsFoundState::default();
     assert_eq!(
         kps_scene_found_state(s.0, 0, &mut f),

@@ -10,6 +10,9 @@
 //!   Sagging triangles sharing an edge form a region. λ scales with s at a fixed shape, so
 //!   the suggested stretch is s / λ_min of the region plus 2 % (to be applied with width
 //!   compensation, `kps_scene_compensate_stretch`).
+//! - *Other stable states* (null until `kps_scene_find_states` searched the current state):
+//!   the probes that came back and their spread, and each other state's energy and distance;
+//!   a state of lower energy than the current one comes with the suggestion to adopt it.
 
 use super::fields;
 use crate::scene::Scene;
@@ -66,6 +69,35 @@ pub fn design_report(scene: &Scene) -> String {
             v
         })
         .collect();
+    // Other stable states, when `kps_scene_find_states` searched since the last change.
+    let states = scene.state_search().map(|rep| {
+        let list: Vec<Value> = scene
+            .found_states()
+            .iter()
+            .enumerate()
+            .map(|(i, f)| {
+                let mut v = json!({
+                    "index": i,
+                    "energy": f.energy,
+                    "rms_mm": f.rms,
+                    "max_mm": f.max,
+                    "hits": f.hits,
+                });
+                if f.energy < rep.current_energy {
+                    v["suggestions"] = json!([{"action": "adopt_state", "index": i,
+                        "why": "lower energy than the current state"}]);
+                }
+                v
+            })
+            .collect();
+        json!({
+            "probes": rep.probes,
+            "back_to_current": rep.current,
+            "spread_mm": rep.current_spread,
+            "current_energy": rep.current_energy,
+            "states": list,
+        })
+    });
     let r = scene.last_report.as_ref();
     let doc = json!({
         "design": scene.design.name,
@@ -78,6 +110,7 @@ pub fn design_report(scene: &Scene) -> String {
         "compressed_rods": compressed.len(),
         "most_compressed_rods": rods,
         "sagging_regions": regions,
+        "other_stable_states": states,
         "warnings": crate::design::units_warning(&scene.design).into_iter().collect::<Vec<_>>(),
     });
     serde_json::to_string_pretty(&doc).expect("a JSON value serializes")

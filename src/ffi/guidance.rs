@@ -93,8 +93,11 @@ pub extern "C" fn kps_scene_rod_strain(
 /// The design report of the current state as JSON (UTF-8, NUL-terminated): the most
 /// compressed rods (strains, where, suggestions `ghost_rod` / `split_rod`) and the sagging
 /// fabric regions (λ_min < 1: triangles, layout area and centroid, suggested
-/// `increase_stretch` with width compensation), and `warnings` (strings: a layout whose size is
-/// implausible in millimetres, e.g. drawn in metres). snprintf convention: `(NULL, 0, &len)` gives
+/// `increase_stretch` with width compensation), `other_stable_states` (null until
+/// `kps_scene_find_states` searched the current state; then the probes that came back, their
+/// spread in mm and each other state's `index`, `energy`, `rms_mm`, `max_mm`, `hits`, with the
+/// suggestion `adopt_state` where its energy is lower) and `warnings` (strings: a layout whose
+/// size is implausible in millimetres, e.g. drawn in metres). snprintf convention: `(NULL, 0, &len)` gives
 /// the needed length (including the NUL); a short buffer returns KPS_ERROR_BUFFER_TOO_SMALL.
 #[no_mangle]
 pub extern "C" fn kps_scene_design_report(

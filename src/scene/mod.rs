@@ -140,6 +140,8 @@ pub struct Scene {
     /// Other stable states of the last `find_states` (states.rs; cleared with S whenever
     /// the state or the design changes).
     found_states: Vec<FoundState>,
+    /// The report of that search (None: no search since the last change).
+    state_search: Option<StateSearchReport>,
 }
 
 impl Scene {
@@ -227,6 +229,7 @@ impl Scene {
             frame,
             frame_jacobian: None,
             found_states: Vec::new(),
+            state_search: None,
         })
     }
 
@@ -403,6 +406,7 @@ impl Scene {
     fn drop_sensitivity(&mut self) {
         self.frame_jacobian = None;
         self.found_states.clear();
+        self.state_search = None;
         if let Some(s) = self.sensitivity.take() {
             self.sensitivity_buffers = Some(s.into_buffers());
         }

@@ -232,6 +232,7 @@ impl Scene {
             }
         );
         self.found_states = found;
+        self.state_search = Some(rep.clone());
         if cancelled {
             return Err(Error::new(ErrorKind::Cancelled, rep.message.clone()));
         }
@@ -241,6 +242,12 @@ impl Scene {
     /// The other stable states of the last `find_states`, lowest energy first.
     pub fn found_states(&self) -> &[FoundState] {
         &self.found_states
+    }
+
+    /// The report of the last `find_states` since the state or design last changed (its
+    /// `current_energy` follows `adopt_state`), or None.
+    pub fn state_search(&self) -> Option<&StateSearchReport> {
+        self.state_search.as_ref()
     }
 
     /// Make found state `i` the scene's state. The state it replaces takes its place in the
@@ -254,6 +261,7 @@ impl Scene {
             )));
         }
         let mut list = std::mem::take(&mut self.found_states);
+        let search = self.state_search.take();
         let old_energy = self.energy_of(&self.state);
         let chosen = &mut list[i];
         std::mem::swap(&mut chosen.state, &mut self.state);
@@ -274,7 +282,12 @@ impl Scene {
         for f in &mut list {
             (f.rms, f.max) = self.control_point_distance(&self.state, &f.state);
         }
+        let new_energy = self.energy_of(&self.state);
         self.found_states = list;
+        self.state_search = search.map(|mut r| {
+            r.current_energy = new_energy;
+            r
+        });
         Ok(())
     }
 
