@@ -417,7 +417,7 @@ mod tests {
     }
 
     /// Random hinge rest quad: r0, r1 the edge, r2 left (A ccw), r3 right; angles ≥ 15°.
-    fn random_rest(rng: &mut XorShift) -> [Vector2<f64>; 4] {
+    fn random_rest(rng: &mut Rng) -> [Vector2<f64>; 4] {
         loop {
             let l = rng.range(0.5, 2.0);
             let r0 = Vector2::new(0.0, 0.0);
@@ -435,12 +435,7 @@ mod tests {
     }
 
     /// Deform: in-plane stretch (0.7–1.8), fold wing B about the edge by `fold`, rigid motion.
-    fn deform(
-        rng: &mut XorShift,
-        r: &[Vector2<f64>; 4],
-        fold: f64,
-        rigid: bool,
-    ) -> [Vector3<f64>; 4] {
+    fn deform(rng: &mut Rng, r: &[Vector2<f64>; 4], fold: f64, rigid: bool) -> [Vector3<f64>; 4] {
         let f2 = rot2(rng.range(0.0, 6.3))
             * Matrix2::new(rng.range(0.7, 1.8), 0.0, 0.0, rng.range(0.7, 1.8))
             * rot2(rng.range(0.0, 6.3));
@@ -466,7 +461,7 @@ mod tests {
     }
 
     fn cases() -> Vec<Case> {
-        let mut rng = XorShift::new(0x0b1e_55ed);
+        let mut rng = Rng::new(0x0b1e_55ed);
         let mut v = Vec::new();
         for i in 0..48 {
             let r = random_rest(&mut rng);
@@ -533,7 +528,7 @@ mod tests {
                 dihedral_angle(&a, &b, &d, &f)
             };
             let gt = dihedral_gradient(&c.x[0], &c.x[1], &c.x[2], &c.x[3]);
-            worst_theta = worst_theta.max(best_fd_gradient(&t, &xv, &gt, gt.norm()).0);
+            worst_theta = worst_theta.max(fd_gradient_best_index(&t, &xv, &gt, gt.norm()).0);
             if c.fold.abs() < 1e-300 {
                 if c.flat {
                     assert!(
@@ -544,10 +539,10 @@ mod tests {
                 // relative to the gradient scale ‖H‖·L of a unit-size perturbation
                 let h = hessian(&c.x[0], &c.x[1], &c.x[2], &c.x[3], &rest, c.k);
                 let scale = h.norm() * (c.x[1] - c.x[0]).norm();
-                let (err, _) = best_fd_gradient(&e, &xv, &g, scale);
+                let (err, _) = fd_gradient_best_index(&e, &xv, &g, scale);
                 worst_flat = worst_flat.max(err);
             } else {
-                let (err, hi) = best_fd_gradient(&e, &xv, &g, g.norm());
+                let (err, hi) = fd_gradient_best_index(&e, &xv, &g, g.norm());
                 hist[hi] += 1;
                 worst = worst.max(err);
             }
@@ -573,7 +568,7 @@ mod tests {
             };
             let h = hessian(&c.x[0], &c.x[1], &c.x[2], &c.x[3], &rest, c.k);
             assert!(h.iter().all(|v| v.is_finite()));
-            let (err, hi) = best_fd_jacobian(&gf, &xv, &h);
+            let (err, hi) = fd_jacobian_best_index(&gf, &xv, &h);
             hist[hi] += 1;
             if c.fold == 0.0 {
                 worst_flat = worst_flat.max(err);
@@ -588,7 +583,7 @@ mod tests {
                 dihedral_gradient(&a, &b, &d, &f)
             };
             let ht = dihedral_hessian(&c.x[0], &c.x[1], &c.x[2], &c.x[3]);
-            worst_theta = worst_theta.max(best_fd_jacobian(&tg, &xv, &ht).0);
+            worst_theta = worst_theta.max(fd_jacobian_best_index(&tg, &xv, &ht).0);
         }
         report("hinge hessian", worst, &hist);
         println!(
@@ -622,7 +617,7 @@ mod tests {
             let m = d_gradient_d_rest(
                 &c.x[0], &c.x[1], &c.x[2], &c.x[3], &c.r[0], &c.r[1], &c.r[2], &c.r[3], c.k,
             );
-            let (err, hi) = best_fd_jacobian(&gf, &rv, &m);
+            let (err, hi) = fd_jacobian_best_index(&gf, &rv, &m);
             hist[hi] += 1;
             worst = worst.max(err);
         }
@@ -632,7 +627,7 @@ mod tests {
 
     #[test]
     fn rigid_invariance() {
-        let mut rng = XorShift::new(4242);
+        let mut rng = Rng::new(4242);
         let mut we: f64 = 0.0;
         let mut wm: f64 = 0.0;
         for c in cases() {

@@ -442,7 +442,7 @@ mod tests {
         t: f64,
     }
 
-    fn random_case(rng: &mut XorShift) -> Case {
+    fn random_case(rng: &mut Rng) -> Case {
         let r = random_rest_triangle(rng);
         // deformed: F = R3 · [U diag(l1, l2) Vᵀ ; 0], stretches in 0.7..1.8
         let l1 = rng.range(0.7, 1.8);
@@ -462,7 +462,7 @@ mod tests {
             let p = f2 * ri;
             rot * Vector3::new(p.x, p.y, 0.0) + trans
         });
-        let mat = if rng.next_f64() < 0.5 {
+        let mat = if rng.uniform() < 0.5 {
             PlaneStress::isotropic(rng.range(0.01, 2.0), rng.range(-0.3, 0.49)).unwrap()
         } else {
             let e1 = rng.range(0.01, 2.0);
@@ -486,7 +486,7 @@ mod tests {
     }
 
     fn cases() -> Vec<Case> {
-        let mut rng = XorShift::new(0x5eed_1234_abcd);
+        let mut rng = Rng::new(0x5eed_1234_abcd);
         (0..40).map(|_| random_case(&mut rng)).collect()
     }
 
@@ -502,7 +502,7 @@ mod tests {
                 energy(&a, &b, &d, &rest, &c.mat, c.t)
             };
             let g = gradient(&c.x[0], &c.x[1], &c.x[2], &rest, &c.mat, c.t);
-            let (err, hi) = best_fd_gradient(&e, &x, &g, g.norm());
+            let (err, hi) = fd_gradient_best_index(&e, &x, &g, g.norm());
             hist[hi] += 1;
             worst = worst.max(err);
         }
@@ -524,7 +524,7 @@ mod tests {
                 gradient(&a, &b, &d, &rest, &c.mat, c.t)
             };
             let h = hessian(&c.x[0], &c.x[1], &c.x[2], &rest, &c.mat, c.t);
-            let (err, hi) = best_fd_jacobian(&gf, &x, &h);
+            let (err, hi) = fd_jacobian_best_index(&gf, &x, &h);
             hist[hi] += 1;
             worst = worst.max(err);
             worst_sym = worst_sym.max((h - h.transpose()).norm() / h.norm());
@@ -557,7 +557,7 @@ mod tests {
             let m = d_gradient_d_rest(
                 &c.x[0], &c.x[1], &c.x[2], &c.r[0], &c.r[1], &c.r[2], &c.mat, c.t,
             );
-            let (err, hi) = best_fd_jacobian(&gf, &r, &m);
+            let (err, hi) = fd_jacobian_best_index(&gf, &r, &m);
             hist[hi] += 1;
             worst = worst.max(err);
         }
@@ -567,7 +567,7 @@ mod tests {
 
     #[test]
     fn rigid_invariance() {
-        let mut rng = XorShift::new(77);
+        let mut rng = Rng::new(77);
         let mut worst_e: f64 = 0.0;
         let mut worst_modes: f64 = 0.0;
         for c in cases() {
@@ -594,7 +594,7 @@ mod tests {
 
     #[test]
     fn zero_at_rotation() {
-        let mut rng = XorShift::new(99);
+        let mut rng = Rng::new(99);
         for _ in 0..20 {
             let r = random_rest_triangle(&mut rng);
             let rot = random_rotation(&mut rng);
@@ -620,7 +620,7 @@ mod tests {
 
     #[test]
     fn principal_stretches_match_construction() {
-        let mut rng = XorShift::new(5);
+        let mut rng = Rng::new(5);
         for _ in 0..20 {
             let r = random_rest_triangle(&mut rng);
             let l1 = rng.range(0.7, 1.8);
@@ -641,7 +641,7 @@ mod tests {
 
     #[test]
     fn isotropic_equals_orthotropic_any_direction() {
-        let mut rng = XorShift::new(3);
+        let mut rng = Rng::new(3);
         for _ in 0..30 {
             let e = rng.range(0.01, 5000.0);
             let nu = rng.range(-0.5, 0.49);
@@ -756,7 +756,7 @@ mod tests {
             })
         ));
         // every accepted random material is PD with the right reciprocity
-        let mut rng = XorShift::new(11);
+        let mut rng = Rng::new(11);
         for _ in 0..200 {
             let e1 = rng.range(0.01, 3.0);
             let e2 = rng.range(0.01, 3.0);

@@ -106,7 +106,7 @@ mod tests {
     use nalgebra::Vector2;
 
     fn cases() -> Vec<([Vector3<f64>; 3], f64)> {
-        let mut rng = XorShift::new(0x7e45_1011);
+        let mut rng = Rng::new(0x7e45_1011);
         (0..40)
             .map(|_| {
                 let r = random_rest_triangle(&mut rng);
@@ -142,7 +142,7 @@ mod tests {
                 energy(&a, &b, &c, sigma)
             };
             let g = gradient(&x[0], &x[1], &x[2], sigma);
-            let (err, hi) = best_fd_gradient(&e, &xv, &g, g.norm());
+            let (err, hi) = fd_gradient_best_index(&e, &xv, &g, g.norm());
             hist[hi] += 1;
             worst = worst.max(err);
             // independent formula: ∂A/∂x_a = ½ n × (opposite edge, ccw)
@@ -186,7 +186,7 @@ mod tests {
                 gradient(&a, &b, &c, sigma)
             };
             let h = hessian(&x[0], &x[1], &x[2], sigma);
-            let (err, hi) = best_fd_jacobian(&gf, &xv, &h);
+            let (err, hi) = fd_jacobian_best_index(&gf, &xv, &h);
             hist[hi] += 1;
             worst = worst.max(err);
             worst_sym = worst_sym.max((h - h.transpose()).norm() / h.norm());
@@ -198,7 +198,7 @@ mod tests {
 
     #[test]
     fn rigid_invariance() {
-        let mut rng = XorShift::new(1);
+        let mut rng = Rng::new(1);
         let mut we: f64 = 0.0;
         let mut wm: f64 = 0.0;
         for (x, sigma) in cases() {

@@ -1,46 +1,12 @@
-//! Test helpers: deterministic xorshift PRNG, random geometry, finite-difference checks.
+//! Test helpers of the fabric terms: random geometry and finite-difference checks (the PRNG
+//! is the one of `testutil_rod`).
 
 use nalgebra::{Matrix2, Matrix3, SMatrix, SVector, Unit, UnitQuaternion, Vector2, Vector3};
 
-/// xorshift64* (Vigna 2016); deterministic, no dependencies.
-pub struct XorShift(u64);
+pub use super::testutil_rod::{fd_gradient_at, fd_jacobian_at, Rng};
 
-impl XorShift {
-    pub fn new(seed: u64) -> Self {
-        XorShift(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
-    }
-    pub fn next_u64(&mut self) -> u64 {
-        let mut x = self.0;
-        x ^= x >> 12;
-        x ^= x << 25;
-        x ^= x >> 27;
-        self.0 = x;
-        x.wrapping_mul(0x2545_F491_4F6C_DD1D)
-    }
-    /// uniform in [0, 1)
-    pub fn next_f64(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next_f64()
-    }
-    pub fn unit3(&mut self) -> Vector3<f64> {
-        loop {
-            let v = Vector3::new(
-                self.range(-1.0, 1.0),
-                self.range(-1.0, 1.0),
-                self.range(-1.0, 1.0),
-            );
-            let n = v.norm();
-            if n > 0.1 && n <= 1.0 {
-                return v / n;
-            }
-        }
-    }
-}
-
-pub fn random_rotation(rng: &mut XorShift) -> Matrix3<f64> {
-    let axis = Unit::new_normalize(rng.unit3());
+pub fn random_rotation(rng: &mut Rng) -> Matrix3<f64> {
+    let axis = Unit::new_normalize(rng.unit());
     let angle = rng.range(-std::f64::consts::PI, std::f64::consts::PI);
     UnitQuaternion::from_axis_angle(&axis, angle)
         .to_rotation_matrix()
@@ -64,7 +30,7 @@ pub fn min_angle(p: &[Vector2<f64>; 3]) -> f64 {
 }
 
 /// Random rest triangle, all angles ≥ 15°, size ~0.5–2, random position, either orientation.
-pub fn random_rest_triangle(rng: &mut XorShift) -> [Vector2<f64>; 3] {
+pub fn random_rest_triangle(rng: &mut Rng) -> [Vector2<f64>; 3] {
     loop {
         let s = rng.range(0.5, 2.0);
         let o = Vector2::new(rng.range(-3.0, 3.0), rng.range(-3.0, 3.0));
@@ -102,9 +68,9 @@ pub fn unstack8(v: &SVector<f64, 8>) -> [Vector2<f64>; 4] {
 
 pub const HS: [f64; 5] = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7];
 
-/// Central-difference gradient check; returns (best relative error over HS, index of best h).
-/// Relative to `scale` (normally ‖g‖).
-pub fn best_fd_gradient<const N: usize>(
+/// Central-difference gradient check over `HS`: (best error relative to `scale`, normally
+/// ‖g‖, and the index of that step in `HS`, for `report`'s histogram).
+pub fn fd_gradient_best_index<const N: usize>(
     e: &dyn Fn(&SVector<f64, N>) -> f64,
     x: &SVector<f64, N>,
     g: &SVector<f64, N>,
@@ -112,15 +78,7 @@ pub fn best_fd_gradient<const N: usize>(
 ) -> (f64, usize) {
     let mut best = (f64::INFINITY, 0);
     for (hi, &h) in HS.iter().enumerate() {
-        let mut fd = SVector::<f64, N>::zeros();
-        for i in 0..N {
-            let mut xp = *x;
-            let mut xm = *x;
-            xp[i] += h;
-            xm[i] -= h;
-            fd[i] = (e(&xp) - e(&xm)) / (2.0 * h);
-        }
-        let err = (fd - g).norm() / scale;
+        let err = (fd_gradient_at(e, x, h) - g).norm() / scale;
         if err < best.0 {
             best = (err, hi);
         }
@@ -128,8 +86,9 @@ pub fn best_fd_gradient<const N: usize>(
     best
 }
 
-/// Central-difference Jacobian check; relative Frobenius error, best over HS.
-pub fn best_fd_jacobian<const N: usize, const M: usize>(
+/// Central-difference Jacobian check over `HS`: (best relative Frobenius error, index of
+/// that step in `HS`).
+pub fn fd_jacobian_best_index<const N: usize, const M: usize>(
     f: &dyn Fn(&SVector<f64, M>) -> SVector<f64, N>,
     x: &SVector<f64, M>,
     j: &SMatrix<f64, N, M>,
@@ -137,15 +96,7 @@ pub fn best_fd_jacobian<const N: usize, const M: usize>(
     let scale = j.norm();
     let mut best = (f64::INFINITY, 0);
     for (hi, &h) in HS.iter().enumerate() {
-        let mut fd = SMatrix::<f64, N, M>::zeros();
-        for i in 0..M {
-            let mut xp = *x;
-            let mut xm = *x;
-            xp[i] += h;
-            xm[i] -= h;
-            fd.set_column(i, &((f(&xp) - f(&xm)) / (2.0 * h)));
-        }
-        let err = (fd - j).norm() / scale;
+        let err = (fd_jacobian_at(f, x, h) - j).norm() / scale;
         if err < best.0 {
             best = (err, hi);
         }

@@ -66,6 +66,42 @@ pub fn rel<const R: usize, const C: usize>(a: &SMatrix<f64, R, C>, b: &SMatrix<f
     (a - b).norm() / b.norm().max(1e-300)
 }
 
+/// Central-difference gradient of `f` at `x` with step `h`: the one finite-difference
+/// gradient of the model tests.
+pub fn fd_gradient_at<const N: usize>(
+    f: &dyn Fn(&SVector<f64, N>) -> f64,
+    x: &SVector<f64, N>,
+    h: f64,
+) -> SVector<f64, N> {
+    let mut fd = SVector::<f64, N>::zeros();
+    for i in 0..N {
+        let mut xp = *x;
+        xp[i] += h;
+        let mut xm = *x;
+        xm[i] -= h;
+        fd[i] = (f(&xp) - f(&xm)) / (2.0 * h);
+    }
+    fd
+}
+
+/// Central-difference Jacobian of a vector function at `p` with step `h` (the one of the
+/// model tests).
+pub fn fd_jacobian_at<const N: usize, const M: usize>(
+    f: &dyn Fn(&SVector<f64, M>) -> SVector<f64, N>,
+    p: &SVector<f64, M>,
+    h: f64,
+) -> SMatrix<f64, N, M> {
+    let mut fd = SMatrix::<f64, N, M>::zeros();
+    for k in 0..M {
+        let mut pp = *p;
+        pp[k] += h;
+        let mut pm = *p;
+        pm[k] -= h;
+        fd.set_column(k, &((f(&pp) - f(&pm)) / (2.0 * h)));
+    }
+    fd
+}
+
 /// Central-difference gradient of `f` at `x`; returns the best relative error against `g` over
 /// the step sizes `hs`, and that step.
 pub fn fd_gradient_best<const N: usize>(
@@ -76,15 +112,7 @@ pub fn fd_gradient_best<const N: usize>(
 ) -> (f64, f64) {
     let mut best = (f64::INFINITY, 0.0);
     for &h in hs {
-        let mut fd = SVector::<f64, N>::zeros();
-        for i in 0..N {
-            let mut xp = *x;
-            xp[i] += h;
-            let mut xm = *x;
-            xm[i] -= h;
-            fd[i] = (f(&xp) - f(&xm)) / (2.0 * h);
-        }
-        let e = rel(g, &fd);
+        let e = rel(g, &fd_gradient_at(f, x, h));
         if e < best.0 {
             best = (e, h);
         }
@@ -133,15 +161,7 @@ pub fn fd_jacobian_best<const N: usize, const M: usize>(
 ) -> (f64, f64) {
     let mut best = (f64::INFINITY, 0.0);
     for &h in hs {
-        let mut fd = SMatrix::<f64, N, M>::zeros();
-        for k in 0..M {
-            let mut pp = *p;
-            pp[k] += h;
-            let mut pm = *p;
-            pm[k] -= h;
-            fd.set_column(k, &((f(&pp) - f(&pm)) / (2.0 * h)));
-        }
-        let e = rel(j_an, &fd);
+        let e = rel(j_an, &fd_jacobian_at(f, p, h));
         if e < best.0 {
             best = (e, h);
         }
