@@ -295,7 +295,7 @@ class _StretchReport(ctypes.Structure):
     ]
 
 
-_StateSearchProgressFn = ctypes.CFUNCTYPE(c_int32, c_uint32, c_uint32, c_void_p)
+_StateSearchProgressFn = CFUNCTYPE(c_int32, c_uint32, c_uint32, c_void_p)
 
 
 class _StateSearchOptions(ctypes.Structure):
@@ -645,6 +645,21 @@ def _in_doubles(values):
 
 #: Counters of the finalizers (for tests and leak checks): handles freed, and frees that failed.
 free_stats = {"freed": 0, "failed": 0}
+
+
+def _two_argument_callback(fntype, progress, raised):
+    """A C callback of ``fntype`` (two arguments and ``user_data``) that calls
+    ``progress(a, b)``: a true return cancels; an exception cancels too and is kept in
+    ``raised`` for the caller to re-raise after the C call returns. Keep the returned object
+    referenced until then."""
+    def trampoline(a, b, _user_data):
+        try:
+            return 1 if progress(a, b) else 0
+        except BaseException as e:  # re-raised after the C call returns
+            raised.append(e)
+            return 1
+
+    return fntype(trampoline)
 
 
 def _release(lib, free_name, ptr):
@@ -1094,14 +1109,7 @@ class Scene(_Handle):
         raised = []
         cb = None
         if progress is not None:
-            def trampoline(probe, n, _user_data):
-                try:
-                    return 1 if progress(probe, n) else 0
-                except BaseException as e:
-                    raised.append(e)
-                    return 1
-
-            cb = _StateSearchProgressFn(trampoline)
+            cb = _two_argument_callback(_StateSearchProgressFn, progress, raised)
             opts.progress = cb
         r = _StateSearchReport()
         st = lib.kps_scene_find_states(self._c(), byref(opts), byref(r))
@@ -1442,13 +1450,7 @@ class Edit(_Handle):
         raised = []
         cb = None
         if progress is not None:
-            def trampoline(iteration, objective, _user):
-                try:
-                    return 1 if progress(iteration, objective) else 0
-                except BaseException as e:
-                    raised.append(e)
-                    return 1
-            cb = _ResultProgressFn(trampoline)
+            cb = _two_argument_callback(_ResultProgressFn, progress, raised)
             opts.progress = cb
         rep = _ResultReport()
         st = lib.kps_edit_result(self._c(), byref(opts), byref(rep))
