@@ -145,32 +145,23 @@ pub extern "C" fn kps_scene_find_states(
         let mut cancel = |k: u32, n: u32| progress.is_some_and(|f| f(k, n, user_data) != 0);
         with_scene(scene, |s| {
             let r = s.find_states(&newton, &search, &mut cancel);
-            let found = s.found_states();
-            let rep = |r: &crate::scene::StateSearchReport| KpsStateSearchReport {
-                probes: r.probes,
-                solved: r.solved,
-                current: r.current,
-                current_spread: r.current_spread,
-                states: r.states as u32,
-                current_energy: r.current_energy,
-                lowest_energy: r.lowest_energy,
-                seconds: r.seconds,
-            };
-            match r {
-                Ok(r) => {
-                    rep_copy = Some(rep(&r));
-                    Ok(())
-                }
-                Err(e) => {
-                    if e.kind == crate::error::ErrorKind::Cancelled {
-                        rep_copy = Some(KpsStateSearchReport {
-                            states: found.len() as u32,
-                            ..Default::default()
-                        });
-                    }
-                    Err(e.into())
-                }
+            // A finished or cancelled search keeps its full report on the scene.
+            let done = r
+                .as_ref()
+                .map_or_else(|e| e.kind == crate::error::ErrorKind::Cancelled, |_| true);
+            if done {
+                rep_copy = s.state_search().map(|r| KpsStateSearchReport {
+                    probes: r.probes,
+                    solved: r.solved,
+                    current: r.current,
+                    current_spread: r.current_spread,
+                    states: r.states as u32,
+                    current_energy: r.current_energy,
+                    lowest_energy: r.lowest_energy,
+                    seconds: r.seconds,
+                });
             }
+            r.map(|_| ()).map_err(FfiError::from)
         })
     });
     if let (Some(r), false) = (rep_copy, report_out.is_null()) {

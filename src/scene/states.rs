@@ -31,8 +31,8 @@ pub struct StateSearch {
     /// Two stable states whose energies agree to this relative difference are one state
     /// that moves along a near-zero-energy mode (a mechanism of the fabric or the network),
     /// however far apart: the report gives that drift as the spread. Default 1e-7: measured,
-    /// two-disks' disks shift 2.6–3.5 mm against each other at energies equal to 2e-13 and
-    /// disk-spokes 0.8–1.7 mm at 2e-9, while Fig. 2's frame has distinct states 4e-4 apart
+    /// two-disks drifts up to 2.4 mm (each disk aligned on its own) at energies equal to
+    /// 2e-13 and disk-spokes 0.8–1.7 mm at 2e-9, while Fig. 2's frame has distinct states 4e-4 apart
     /// in energy. States related by an exact symmetry of the design have equal energies
     /// too and are counted as one.
     pub same_energy: f64,
@@ -260,13 +260,15 @@ impl Scene {
                 self.found_states.len()
             )));
         }
+        // Found states and their search report are set and cleared together.
+        let Some(mut search) = self.state_search.take() else {
+            return Err(Error::invalid_argument("index: no state search at hand"));
+        };
         let mut list = std::mem::take(&mut self.found_states);
-        let search = self.state_search.take();
-        let old_energy = self.energy_of(&self.state);
         let chosen = &mut list[i];
         std::mem::swap(&mut chosen.state, &mut self.state);
         std::mem::swap(&mut chosen.fixed, &mut self.fixed);
-        chosen.energy = old_energy;
+        std::mem::swap(&mut chosen.energy, &mut search.current_energy);
         chosen.min_eigenvalue = self
             .last_report
             .as_ref()
@@ -282,12 +284,8 @@ impl Scene {
         for f in &mut list {
             (f.rms, f.max) = self.control_point_distance(&self.state, &f.state);
         }
-        let new_energy = self.energy_of(&self.state);
         self.found_states = list;
-        self.state_search = search.map(|mut r| {
-            r.current_energy = new_energy;
-            r
-        });
+        self.state_search = Some(search);
         Ok(())
     }
 

@@ -63,7 +63,7 @@ pub struct Solver {
     /// round-off, H + ROUNDOFF_SHIFT·D); None once it holds anything else.
     factored_z: Option<Vec<f64>>,
     /// The point a watchdog step left, while the step is on trial (kept for a call that
-    /// resumes, `resume_z`).
+    /// resumes, `resume_z`, which starts at the watchdog iterate).
     watch: Option<Watch>,
     /// The state the last call ended at without converging, on the model it was solved on.
     /// A call that starts there resumes it: μ, the last negative-curvature direction and a
@@ -264,7 +264,7 @@ impl Solver {
             self.watch = None;
         }
         let mut mu = self.mu;
-        if self.watch.as_ref().is_some_and(|w| w.relaxed_z != st.z) || !set.watchdog {
+        if !set.watchdog {
             self.watch = None;
         }
         let mut t_iterate = Instant::now();
@@ -428,9 +428,6 @@ impl Solver {
                 h.kind = kind;
             }
             *st = model.accept(st, &trial);
-            if let Some(w) = self.watch.as_mut() {
-                w.relaxed_z.clone_from(&st.z);
-            }
         };
         self.mu = mu;
         let resumable = !stop.converged() && st.z.iter().all(|v| v.is_finite());

@@ -22,8 +22,6 @@ pub(super) struct Watch {
     /// Where the monotone line search from `point` ended (the fallback) and its step length.
     pub fallback: Vec<f64>,
     pub fallback_alpha: f64,
-    /// The watchdog iterate (a call resumed elsewhere drops the watch).
-    pub relaxed_z: Vec<f64>,
 }
 
 impl Solver {
@@ -70,7 +68,6 @@ impl Solver {
             slope,
             fallback: trial.clone(),
             fallback_alpha: alpha,
-            relaxed_z: Vec::new(),
         });
         std::mem::swap(trial, scratch);
         Some(e)
