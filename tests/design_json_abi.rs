@@ -93,8 +93,8 @@ fn from_json(text: &str) -> (KpsStatus, *mut KpsDesign) {
 }
 
 /// Numbers in messages are readable (a tiny edge length printed in full was a 300-digit
-/// decimal), and a design drawn in metres gets a hint naming the unit: in the error of the
-/// scene it cannot mesh, and in the design report of one too large for millimetres.
+/// decimal), and a design drawn in metres (or far too large for millimetres) gets a hint
+/// naming the unit in its design report.
 #[test]
 fn messages_print_numbers_readably_and_hint_at_units() {
     let text = std::fs::read_to_string(common::root().join("designs/disk-cross.json")).unwrap();
@@ -108,23 +108,39 @@ fn messages_print_numbers_readably_and_hint_at_units() {
         "{msg}"
     );
 
-    // Drawn in metres (layout and resolution ÷ 1000): the mesh limit error says why.
-    let (st, d) = from_json(&scaled_disk_cross(1e-3));
-    assert_eq!(st, KpsStatus::KPS_OK, "{}", last_error());
+    // Drawn in metres (layout and resolution ÷ 1000): the scene builds (the lattice mesh does
+    // not refine the triangulation's 1 mm margin, which once hit the mesh limit here), and
+    // its report names the unit.
+    for (scale, hint) in [(1e-3, "scaling by 1000"), (200.0, "scaling by 0.001")] {
+        let (st, d) = from_json(&scaled_disk_cross(scale));
+        assert_eq!(st, KpsStatus::KPS_OK, "{}", last_error());
+        let mut s: *mut KpsScene = std::ptr::null_mut();
+        assert_eq!(
+            kps_scene_new(d, &mut s),
+            KpsStatus::KPS_OK,
+            "{}",
+            last_error()
+        );
+        let w = report_warnings(s);
+        assert!(
+            w.len() == 1 && w[0].contains("millimetres") && w[0].contains(hint),
+            "scale {scale}: {w:?}"
+        );
+        assert_eq!(kps_scene_free(s), KpsStatus::KPS_OK);
+        assert_eq!(kps_design_free(d), KpsStatus::KPS_OK);
+    }
+    // A design of ordinary size has no warning.
+    let (_, d) = from_json(&text);
     let mut s: *mut KpsScene = std::ptr::null_mut();
-    let st = kps_scene_new(d, &mut s);
-    assert_ne!(st, KpsStatus::KPS_OK);
-    let msg = last_error();
-    assert!(
-        msg.contains("millimetres") && msg.contains("scaling by 1000"),
-        "{msg}"
-    );
-    assert_eq!(kps_design_free(d), KpsStatus::KPS_OK);
-
-    // 200× too large (34 m): the scene builds (the same mesh), its report warns.
-    let (st, d) = from_json(&scaled_disk_cross(200.0));
-    assert_eq!(st, KpsStatus::KPS_OK, "{}", last_error());
     assert_eq!(kps_scene_new(d, &mut s), KpsStatus::KPS_OK);
+    assert!(report_warnings(s).is_empty());
+    assert_eq!(kps_scene_free(s), KpsStatus::KPS_OK);
+    assert_eq!(kps_design_free(d), KpsStatus::KPS_OK);
+}
+
+/// The `warnings` of a scene's design report (`kps_scene_design_report`, sized by a first
+/// call with no buffer).
+fn report_warnings(s: *mut KpsScene) -> Vec<String> {
     let mut len = 0usize;
     assert_eq!(
         kps_scene_design_report(s, std::ptr::null_mut(), 0, &mut len),
@@ -137,26 +153,12 @@ fn messages_print_numbers_readably_and_hint_at_units() {
     );
     let report: serde_json::Value =
         serde_json::from_slice(&buf[..len - 1]).expect("the report is JSON");
-    let w = report["warnings"].as_array().unwrap();
-    assert!(
-        w.len() == 1 && w[0].as_str().unwrap().contains("millimetres"),
-        "{report}"
-    );
-    assert_eq!(kps_scene_free(s), KpsStatus::KPS_OK);
-    assert_eq!(kps_design_free(d), KpsStatus::KPS_OK);
-    // A design of ordinary size has no warning.
-    let (_, d) = from_json(&text);
-    assert_eq!(kps_scene_new(d, &mut s), KpsStatus::KPS_OK);
-    assert_eq!(
-        kps_scene_design_report(s, buf.as_mut_ptr() as *mut _, 0, &mut len),
-        KpsStatus::KPS_ERROR_BUFFER_TOO_SMALL
-    );
-    let mut buf = vec![0u8; len];
-    kps_scene_design_report(s, buf.as_mut_ptr() as *mut _, len, &mut len);
-    let report: serde_json::Value = serde_json::from_slice(&buf[..len - 1]).unwrap();
-    assert!(report["warnings"].as_array().unwrap().is_empty());
-    assert_eq!(kps_scene_free(s), KpsStatus::KPS_OK);
-    assert_eq!(kps_design_free(d), KpsStatus::KPS_OK);
+    report["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w.as_str().unwrap().to_string())
+        .collect()
 }
 
 /// Control points by index: the count, get and set agree with the parameter vector; a bad

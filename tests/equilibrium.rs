@@ -155,12 +155,12 @@ fn skipping_certified_failures_keeps_every_iterate_and_saves_factorizations() {
     }
 }
 
-/// `watchdog_max_rise` only refuses watchdog steps: on two-disks every refused step would
+/// `watchdog_max_rise` only refuses watchdog steps: on disk-spokes every refused step would
 /// have been discarded at the next iterate (its energy rise above 3e4·|gᵀp|), so the bounded
 /// solve visits the unbounded one's iterates minus those discarded ones, bit for bit.
 #[test]
 fn bounding_the_watchdog_rise_only_drops_discarded_iterates() {
-    let d = common::load("two-disks");
+    let d = common::load("disk-spokes");
     let run = |rise: f64| {
         let mut s = Scene::new(&d).unwrap();
         let set = NewtonSettings {
@@ -193,7 +193,7 @@ fn bounding_the_watchdog_rise_only_drops_discarded_iterates() {
     }
     assert_eq!(i, free.history.len());
     println!(
-        "two-disks: {} iterations bounded, {} unbounded ({dropped} discarded watchdog iterates dropped)",
+        "disk-spokes: {} iterations bounded, {} unbounded ({dropped} discarded watchdog iterates dropped)",
         bounded.iterations, free.iterations
     );
     assert!(dropped > 0);
@@ -201,18 +201,17 @@ fn bounding_the_watchdog_rise_only_drops_discarded_iterates() {
     assert!(pos_b == pos_f && bounded.stable && free.stable);
 }
 
-/// disk-spokes reaches residual 1.4e-10 at a point where H itself fails to factor but
+/// two-disks reaches residual 7e-10 at a point where H itself fails to factor but
 /// H + 1e-12·|diag H| does (a soft mode at round-off): it converges there, stable to round-off
-/// (it used to stop at residual 3.6e-9, "no step decreases the energy"). Reference: solving
-/// again from the result is an equilibrium at once (no iteration, same positions). (The energy
-/// was pinned to the old stopping point's until the junction length fix changed every
-/// junction design's equilibrium.)
+/// (such a point once stopped at residual 3.6e-9, "no step decreases the energy"). Reference:
+/// solving again from the result is an equilibrium at once (no iteration, same positions).
+/// (disk-spokes had this property on the mesh before the lattice, two-disks on this one.)
 #[test]
 fn a_hessian_positive_definite_to_round_off_converges_stable() {
-    let d = common::load("disk-spokes");
+    let d = common::load("two-disks");
     let mut s = Scene::new(&d).unwrap();
     let (rep, res) = s.solve(&NewtonSettings::default(), &mut no_progress);
-    res.unwrap_or_else(|e| panic!("disk-spokes: {e}"));
+    res.unwrap_or_else(|e| panic!("two-disks: {e}"));
     println!("{}", rep.message);
     assert!(rep.stable && rep.residual <= 1e-9, "{}", rep.message);
     assert!(rep.message.contains("round-off"), "{}", rep.message);

@@ -213,9 +213,13 @@ fn progressive_steps_approach_a_large_drag() {
         }
         d = now;
     }
+    // A regression bound, not a guarantee: on the mesh before the lattice (docs/DESIGN.md §4)
+    // four steps closed more than half; on the lattice mesh the first two full steps close
+    // 26 % and the trust region then limits the steps to β = 1/8 (measured 18.57 → 12.96 mm,
+    // 0.70 of the start).
     assert!(
-        d < 0.5 * start,
-        "four progressive steps closed less than half: {d} of {start}"
+        d < 0.75 * start,
+        "four progressive steps closed less than a quarter: {d} of {start}"
     );
 }
 

@@ -81,9 +81,15 @@ fn mesh_quality_and_orientation_on_bundled_designs() {
                 max_edge = max_edge.max((p[0] - q[0]).hypot(p[1] - q[1]));
             }
         }
-        // Rod junction angles in the bundled designs are ≥ 30°, so 25° is reachable everywhere
-        // (spade's Ruppert refinement guarantees the limit away from small input angles).
-        assert!(min_angle >= 25.0 - 1e-9, "{name}: min angle {min_angle}°");
+        // Rod junction angles in the bundled designs are ≥ 30°, so the refinement's limit is
+        // reachable everywhere (spade's Ruppert refinement guarantees it away from small input
+        // angles): 25°, or 20° where the lattice seeds the interior (src/mesh/lattice.rs).
+        let limit = mesh::refinement_min_angle(&d, &mesh::MeshSettings::default());
+        assert!(limit == 25.0 || (limit == 20.0 && mesh::lattice_seeded(&d, &Default::default())));
+        assert!(
+            min_angle >= limit - 1e-9,
+            "{name}: min angle {min_angle}° (limit {limit}°)"
+        );
         // Area-bounded refinement with a 25° minimum angle keeps edges within ~2× the target.
         assert!(
             max_edge <= 2.5 * h,

@@ -110,12 +110,23 @@ pub fn segment_length(q: &[[f64; 2]], pts: &[usize], closed: bool, k: usize) -> 
     len
 }
 
-/// Samples per segment so that sample spacing ≈ `edge` (at least 1).
+/// Samples per segment so that sample spacing ≈ `edge` (at least 1): the length in edges
+/// rounded up, except that lengths within `COUNT_SLACK` edges above a whole number round down.
+/// Why: round-number layouts (120 mm at 2 mm edges) sit exactly on the step, where a control
+/// point moved by 1e-9 mm would add a sample and change the whole mesh.
 pub fn samples_for(q: &[[f64; 2]], pts: &[usize], closed: bool, edge: f64) -> Vec<usize> {
     (0..segment_count(pts.len(), closed))
-        .map(|k| ((segment_length(q, pts, closed, k) / edge).ceil() as usize).clamp(1, 100_000))
+        .map(|k| {
+            ((segment_length(q, pts, closed, k) / edge - COUNT_SLACK).ceil() as usize)
+                .clamp(1, 100_000)
+        })
         .collect()
 }
+
+/// Slack of the sample count rule (`samples_for`), in edges: far above the round-off of a
+/// length (1e-13 edges) and far below what changes the spacing (an edge is at most 1 + 1e-6
+/// times `edge` longer for it).
+pub(crate) const COUNT_SLACK: f64 = 1e-6;
 
 /// H rows of a whole rod: knots at every control point, `counts[k]` equal parameter steps on
 /// segment k. An open rod ends with the knot of its last point; a closed rod does not repeat

@@ -34,31 +34,14 @@ pub fn build_cdt(d: &Design, s: &Sampling, pos: &[[f64; 2]]) -> Result<Cdt> {
             )));
         }
     }
-    // A bounding box a little outside the rods: the convex hull is then the box, so nearly
-    // collinear rod samples on the outer boundary (rounding of straight splines) do not form
-    // zero-area hull slivers that the refinement would chase forever.
-    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-    for p in pos {
-        for k in 0..2 {
-            lo[k] = lo[k].min(p[k]);
-            hi[k] = hi[k].max(p[k]);
-        }
-    }
-    // A margin of a tenth of the extent (at least 1 mm): independent of the resolution fields,
-    // so absurd edge lengths cannot push the box beyond spade's coordinate range.
-    let extent = (hi[0] - lo[0]).max(hi[1] - lo[1]);
-    let margin = (0.1 * extent).max(1.0);
+    let (lo, hi) = hull_box(pos);
     let _ = d;
-    for (x, y) in [
+    for (bx, by) in [
         (lo[0], lo[1]),
         (hi[0], lo[1]),
         (hi[0], hi[1]),
         (lo[0], hi[1]),
     ] {
-        let (bx, by) = (
-            x + margin * if x == lo[0] { -1.0 } else { 1.0 },
-            y + margin * if y == lo[1] { -1.0 } else { 1.0 },
-        );
         cdt.insert(Point2::new(bx, by)).map_err(|e| {
             Error::invalid_design(format!("control_points: the layout cannot be meshed ({e:?}: coordinates beyond ±1e7 mm or degenerate)"))
         })?;
@@ -81,6 +64,27 @@ pub fn build_cdt(d: &Design, s: &Sampling, pos: &[[f64; 2]]) -> Result<Cdt> {
         }
     }
     Ok(cdt)
+}
+
+/// The triangulation's box (the convex hull), a little outside the rods: nearly collinear rod
+/// samples on the outer boundary (rounding of straight splines) then form no zero-area hull
+/// slivers that the refinement would chase forever. The margin is a tenth of the extent (at
+/// least 1 mm): independent of the resolution fields, so absurd edge lengths cannot push the
+/// box beyond spade's coordinate range.
+pub fn hull_box(pos: &[[f64; 2]]) -> ([f64; 2], [f64; 2]) {
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for p in pos {
+        for k in 0..2 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let extent = (hi[0] - lo[0]).max(hi[1] - lo[1]);
+    let margin = (0.1 * extent).max(1.0);
+    (
+        [lo[0] - margin, lo[1] - margin],
+        [hi[0] + margin, hi[1] + margin],
+    )
 }
 
 /// The design rod owning rod vertex v (first found).

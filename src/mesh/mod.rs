@@ -4,6 +4,7 @@
 
 pub mod domain;
 pub mod harmonic;
+pub mod lattice;
 pub mod locate;
 
 use crate::design::spline::Row;
@@ -15,11 +16,17 @@ use spade::{AngleLimit, RefinementParameters, Triangulation};
 /// Mesh settings with documented defaults.
 #[derive(Clone, Debug)]
 pub struct MeshSettings {
-    /// Minimum-angle target of the refinement, degrees. Default 25.
+    /// Minimum-angle target of the refinement, degrees. Default 25 (`lattice::MIN_ANGLE_DEG`
+    /// where the lattice seeds the interior).
     pub min_angle_deg: f64,
     /// Refinement vertex cap; hitting it is an error, never a silent stop. Default
     /// `MAX_FABRIC_VERTICES` (400 000; the design check only estimates the count).
     pub max_vertices: usize,
+    /// Seed the interior with the design-fixed lattice (`lattice`) before refining, so the
+    /// mesh moves continuously with the design, where the resolution allows it
+    /// (`lattice::MAX_SPACING_IN_ROD_EDGES`). Default true; false refines from the rod
+    /// vertices alone.
+    pub lattice: bool,
 }
 
 impl Default for MeshSettings {
@@ -27,6 +34,7 @@ impl Default for MeshSettings {
         MeshSettings {
             min_angle_deg: 25.0,
             max_vertices: crate::design::MAX_FABRIC_VERTICES,
+            lattice: true,
         }
     }
 }
@@ -58,8 +66,12 @@ pub fn build(d: &Design, s: &mut Sampling, settings: &MeshSettings) -> Result<Fa
     let n_input = pos.len();
     let mut cdt = domain::build_cdt(d, s, &pos)?;
     let h = d.resolution.membrane_edge;
+    if lattice_seeded(d, settings) {
+        seed_lattice(&mut cdt, s, &pos, h * lattice::SPACING)?;
+    }
+    let min_angle = refinement_min_angle(d, settings);
     let params = RefinementParameters::<f64>::new()
-        .with_angle_limit(AngleLimit::from_deg(settings.min_angle_deg))
+        .with_angle_limit(AngleLimit::from_deg(min_angle))
         .with_max_allowed_area(0.25 * 3f64.sqrt() * h * h)
         .with_max_additional_vertices(settings.max_vertices);
     let res = cdt.refine(params);
@@ -159,22 +171,36 @@ pub fn build(d: &Design, s: &mut Sampling, settings: &MeshSettings) -> Result<Fa
             *v = map[*v];
         }
     }
-    let mut triangles = Vec::new();
+    // Interior vertices in insertion order (lattice order, then refinement order) and
+    // triangles sorted by their vertices, so that the numbering does not depend on the
+    // triangulation's internal face order (which round-off-level moves can change).
+    let mut used = vec![false; total];
     for (t, tri) in tr.tris.iter().enumerate() {
-        if !inside[t] {
-            continue;
-        }
-        let mut out = [0; 3];
-        for k in 0..3 {
-            let v = tri[k];
-            if map[v] == usize::MAX {
-                map[v] = next;
-                next += 1;
+        if inside[t] {
+            for &v in tri {
+                used[v] = true;
             }
-            out[k] = map[v];
         }
-        triangles.push(out);
     }
+    for v in 0..total {
+        if used[v] && map[v] == usize::MAX {
+            map[v] = next;
+            next += 1;
+        }
+    }
+    let mut triangles: Vec<[usize; 3]> = tr
+        .tris
+        .iter()
+        .zip(&inside)
+        .filter(|(_, &i)| i)
+        .map(|(tri, _)| {
+            let t = [map[tri[0]], map[tri[1]], map[tri[2]]];
+            // Smallest index first, cyclic order kept.
+            let k = (0..3).min_by_key(|&k| t[k]).unwrap_or(0);
+            [t[k], t[(k + 1) % 3], t[(k + 2) % 3]]
+        })
+        .collect();
+    triangles.sort_unstable();
     let mut layout = vec![[0.0; 2]; next];
     for (v, &mv) in map.iter().enumerate() {
         if mv != usize::MAX {
@@ -199,6 +225,75 @@ pub fn build(d: &Design, s: &mut Sampling, settings: &MeshSettings) -> Result<Fa
     };
     domain::check_rods_border_fabric(s, &tr2, &vec![true; mesh.triangles.len()])?;
     Ok(mesh)
+}
+
+/// Whether the mesh of `d` starts from the lattice (`lattice`): the setting allows it and the
+/// fabric edge is short enough in rod edges that no grading is needed.
+pub fn lattice_seeded(d: &Design, settings: &MeshSettings) -> bool {
+    settings.lattice
+        && d.resolution.membrane_edge * lattice::SPACING
+            <= lattice::MAX_SPACING_IN_ROD_EDGES * d.resolution.rod_edge
+}
+
+/// The refinement's minimum-angle target for `d`, degrees: `settings.min_angle_deg`, or at
+/// most `lattice::MIN_ANGLE_DEG` where the lattice seeds the interior.
+pub fn refinement_min_angle(d: &Design, settings: &MeshSettings) -> f64 {
+    if lattice_seeded(d, settings) {
+        lattice::MIN_ANGLE_DEG.min(settings.min_angle_deg)
+    } else {
+        settings.min_angle_deg
+    }
+}
+
+/// Insert the lattice points (`lattice::points`) of spacing `a` into the triangulation of the
+/// rods. The lattice's frame is the first rod's first vertex and edge direction.
+fn seed_lattice(cdt: &mut domain::Cdt, s: &Sampling, pos: &[[f64; 2]], a: f64) -> Result<()> {
+    let Some(first) = s.chains.iter().find(|c| c.vertices.len() >= 2) else {
+        return Ok(());
+    };
+    let (o, p1) = (pos[first.vertices[0]], pos[first.vertices[1]]);
+    let (dx, dy) = (p1[0] - o[0], p1[1] - o[1]);
+    let len = (dx * dx + dy * dy).sqrt();
+    if !(len > 0.0) {
+        return Ok(());
+    }
+    let edges: Vec<(usize, usize)> = s
+        .chains
+        .iter()
+        .flat_map(|c| domain::chain_edges(&c.vertices, c.closed))
+        .collect();
+    let (lo, hi) = domain::hull_box(pos);
+    // The box edges sampled at about the lattice spacing (the corners are in already), so the
+    // hull has no long edges next to lattice points for the refinement to split.
+    let mut pts = Vec::new();
+    for (c0, c1) in [
+        ([lo[0], lo[1]], [hi[0], lo[1]]),
+        ([hi[0], lo[1]], [hi[0], hi[1]]),
+        ([hi[0], hi[1]], [lo[0], hi[1]]),
+        ([lo[0], hi[1]], [lo[0], lo[1]]),
+    ] {
+        let l = ((c1[0] - c0[0]).powi(2) + (c1[1] - c0[1]).powi(2)).sqrt();
+        let n = (l / a).ceil().max(1.0) as usize;
+        for k in 1..n {
+            let t = k as f64 / n as f64;
+            pts.push([c0[0] + t * (c1[0] - c0[0]), c0[1] + t * (c1[1] - c0[1])]);
+        }
+    }
+    pts.extend(lattice::points(
+        pos,
+        &edges,
+        lo,
+        hi,
+        o,
+        [dx / len, dy / len],
+        a,
+    ));
+    for p in pts {
+        cdt.insert(spade::Point2::new(p[0], p[1])).map_err(|e| {
+            Error::numerical(format!("mesh: lattice point ({}, {}): {e:?}", p[0], p[1]))
+        })?;
+    }
+    Ok(())
 }
 
 /// Signed area of a layout triangle (positive = counter-clockwise).
