@@ -84,10 +84,11 @@ fn aligned_rms(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> f64 {
     (sum / n).sqrt()
 }
 
-/// The mesh of every bundled fabric design is the same under control-point moves of ±1e-9 and
-/// 1e-6 mm (the same triangles, vertices moved by at most a few times the move) and under a
-/// rotation of the layout (the same triangles, vertices rotated to round-off). Before the
-/// lattice a 1e-9 mm move changed the vertex count on 10 of 12 designs.
+/// The mesh of five bundled designs (one uniform lattice) and three Table 1 designs (graded
+/// lattices) is the same under control-point moves of ±1e-9 and 1e-6 mm (the same triangles,
+/// vertices moved by at most a few times the move) and under a rotation of the layout (the
+/// same triangles, vertices rotated to round-off). Before the lattice a 1e-9 mm move changed
+/// the vertex count on 10 of 12 designs.
 #[test]
 fn the_mesh_follows_small_moves_and_rotations_of_the_layout() {
     for name in [

@@ -84,8 +84,8 @@ fn mesh_quality_and_orientation_on_bundled_designs() {
         // Rod junction angles in the bundled designs are ≥ 30°, so the refinement's limit is
         // reachable everywhere (spade's Ruppert refinement guarantees it away from small input
         // angles): 25°, or 20° where the lattice seeds the interior (src/mesh/lattice.rs).
-        let limit = mesh::refinement_min_angle(&d, &mesh::MeshSettings::default());
-        assert!(limit == 25.0 || (limit == 20.0 && mesh::lattice_seeded(&d, &Default::default())));
+        let limit = mesh::refinement_min_angle(&mesh::MeshSettings::default());
+        assert_eq!(limit, 20.0);
         assert!(
             min_angle >= limit - 1e-9,
             "{name}: min angle {min_angle}° (limit {limit}°)"

@@ -8,8 +8,8 @@
 //! rotated or shifted mesh), and a point is kept when it lies at least `clearance` from every
 //! rod edge — a decision that flips only for a point within round-off of that distance. The
 //! refinement that follows only repairs the band of triangles between the rods and the
-//! lattice, where needed. Graded meshes (a fabric edge many rod edges long) are not seeded:
-//! `MAX_SPACING_IN_ROD_EDGES`.
+//! lattice, where needed. A fabric edge several rod edges long gets nested lattices that
+//! coarsen with the distance from the rods (`graded_points`).
 
 /// Lattice spacing relative to `resolution.membrane_edge`: √(2/3), so a lattice triangle has
 /// 2/3 of the refinement's area limit (never refined) and the vertex density is about the one
@@ -27,11 +27,6 @@ pub(crate) const CLEARANCE: f64 = 0.45;
 /// reworking the band between the rods and the lattice, whose every extra point would again
 /// be a decision that round-off can flip.
 pub(crate) const MIN_ANGLE_DEG: f64 = 20.0;
-
-/// Largest lattice spacing, in rod edges, for which the lattice is used: beyond it the
-/// fabric must be graded from the rod edges to the fabric edge, which the lattice does not
-/// do, and the plain refinement meshes the design.
-pub(crate) const MAX_SPACING_IN_ROD_EDGES: f64 = 4.0;
 
 /// Lattice points in the box `lo..hi` (at least `clearance` inside it) farther than
 /// `clearance` from every segment `(pos[a], pos[b])` of `edges`, in lattice order. The lattice
@@ -86,6 +81,174 @@ pub fn points(
         }
     }
     out
+}
+
+/// Growth of the graded lattice's target spacing with the distance from the rods: the
+/// spacing wanted at distance d is `a0 + GROWTH·d` (`graded_points`). At 0.7 the Table 1
+/// meshes have 4–7 % more vertices than the plain 25° refinement gave (0.5: +30 %, and 1.0
+/// leaves more to the refinement).
+pub(crate) const GROWTH: f64 = 0.7;
+
+/// Finest graded spacing wanted, in rod edges: a lattice point then stays outside every rod
+/// edge's diametral circle (0.45 × 1.5 > 0.5), so the refinement does not split rod edges.
+pub(crate) const FINEST_IN_ROD_EDGES: f64 = 1.5;
+
+/// How the interior is seeded (`seeding`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Seeding {
+    /// One lattice of this spacing (`points`).
+    Uniform { spacing: f64 },
+    /// Nested lattices of spacings `finest·2^k`, k = 0..=levels (`graded_points`).
+    Graded { finest: f64, levels: u32 },
+}
+
+impl Seeding {
+    /// The largest spacing used.
+    pub fn coarsest(&self) -> f64 {
+        match *self {
+            Seeding::Uniform { spacing } => spacing,
+            Seeding::Graded { finest, levels } => finest * f64::from(1u32 << levels),
+        }
+    }
+}
+
+/// The seeding for a fabric edge `membrane_edge` and rod edge `rod_edge`: the coarsest spacing
+/// is `SPACING·membrane_edge`, halved k times to come nearest (in ratio) to
+/// `FINEST_IN_ROD_EDGES` rod edges; k = 0 is the uniform lattice (the bundled designs), k ≥ 1
+/// grades from the rods (Table 1: k = 4–5).
+pub fn seeding(membrane_edge: f64, rod_edge: f64) -> Seeding {
+    let spacing = SPACING * membrane_edge;
+    let k = (spacing / (FINEST_IN_ROD_EDGES * rod_edge))
+        .log2()
+        .round()
+        .clamp(0.0, 20.0) as u32;
+    if k == 0 {
+        Seeding::Uniform { spacing }
+    } else {
+        Seeding::Graded {
+            finest: spacing / f64::from(1u32 << k),
+            levels: k,
+        }
+    }
+}
+
+/// A graded lattice for fabric edges many rod edges long: the levels `a0·2^k`, k = 0..=levels,
+/// are nested sublattices of the finest one (both skew indices divisible by 2^k), and a point
+/// of coarsest level k is kept where the spacing wanted there, `a0 + GROWTH·d` (d its distance
+/// from the rods), is below `a0·2^(k+1)` — the coarsest levels far from the rods, the finest
+/// next to them — and at least `CLEARANCE` times that spacing from every rod edge. Every
+/// decision compares a distance with a threshold, so it flips only for a point within
+/// round-off of one. Same frame and box rules as `points`.
+#[allow(clippy::too_many_arguments)]
+pub fn graded_points(
+    pos: &[[f64; 2]],
+    edges: &[(usize, usize)],
+    lo: [f64; 2],
+    hi: [f64; 2],
+    origin: [f64; 2],
+    axis: [f64; 2],
+    a0: f64,
+    levels: u32,
+) -> Vec<[f64; 2]> {
+    let grid = SegmentGrid::new(pos, edges, lo, hi, 2.0 * a0);
+    let (u, v) = (axis, [-axis[1], axis[0]]);
+    // Skew basis: e1 = a0·u, e2 = a0·(u/2 + √3/2 v).
+    let row = a0 * 3f64.sqrt() / 2.0;
+    let (mut tmin, mut tmax, mut smin, mut smax) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for c in [
+        [lo[0], lo[1]],
+        [hi[0], lo[1]],
+        [hi[0], hi[1]],
+        [lo[0], hi[1]],
+    ] {
+        let d = [c[0] - origin[0], c[1] - origin[1]];
+        let (s, t) = (d[0] * u[0] + d[1] * u[1], d[0] * v[0] + d[1] * v[1]);
+        smin = smin.min(s);
+        smax = smax.max(s);
+        tmin = tmin.min(t);
+        tmax = tmax.max(t);
+    }
+    let (j0, j1) = ((tmin / row).floor() as i64, (tmax / row).ceil() as i64);
+    let spacing = |k: u32| a0 * f64::from(1u32 << k);
+    let coarsest = spacing(levels);
+    let mut out = Vec::new();
+    for j in j0..=j1 {
+        let t = j as f64 * row;
+        // s = (i + j/2)·a0 must cover smin..smax.
+        let i0 = (smin / a0 - 0.5 * j as f64).floor() as i64 - 1;
+        let i1 = (smax / a0 - 0.5 * j as f64).ceil() as i64 + 1;
+        for i in i0..=i1 {
+            let k = level_of(i, j, levels);
+            // A fixed offset per lattice index breaks the exact cocircularity of the regular
+            // hexagons around points dropped at level transitions, whose Delaunay
+            // triangulation round-off would otherwise decide.
+            let (ju, jv) = jitter(i, j);
+            let s = (i as f64 + 0.5 * j as f64 + JITTER * ju) * a0;
+            let t = t + JITTER * jv * a0;
+            let p = [
+                origin[0] + s * u[0] + t * v[0],
+                origin[1] + s * u[1] + t * v[1],
+            ];
+            let margin = CLEARANCE * spacing(k);
+            if !(p[0] > lo[0] + margin
+                && p[0] < hi[0] - margin
+                && p[1] > lo[1] + margin
+                && p[1] < hi[1] - margin)
+            {
+                continue;
+            }
+            // Kept at level k iff the wanted spacing a0 + GROWTH·d < spacing(k + 1), i.e.
+            // d < reach; the coarsest level is kept anywhere.
+            let reach = if k == levels {
+                f64::INFINITY
+            } else {
+                (spacing(k + 1) - a0) / GROWTH
+            };
+            let d = grid.nearest_within(
+                p,
+                if k == levels {
+                    CLEARANCE * coarsest
+                } else {
+                    reach
+                },
+            );
+            if d >= reach {
+                continue;
+            }
+            // The level wanted at p and its clearance.
+            let want = a0 + GROWTH * d;
+            let jw = ((want / a0).log2().floor().max(0.0) as u32).min(levels);
+            if d >= CLEARANCE * spacing(jw) {
+                out.push(p);
+            }
+        }
+    }
+    out
+}
+
+/// Offset of a graded lattice point, in finest spacings per unit of `jitter`.
+const JITTER: f64 = 0.02;
+
+/// Two numbers in [−1, 1) fixed by the skew index (i, j) (splitmix64 of both).
+fn jitter(i: i64, j: i64) -> (f64, f64) {
+    let mut z = (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ (j as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F);
+    let mut next = || {
+        z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut x = z;
+        x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        x ^= x >> 31;
+        (x >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    };
+    (next(), next())
+}
+
+/// The coarsest level (≤ `levels`) whose sublattice holds skew index (i, j): the smaller
+/// number of trailing zero bits.
+fn level_of(i: i64, j: i64, levels: u32) -> u32 {
+    let tz = |x: i64| if x == 0 { u32::MAX } else { x.trailing_zeros() };
+    tz(i).min(tz(j)).min(levels)
 }
 
 /// Distance from p to the segment a–b.
@@ -172,6 +335,24 @@ impl<'a> SegmentGrid<'a> {
             (((x - self.lo[k]) / self.cell).floor().max(0.0) as usize).min(self.dims[k] - 1)
         };
         [f(p[0], 0), f(p[1], 1)]
+    }
+
+    /// Distance from p to the nearest segment, or `radius` if none is nearer: every cell
+    /// that the square of half-side `radius` around p touches.
+    fn nearest_within(&self, p: [f64; 2], radius: f64) -> f64 {
+        let c0 = self.cell_of([p[0] - radius, p[1] - radius]);
+        let c1 = self.cell_of([p[0] + radius, p[1] + radius]);
+        let mut best = radius;
+        for cy in c0[1]..=c1[1] {
+            for cx in c0[0]..=c1[0] {
+                let k = cy * self.dims[0] + cx;
+                for &e in &self.items[self.start[k]..self.start[k + 1]] {
+                    let (a, b) = self.edges[e];
+                    best = best.min(segment_distance(p, self.pos[a], self.pos[b]));
+                }
+            }
+        }
+        best
     }
 
     /// Whether p is at least `radius` (the grid's query radius) from every segment.

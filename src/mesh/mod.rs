@@ -16,16 +16,15 @@ use spade::{AngleLimit, RefinementParameters, Triangulation};
 /// Mesh settings with documented defaults.
 #[derive(Clone, Debug)]
 pub struct MeshSettings {
-    /// Minimum-angle target of the refinement, degrees. Default 25 (`lattice::MIN_ANGLE_DEG`
-    /// where the lattice seeds the interior).
+    /// Minimum-angle target of the refinement, degrees. Default 25 (at most
+    /// `lattice::MIN_ANGLE_DEG` where the lattice seeds the interior).
     pub min_angle_deg: f64,
     /// Refinement vertex cap; hitting it is an error, never a silent stop. Default
     /// `MAX_FABRIC_VERTICES` (400 000; the design check only estimates the count).
     pub max_vertices: usize,
-    /// Seed the interior with the design-fixed lattice (`lattice`) before refining, so the
-    /// mesh moves continuously with the design, where the resolution allows it
-    /// (`lattice::MAX_SPACING_IN_ROD_EDGES`). Default true; false refines from the rod
-    /// vertices alone.
+    /// Seed the interior with the design-fixed lattice (`lattice`: uniform or graded from the
+    /// rods, `lattice::seeding`) before refining, so the mesh moves continuously with the
+    /// design. Default true; false refines from the rod vertices alone.
     pub lattice: bool,
 }
 
@@ -66,10 +65,15 @@ pub fn build(d: &Design, s: &mut Sampling, settings: &MeshSettings) -> Result<Fa
     let n_input = pos.len();
     let mut cdt = domain::build_cdt(d, s, &pos)?;
     let h = d.resolution.membrane_edge;
-    if lattice_seeded(d, settings) {
-        seed_lattice(&mut cdt, s, &pos, h * lattice::SPACING)?;
+    if settings.lattice {
+        seed_lattice(
+            &mut cdt,
+            s,
+            &pos,
+            lattice::seeding(h, d.resolution.rod_edge),
+        )?;
     }
-    let min_angle = refinement_min_angle(d, settings);
+    let min_angle = refinement_min_angle(settings);
     let params = RefinementParameters::<f64>::new()
         .with_angle_limit(AngleLimit::from_deg(min_angle))
         .with_max_allowed_area(0.25 * 3f64.sqrt() * h * h)
@@ -227,27 +231,25 @@ pub fn build(d: &Design, s: &mut Sampling, settings: &MeshSettings) -> Result<Fa
     Ok(mesh)
 }
 
-/// Whether the mesh of `d` starts from the lattice (`lattice`): the setting allows it and the
-/// fabric edge is short enough in rod edges that no grading is needed.
-pub fn lattice_seeded(d: &Design, settings: &MeshSettings) -> bool {
-    settings.lattice
-        && d.resolution.membrane_edge * lattice::SPACING
-            <= lattice::MAX_SPACING_IN_ROD_EDGES * d.resolution.rod_edge
-}
-
-/// The refinement's minimum-angle target for `d`, degrees: `settings.min_angle_deg`, or at
-/// most `lattice::MIN_ANGLE_DEG` where the lattice seeds the interior.
-pub fn refinement_min_angle(d: &Design, settings: &MeshSettings) -> f64 {
-    if lattice_seeded(d, settings) {
+/// The refinement's minimum-angle target, degrees: `settings.min_angle_deg`, or at most
+/// `lattice::MIN_ANGLE_DEG` where the lattice seeds the interior.
+pub fn refinement_min_angle(settings: &MeshSettings) -> f64 {
+    if settings.lattice {
         lattice::MIN_ANGLE_DEG.min(settings.min_angle_deg)
     } else {
         settings.min_angle_deg
     }
 }
 
-/// Insert the lattice points (`lattice::points`) of spacing `a` into the triangulation of the
-/// rods. The lattice's frame is the first rod's first vertex and edge direction.
-fn seed_lattice(cdt: &mut domain::Cdt, s: &Sampling, pos: &[[f64; 2]], a: f64) -> Result<()> {
+/// Insert the lattice points (`lattice::points` or `lattice::graded_points`, as `seeding`
+/// says) into the triangulation of the rods, and sample the box edges at the coarsest
+/// spacing. The lattice's frame is the first rod's first vertex and edge direction.
+fn seed_lattice(
+    cdt: &mut domain::Cdt,
+    s: &Sampling,
+    pos: &[[f64; 2]],
+    seeding: lattice::Seeding,
+) -> Result<()> {
     let Some(first) = s.chains.iter().find(|c| c.vertices.len() >= 2) else {
         return Ok(());
     };
@@ -273,21 +275,22 @@ fn seed_lattice(cdt: &mut domain::Cdt, s: &Sampling, pos: &[[f64; 2]], a: f64) -
         ([lo[0], hi[1]], [lo[0], lo[1]]),
     ] {
         let l = ((c1[0] - c0[0]).powi(2) + (c1[1] - c0[1]).powi(2)).sqrt();
-        let n = (l / a).ceil().max(1.0) as usize;
+        let step = seeding.coarsest();
+        let n = (l / step).ceil().max(1.0) as usize;
         for k in 1..n {
             let t = k as f64 / n as f64;
             pts.push([c0[0] + t * (c1[0] - c0[0]), c0[1] + t * (c1[1] - c0[1])]);
         }
     }
-    pts.extend(lattice::points(
-        pos,
-        &edges,
-        lo,
-        hi,
-        o,
-        [dx / len, dy / len],
-        a,
-    ));
+    let axis = [dx / len, dy / len];
+    match seeding {
+        lattice::Seeding::Uniform { spacing } => {
+            pts.extend(lattice::points(pos, &edges, lo, hi, o, axis, spacing))
+        }
+        lattice::Seeding::Graded { finest, levels } => pts.extend(lattice::graded_points(
+            pos, &edges, lo, hi, o, axis, finest, levels,
+        )),
+    }
     for p in pts {
         cdt.insert(spade::Point2::new(p[0], p[1])).map_err(|e| {
             Error::numerical(format!("mesh: lattice point ({}, {}): {e:?}", p[0], p[1]))
