@@ -213,10 +213,11 @@ fn progressive_steps_approach_a_large_drag() {
         }
         d = now;
     }
-    // A regression bound, not a guarantee: on the mesh before the lattice (docs/DESIGN.md §4)
-    // four steps closed more than half; on the lattice mesh the first two full steps close
-    // 26 % and the trust region then limits the steps to β = 1/8 (measured 18.57 → 12.96 mm,
-    // 0.70 of the start).
+    // A regression bound, not a guarantee: the reach of four steps on this drag hangs on
+    // round-off. The session that set "more than half" measured 19.6 → 4.7 mm; after the rod
+    // count rule and the vertex numbering changed (docs/DESIGN.md §4) the same code ends at
+    // 11.96 mm on the plain refinement's mesh and at 12.96 of 18.57 mm (0.70) on the lattice
+    // mesh: after one or two full steps the trust region limits β to 1/4–1/8.
     assert!(
         d < 0.75 * start,
         "four progressive steps closed less than a quarter: {d} of {start}"
