@@ -14,6 +14,7 @@ pub mod error;
 pub mod export;
 pub mod ffi;
 pub mod inverse;
+pub mod linalg;
 pub mod mesh;
 pub mod model;
 pub mod scene;

@@ -2,8 +2,8 @@
 //! of the trial energy E_k (frames transported from the base), at random 3D states.
 
 mod common;
+use kps::linalg::sparse::Assembler;
 use kps::model::system::Model;
-use kps::solve::sparse::Assembler;
 use kps::Scene;
 
 struct Rng(u64);

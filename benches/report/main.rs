@@ -184,7 +184,7 @@ struct Table1Row {
     /// Cold solve without the coarse start (every iteration on this mesh).
     direct: SolveReport,
     /// Its numeric factorizations (and how many were not positive definite).
-    direct_factors: kps::solve::cholesky::FactorCounts,
+    direct_factors: kps::linalg::cholesky::FactorCounts,
     kern: (f64, f64, f64),
     warm_fo: Warm,
     warm_s: Warm,

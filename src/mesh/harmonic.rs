@@ -7,7 +7,7 @@
 
 use super::FabricMesh;
 use crate::error::{Error, Result};
-use crate::solve::cholesky::SparseCholesky;
+use crate::linalg::cholesky::SparseCholesky;
 use faer::sparse::{SparseColMat, Triplet};
 use faer::Par;
 

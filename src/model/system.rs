@@ -15,7 +15,7 @@ use super::rod_stretch::{self as stretch, StretchParams};
 use crate::design::topology::{End, Network};
 use crate::design::{Design, FabricMaterial, StvkYoung};
 use crate::error::{Error, Result};
-use crate::solve::sparse::{Assembler, PartBuffers};
+use crate::linalg::sparse::{Assembler, PartBuffers};
 use nalgebra::{Vector2, Vector3};
 
 #[derive(Clone, Debug)]

@@ -1,7 +1,3 @@
-//! Sparse assembly, the faer Cholesky wrapper, and the Newton solver for static equilibrium.
+//! The Newton solver for static equilibrium (its linear algebra is in `crate::linalg`).
 
-pub mod cholesky;
-pub mod lanczos;
 pub mod newton;
-pub mod psd;
-pub mod sparse;

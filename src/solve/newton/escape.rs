@@ -59,7 +59,7 @@ impl Solver {
 
     /// Most negative eigenpair of the generalized problem H v = λ D v (D = the regularization
     /// scaling, which makes positions, twists and rotations commensurable) as the largest
-    /// eigenpair of (H + μD)⁻¹ D (Lanczos, `crate::solve::lanczos`) with the regularized
+    /// eigenpair of (H + μD)⁻¹ D (Lanczos, `crate::linalg::lanczos`) with the regularized
     /// factorization; μ sits just above −λ_min, so that eigenvalue is well separated. At most
     /// `sweeps` steps. Returns the direction (unit D-norm) and its Rayleigh quotient
     /// vᵀHv / vᵀDv with the unregularized values.
@@ -92,7 +92,7 @@ impl Solver {
             }
             let _ = chol.solve_vec(out);
         };
-        let ritz = crate::solve::lanczos::largest(
+        let ritz = crate::linalg::lanczos::largest(
             &mut apply,
             dscale,
             &v,

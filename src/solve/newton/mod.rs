@@ -23,9 +23,9 @@ pub(crate) use escape::FAR_ESCAPE_RESIDUAL;
 pub use report::{Branch, IterationRecord, SolveReport, StepKind};
 pub use settings::NewtonSettings;
 
-use super::cholesky::{fill_reducing_order, SparseCholesky};
-use super::sparse::{expand_node_pattern, node_pattern, Assembler};
 use crate::error::Result;
+use crate::linalg::cholesky::{fill_reducing_order, SparseCholesky};
+use crate::linalg::sparse::{expand_node_pattern, node_pattern, Assembler};
 use crate::model::system::{Model, State};
 use faer::Par;
 use line_search::{Decrease, Found, Origin};
@@ -134,7 +134,7 @@ impl Solver {
     }
 
     /// Numeric factorizations so far (and how many were not positive definite).
-    pub fn factor_counts(&self) -> super::cholesky::FactorCounts {
+    pub fn factor_counts(&self) -> crate::linalg::cholesky::FactorCounts {
         self.chol.counts
     }
 

@@ -1,5 +1,5 @@
 //! The projected Newton step: element Hessians projected onto the PSD cone
-//! (`crate::solve::psd`), the competing step of strongly regularized iterations
+//! (`crate::linalg::psd`), the competing step of strongly regularized iterations
 //! (`NewtonSettings::projected_step_mu`).
 
 use super::Solver;

@@ -53,7 +53,7 @@ fn main() {
         .map(|(i, a)| a.1 * (1.0 + (i % 7) as f64))
         .sum();
     let amd =
-        kps::solve::cholesky::SparseCholesky::analyze(solver.asm.mat.symbolic(), faer::Par::Seq)
+        kps::linalg::cholesky::SparseCholesky::analyze(solver.asm.mat.symbolic(), faer::Par::Seq)
             .unwrap();
     println!(
         "factor values: ours {}, AMD on the DOF pattern {}",

@@ -1,5 +1,5 @@
 //! Developer tool: cost split of one Newton iteration (assembly, factorization, solve).
-use kps::solve::cholesky::SparseCholesky;
+use kps::linalg::cholesky::SparseCholesky;
 fn main() {
     let path = std::env::args().nth(1).unwrap();
     let d = kps::design::from_json(&std::fs::read_to_string(&path).unwrap()).unwrap();
@@ -24,7 +24,7 @@ fn main() {
         }
     }
     let t = std::time::Instant::now();
-    let mut asm = kps::solve::sparse::Assembler::new(&map, k, &m.element_dofs());
+    let mut asm = kps::linalg::sparse::Assembler::new(&map, k, &m.element_dofs());
     let t_pattern = t.elapsed();
     let (mut g, mut gabs) = (vec![0.0; nd], vec![0.0; nd]);
     let n = 20;

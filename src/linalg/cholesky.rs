@@ -192,7 +192,7 @@ pub fn fill_reducing_order(pattern: SymbolicSparseColMatRef<'_, usize>) -> Resul
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::solve::sparse::Assembler;
+    use crate::linalg::sparse::Assembler;
 
     /// 5-point Laplacian + identity on an n × n grid, one 2-DOF "element" per grid edge, in
     /// the natural (row-by-row) numbering `number[v]`.
