@@ -332,7 +332,7 @@ fn stretch_derivative_matches_re_solved_equilibria() {
     };
     let (_, res) = s.solve(&tight, &mut |_, _, _| false);
     res.unwrap();
-    let xs = kps::sensitivity::stretch::stretch_derivative(&mut s).unwrap();
+    let xs = s.stretch_derivative().unwrap();
     let s0 = d.membrane.as_ref().unwrap().stretch;
     let h = 1e-3;
     let mut at = |k: f64| {
@@ -371,7 +371,7 @@ fn width_compensation_keeps_the_shape_closer_than_stretch_alone() {
     let mut s = Scene::new(&d).unwrap();
     assert!(solve(&mut s).1);
     let x0 = s.positions.clone();
-    let c = kps::sensitivity::stretch::compensate(&mut s, 1.36).unwrap();
+    let c = kps::inverse::stretch::first_order(&mut s, 1.36).unwrap();
     println!(
         "predicted change: {:.3} mm uncompensated, {:.3} mm compensated; max |Δw|/w {:.3}, {} clamped, {:.3} s",
         c.predicted_uncompensated,

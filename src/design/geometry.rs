@@ -260,7 +260,7 @@ pub(super) fn validate_geometry(d: &Design) -> Result<()> {
     let lines = polylines(d);
     check_crossings(&lines)?;
     if d.membrane.is_some() {
-        crate::mesh::domain::check_design_domain(d)?;
+        super::domain::check_design_domain(d)?;
     }
     Ok(())
 }

@@ -2,6 +2,7 @@
 //! format (docs/DESIGN.md §3), validation, the rod topology derived from it and the Catmull-Rom
 //! sampling with the constant map H (rest rod vertices = H q).
 
+pub mod domain;
 mod duplicate_keys;
 pub mod edit;
 mod geometry;

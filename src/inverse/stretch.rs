@@ -35,10 +35,66 @@ use crate::error::{Error, ErrorKind, Result};
 use crate::model::system::State;
 use crate::scene::Scene;
 use crate::sensitivity::stretch::{
-    bounded_least_squares, project, rms_per_vertex, width_columns, StretchCompensation,
+    bounded_least_squares, project, rms_per_vertex, stvk_stretch, width_columns,
 };
+use crate::sensitivity::Sensitivity;
 use crate::solve::newton::NewtonSettings;
 use std::time::Instant;
+
+/// Result of `first_order`.
+#[derive(Clone, Debug)]
+pub struct StretchCompensation {
+    /// The design at the new stretch with compensated widths.
+    pub design: Design,
+    /// Predicted RMS shape change per vertex (mm, rigid motion removed) without compensation.
+    pub predicted_uncompensated: f64,
+    /// The same with the compensated widths.
+    pub predicted_compensated: f64,
+    /// Largest relative width change |Δw|/w.
+    pub max_relative_width_change: f64,
+    /// Widths held at a bound.
+    pub clamped: usize,
+    pub seconds: f64,
+}
+
+/// New design at `stretch` with widths compensated to first order
+/// (`crate::sensitivity::stretch`'s module doc). The scene
+/// must be at a converged, stable equilibrium; it is not changed (S is cached).
+pub fn first_order(scene: &mut Scene, stretch: f64) -> Result<StretchCompensation> {
+    let t0 = std::time::Instant::now();
+    let s0 = stvk_stretch(&scene.design)?;
+    let target = edit::set_stretch(&scene.design, stretch)?;
+    let xs = scene.stretch_derivative()?;
+    let ds = stretch - s0;
+    let nv = scene.positions.len();
+    let nq = scene.design.control_points.len();
+    let p0 = scene.design.parameters();
+    let x: Vec<f64> = scene.positions.iter().flatten().copied().collect();
+    let t = crate::align::rigid_modes(&x);
+    let mut b: Vec<f64> = xs[..3 * nv].iter().map(|v| v * ds).collect();
+    project(&t, &mut b);
+    let sens: &Sensitivity = scene.sensitivity()?;
+    let nw = 2 * nq;
+    let cols = width_columns(sens, &p0, nq, nv, &t);
+    let [lo, hi] = scene.design.width_bounds;
+    let ylo: Vec<f64> = (0..nw).map(|j| lo / p0[2 * nq + j] - 1.0).collect();
+    let yhi: Vec<f64> = (0..nw).map(|j| hi / p0[2 * nq + j] - 1.0).collect();
+    let fit = bounded_least_squares(&cols, &b, 1e-6, &ylo, &yhi)?;
+    let (y, fixed, resid) = (fit.y, fit.at_bound, fit.residual);
+    let mut p = p0.clone();
+    for j in 0..nw {
+        p[2 * nq + j] = (p0[2 * nq + j] * (1.0 + y[j])).clamp(lo, hi);
+    }
+    let design = target.with_parameters(&p)?;
+    Ok(StretchCompensation {
+        design,
+        predicted_uncompensated: rms_per_vertex(&b),
+        predicted_compensated: rms_per_vertex(&resid),
+        max_relative_width_change: y.iter().fold(0.0, |m: f64, v| m.max(v.abs())),
+        clamped: fixed.iter().filter(|f| **f).count(),
+        seconds: t0.elapsed().as_secs_f64(),
+    })
+}
 
 /// Settings of the nonlinear compensation (defaults in `Default`).
 #[derive(Clone, Debug)]
@@ -271,7 +327,7 @@ fn continuation(
         } else {
             s0 + (stretch - s0) * k as f64 / steps as f64
         };
-        let Ok(c) = crate::sensitivity::stretch::compensate(scene, sk) else {
+        let Ok(c) = first_order(scene, sk) else {
             return Ok(None);
         };
         if scene.warm_layout(&c.design)?.is_none() {
@@ -322,7 +378,7 @@ fn run(
         change: 0.0,
     };
     let x0 = flat(&scene.positions);
-    let fo: StretchCompensation = crate::sensitivity::stretch::compensate(scene, stretch)?;
+    let fo: StretchCompensation = first_order(scene, stretch)?;
     rep.predicted_uncompensated = fo.predicted_uncompensated;
     rep.predicted_compensated = fo.predicted_compensated;
     let bare = edit::set_stretch(&design0, stretch)?;

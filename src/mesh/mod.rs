@@ -2,11 +2,11 @@
 //! vertices with every rod edge a constraint, refined with spade to the target edge length and
 //! a minimum angle, restricted to the fabric domain; plus the harmonic rest interpolation.
 
-pub mod domain;
 pub mod harmonic;
 pub mod lattice;
 pub mod locate;
 
+use crate::design::domain;
 use crate::design::spline::Row;
 use crate::design::topology::Sampling;
 use crate::design::Design;

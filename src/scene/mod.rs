@@ -3,7 +3,7 @@
 
 use crate::design::topology::{self, Network, Sampling};
 use crate::design::Design;
-use crate::error::Result;
+use crate::error::{Error, ErrorKind, Result};
 use crate::mesh::harmonic::Harmonic;
 use crate::mesh::{self, FabricMesh, MeshSettings};
 use crate::model::gauge;
@@ -377,10 +377,58 @@ impl Scene {
     /// or the design changes (docs/DESIGN.md §6).
     pub fn sensitivity(&mut self) -> Result<&Sensitivity> {
         if self.sensitivity.is_none() {
-            let s = crate::sensitivity::compute(self)?;
-            self.sensitivity = Some(s);
+            if !self.at_equilibrium {
+                return Err(Error::new(
+                    ErrorKind::NotConverged,
+                    "sensitivity needs a converged, stable equilibrium: solve the scene first",
+                ));
+            }
+            let t0 = std::time::Instant::now();
+            self.ensure_rest_jacobian()?;
+            let rest_jacobian_seconds = t0.elapsed().as_secs_f64();
+            let (wn, wb) = self.rod_vertex_widths();
+            self.ensure_solver_default()?;
+            let mut buffers = crate::sensitivity::Buffers {
+                pattern: self.rest_force_pattern.take(),
+                spare: self.sensitivity_buffers.take(),
+            };
+            let eq = crate::sensitivity::Equilibrium {
+                design: &self.design,
+                layout: &self.layout,
+                model: &self.model,
+                state: &self.state,
+                fixed: &self.fixed,
+                rest_jacobian: self
+                    .rest_jacobian
+                    .as_ref()
+                    .expect("rest Jacobian was just built"),
+                widths: (&wn, &wb),
+                solver: self.solver.as_mut().expect("solver was just built"),
+            };
+            let s = crate::sensitivity::compute(eq, &mut buffers, rest_jacobian_seconds);
+            self.rest_force_pattern = buffers.pattern;
+            self.sensitivity_buffers = buffers.spare;
+            self.sensitivity = Some(s?);
         }
         Ok(self.sensitivity.as_ref().expect("just computed"))
+    }
+
+    /// x_s = dz/ds at the current equilibrium (`sensitivity::stretch::stretch_derivative`).
+    pub fn stretch_derivative(&mut self) -> Result<Vec<f64>> {
+        if !self.at_equilibrium {
+            return Err(Error::new(
+                ErrorKind::NotConverged,
+                "the stretch derivative needs a converged, stable equilibrium: solve the scene first",
+            ));
+        }
+        self.ensure_solver_default()?;
+        crate::sensitivity::stretch::stretch_derivative(
+            &self.model,
+            &self.state,
+            &self.design,
+            &self.layout,
+            self.solver.as_mut().expect("solver was just built"),
+        )
     }
 
     /// The k dominant design-space modes at the current equilibrium (docs/DESIGN.md §6).
@@ -410,11 +458,6 @@ impl Scene {
         if let Some(s) = self.sensitivity.take() {
             self.sensitivity_buffers = Some(s.into_buffers());
         }
-    }
-
-    /// Spare dense buffers of a dropped S (taken by the next computation).
-    pub(crate) fn take_sensitivity_buffers(&mut self) -> Option<(faer::Mat<f64>, faer::Mat<f64>)> {
-        self.sensitivity_buffers.take()
     }
 
     pub fn ensure_solver_default(&mut self) -> Result<()> {

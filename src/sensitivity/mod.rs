@@ -16,9 +16,13 @@ pub mod rest_force;
 pub mod rest_map;
 pub mod stretch;
 
-use crate::error::{Error, ErrorKind, Result};
-use crate::scene::Scene;
+use crate::design::Design;
+use crate::error::{Error, Result};
+use crate::model::system::{Model, State};
+use crate::solve::newton::Solver;
 use faer::Mat;
+use rest_force::RestForcePattern;
+use rest_map::RestJacobian;
 use std::time::Instant;
 
 /// Where the time of one sensitivity computation went (seconds).
@@ -84,28 +88,51 @@ impl Sensitivity {
     }
 }
 
-/// Compute S at the scene's current state, which must be a converged, stable equilibrium.
-pub fn compute(scene: &mut Scene) -> Result<Sensitivity> {
-    if !scene.at_equilibrium {
-        return Err(Error::new(
-            ErrorKind::NotConverged,
-            "sensitivity needs a converged, stable equilibrium: solve the scene first",
-        ));
-    }
-    let t0 = Instant::now();
-    let mut tm = SensitivityTimings::default();
-    scene.ensure_rest_jacobian()?;
-    tm.rest_jacobian = t0.elapsed().as_secs_f64();
+/// What S needs of a converged, stable equilibrium: the design and its layout, the model at
+/// the state, the prescribed DOFs, the rest Jacobian ∂x̄/∂q and the rod-vertex widths, and
+/// the solver whose factorization is reused (or refreshed) at the state. The scene builds it
+/// (`Scene::sensitivity`).
+pub struct Equilibrium<'a> {
+    pub design: &'a Design,
+    pub layout: &'a [[f64; 2]],
+    pub model: &'a Model,
+    pub state: &'a State,
+    /// Prescribed DOFs (supports and gauge).
+    pub fixed: &'a [usize],
+    pub rest_jacobian: &'a RestJacobian,
+    /// Rod-vertex widths (normal, binormal).
+    pub widths: (&'a [f64], &'a [f64]),
+    pub solver: &'a mut Solver,
+}
+
+/// Storage one computation leaves for the next: the ∂g/∂p sparsity pattern and the dense
+/// blocks of a dropped S (first-touching them costs ~40 ms each at Car size).
+#[derive(Default)]
+pub struct Buffers {
+    pub pattern: Option<RestForcePattern>,
+    pub spare: Option<(Mat<f64>, Mat<f64>)>,
+}
+
+/// Compute S at `eq`, which must be a converged, stable equilibrium. `rest_jacobian_seconds`
+/// is reported as the timings' rest-Jacobian part (the caller builds it).
+pub fn compute(
+    eq: Equilibrium,
+    buffers: &mut Buffers,
+    rest_jacobian_seconds: f64,
+) -> Result<Sensitivity> {
     let t1 = Instant::now();
-    let nq = scene.design.control_points.len();
+    let mut tm = SensitivityTimings {
+        rest_jacobian: rest_jacobian_seconds,
+        ..Default::default()
+    };
+    let nq = eq.design.control_points.len();
     let np = 4 * nq;
-    let (wn, wb) = scene.rod_vertex_widths();
-    scene.ensure_solver_default()?;
-    let spare = scene.take_sensitivity_buffers();
-    let mut pattern = scene.rest_force_pattern.take();
-    let rj = scene.rest_jacobian().expect("rest Jacobian was just built");
-    let model = &scene.model;
-    let solver = scene.solver.as_ref().expect("solver was just built");
+    let (wn, wb) = eq.widths;
+    let spare = buffers.spare.take();
+    let mut pattern = buffers.pattern.take();
+    let rj = eq.rest_jacobian;
+    let model = eq.model;
+    let solver = eq.solver;
     let nd = model.n_dofs();
     let nf = solver.free_dofs.len();
     // Prescribed rows of S: anchored and gauge position DOFs follow the in-plane layout.
@@ -115,7 +142,7 @@ pub fn compute(scene: &mut Scene) -> Result<Sensitivity> {
     };
     let mut s = zeroed(spare_s, nd, np);
     let mut moving = vec![false; nd];
-    for &d in &scene.fixed {
+    for &d in eq.fixed {
         let (v, k) = (d / 3, d % 3);
         if d >= 3 * model.n_vertices || k == 2 {
             continue; // z of supports and gauge, and twist gauge DOFs, stay put
@@ -127,23 +154,22 @@ pub fn compute(scene: &mut Scene) -> Result<Sensitivity> {
     let mut b = zeroed(spare_b, nf, np);
     mixed::add_force_parameter_derivative(
         model,
-        &scene.state,
-        &scene.design,
-        &scene.layout,
-        &wn,
-        &wb,
+        eq.state,
+        eq.design,
+        eq.layout,
+        wn,
+        wb,
         rj,
         &mut pattern,
         &solver.free,
         b.as_mut(),
     );
-    coupling::add_prescribed_coupling(model, &scene.state, &moving, &s, &solver.free, &mut b);
-    scene.rest_force_pattern = pattern;
+    coupling::add_prescribed_coupling(model, eq.state, &moving, &s, &solver.free, &mut b);
+    buffers.pattern = pattern;
     tm.assembly = t1.elapsed().as_secs_f64();
 
     let t2 = Instant::now();
-    let solver = scene.solver.as_mut().expect("solver was just built");
-    if !solver.ensure_factored_at(&scene.model, &scene.state) {
+    if !solver.ensure_factored_at(model, eq.state) {
         return Err(Error::numerical(
             "the equilibrium's Hessian is not positive definite: S is undefined at an unstable state",
         ));
@@ -160,7 +186,7 @@ pub fn compute(scene: &mut Scene) -> Result<Sensitivity> {
         }
     }
     tm.solve = t3.elapsed().as_secs_f64();
-    tm.total = t0.elapsed().as_secs_f64();
+    tm.total = rest_jacobian_seconds + t1.elapsed().as_secs_f64();
     if s.col_iter().any(|c| c.iter().any(|v| !v.is_finite())) {
         return Err(Error::numerical("non-finite sensitivity"));
     }

@@ -1,4 +1,5 @@
-//! Stretch increase with width compensation (paper §5.1; issue 8 item 3).
+//! Stretch increase with width compensation (paper §5.1): the derivatives and the bounded
+//! fit; the compensation itself is `crate::inverse::stretch::first_order`.
 //!
 //! Raising the pre-stretch s tightens sagging fabric but also pulls the rods harder and
 //! changes the shape. To first order the deployed positions move by
@@ -16,29 +17,15 @@
 //! against central differences of the assembled gradient.
 
 use super::Sensitivity;
-use crate::design::{edit, Design, FabricMaterial};
-use crate::error::{Error, ErrorKind, Result};
-use crate::scene::Scene;
+use crate::design::{Design, FabricMaterial};
+use crate::error::{Error, Result};
+use crate::model::system::{Model, State};
+use crate::solve::newton::Solver;
 use faer::Mat;
 use nalgebra::{DMatrix, DVector};
 
-/// Result of `compensate`.
-#[derive(Clone, Debug)]
-pub struct StretchCompensation {
-    /// The design at the new stretch with compensated widths.
-    pub design: Design,
-    /// Predicted RMS shape change per vertex (mm, rigid motion removed) without compensation.
-    pub predicted_uncompensated: f64,
-    /// The same with the compensated widths.
-    pub predicted_compensated: f64,
-    /// Largest relative width change |Δw|/w.
-    pub max_relative_width_change: f64,
-    /// Widths held at a bound.
-    pub clamped: usize,
-    pub seconds: f64,
-}
-
-fn stvk_stretch(d: &Design) -> Result<f64> {
+/// The pre-stretch of an StVK fabric, or an error naming why the design has none.
+pub(crate) fn stvk_stretch(d: &Design) -> Result<f64> {
     match &d.membrane {
         Some(m) if matches!(m.material, FabricMaterial::Stvk { .. }) => Ok(m.stretch),
         Some(_) => Err(Error::invalid_argument(
@@ -50,26 +37,21 @@ fn stvk_stretch(d: &Design) -> Result<f64> {
     }
 }
 
-/// x_s = dz/ds at the scene's (converged, stable) equilibrium, over all DOFs (fixed DOFs 0:
-/// the layout, hence the supports and the gauge, does not depend on s).
-pub fn stretch_derivative(scene: &mut Scene) -> Result<Vec<f64>> {
-    if !scene.at_equilibrium {
-        return Err(Error::new(
-            ErrorKind::NotConverged,
-            "the stretch derivative needs a converged, stable equilibrium: solve the scene first",
-        ));
-    }
-    stvk_stretch(&scene.design)?;
-    let nd = scene.model.n_dofs();
-    let g_s = super::mixed::force_stretch_derivative(
-        &scene.model,
-        &scene.state,
-        &scene.design,
-        &scene.layout,
-    );
-    scene.ensure_solver_default()?;
-    let solver = scene.solver.as_mut().expect("solver was just built");
-    if !solver.ensure_factored_at(&scene.model, &scene.state) {
+/// x_s = dz/ds at a converged, stable equilibrium (`state` of `model`, with `solver`'s
+/// factorization reused or refreshed there), over all DOFs (fixed DOFs 0: the layout, hence
+/// the supports and the gauge, does not depend on s). `Scene::stretch_derivative` checks the
+/// equilibrium.
+pub fn stretch_derivative(
+    model: &Model,
+    state: &State,
+    design: &Design,
+    layout: &[[f64; 2]],
+    solver: &mut Solver,
+) -> Result<Vec<f64>> {
+    stvk_stretch(design)?;
+    let nd = model.n_dofs();
+    let g_s = super::mixed::force_stretch_derivative(model, state, design, layout);
+    if !solver.ensure_factored_at(model, state) {
         return Err(Error::numerical(
             "the equilibrium's Hessian is not positive definite: dz/ds is undefined",
         ));
@@ -189,44 +171,6 @@ pub fn bounded_least_squares(
         y,
         at_bound: fixed,
         residual,
-    })
-}
-
-/// New design at `stretch` with widths compensated to first order (module doc). The scene
-/// must be at a converged, stable equilibrium; it is not changed (S is cached).
-pub fn compensate(scene: &mut Scene, stretch: f64) -> Result<StretchCompensation> {
-    let t0 = std::time::Instant::now();
-    let s0 = stvk_stretch(&scene.design)?;
-    let target = edit::set_stretch(&scene.design, stretch)?;
-    let xs = stretch_derivative(scene)?;
-    let ds = stretch - s0;
-    let nv = scene.positions.len();
-    let nq = scene.design.control_points.len();
-    let p0 = scene.design.parameters();
-    let x: Vec<f64> = scene.positions.iter().flatten().copied().collect();
-    let t = crate::align::rigid_modes(&x);
-    let mut b: Vec<f64> = xs[..3 * nv].iter().map(|v| v * ds).collect();
-    project(&t, &mut b);
-    let sens: &Sensitivity = scene.sensitivity()?;
-    let nw = 2 * nq;
-    let cols = width_columns(sens, &p0, nq, nv, &t);
-    let [lo, hi] = scene.design.width_bounds;
-    let ylo: Vec<f64> = (0..nw).map(|j| lo / p0[2 * nq + j] - 1.0).collect();
-    let yhi: Vec<f64> = (0..nw).map(|j| hi / p0[2 * nq + j] - 1.0).collect();
-    let fit = bounded_least_squares(&cols, &b, 1e-6, &ylo, &yhi)?;
-    let (y, fixed, resid) = (fit.y, fit.at_bound, fit.residual);
-    let mut p = p0.clone();
-    for j in 0..nw {
-        p[2 * nq + j] = (p0[2 * nq + j] * (1.0 + y[j])).clamp(lo, hi);
-    }
-    let design = target.with_parameters(&p)?;
-    Ok(StretchCompensation {
-        design,
-        predicted_uncompensated: rms_per_vertex(&b),
-        predicted_compensated: rms_per_vertex(&resid),
-        max_relative_width_change: y.iter().fold(0.0, |m: f64, v| m.max(v.abs())),
-        clamped: fixed.iter().filter(|f| **f).count(),
-        seconds: t0.elapsed().as_secs_f64(),
     })
 }
 

@@ -1,7 +1,8 @@
-//! Fabric domain on a constrained Delaunay triangulation: the region inside the outer boundary
-//! of the rod graph (ghost rods included) minus holes, found by flood fill from the convex hull
-//! across non-rod edges (spade's own outer-face exclusion uses winding parity, which treats
-//! interior loops as holes, so we select the domain ourselves).
+//! The fabric domain, a property of the design checked when it is validated, on a constrained
+//! Delaunay triangulation of the rods (which the mesh then refines): the region inside the
+//! outer boundary of the rod graph (ghost rods included) minus holes, found by flood fill from
+//! the convex hull across non-rod edges (spade's own outer-face exclusion uses winding parity,
+//! which treats interior loops as holes, so we select the domain ourselves).
 
 use crate::design::topology::Sampling;
 use crate::design::Design;
