@@ -91,13 +91,19 @@ fn aligned_rms(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> f64 {
 /// the vertex count on 10 of 12 designs.
 #[test]
 fn the_mesh_follows_small_moves_and_rotations_of_the_layout() {
-    for name in [
+    let uniform = [
         "square-frame",
         "disk-cross",
         "square-with-hole",
         "two-disks",
         "catenoid",
-    ] {
+    ];
+    let graded = [
+        "../bench/designs/butterfly",
+        "../bench/designs/mask",
+        "../bench/designs/car",
+    ];
+    for name in uniform.into_iter().chain(graded) {
         let d = common::load(name);
         let s0 = Scene::new(&d).unwrap();
         for (cp, dx) in [(0, 1e-9), (0, -1e-9), (d.control_points.len() / 2, 1e-6)] {
