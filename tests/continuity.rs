@@ -3,10 +3,11 @@
 //! gives the same mesh (same triangles, vertices moved by about the move) and the same
 //! deployed shape. The reference is the default deploy, compared at the control points after
 //! the test's own rigid alignment (Horn's quaternion method).
+use common::aligned_rms;
 use kps::design::Design;
 use kps::solve::newton::{no_progress, NewtonSettings};
 use kps::Scene;
-use nalgebra::{Matrix3, Matrix4, SymmetricEigen, Vector3};
+use nalgebra::Vector3;
 
 mod common;
 
@@ -41,47 +42,6 @@ fn deploy(d: &Design) -> (Vec<Vector3<f64>>, Scene) {
         .map(|i| Vector3::from(x[s.control_point_vertex(i).unwrap()]))
         .collect();
     (cps, s)
-}
-
-/// RMS distance between point sets after the best rigid motion of `b` onto `a` (Horn 1987).
-fn aligned_rms(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> f64 {
-    let n = a.len() as f64;
-    let ca = a.iter().sum::<Vector3<f64>>() / n;
-    let cb = b.iter().sum::<Vector3<f64>>() / n;
-    let mut m = Matrix3::zeros();
-    for (p, q) in a.iter().zip(b) {
-        m += (q - cb) * (p - ca).transpose();
-    }
-    let s = |i, j| m[(i, j)];
-    let k = Matrix4::new(
-        s(0, 0) + s(1, 1) + s(2, 2),
-        s(1, 2) - s(2, 1),
-        s(2, 0) - s(0, 2),
-        s(0, 1) - s(1, 0),
-        s(1, 2) - s(2, 1),
-        s(0, 0) - s(1, 1) - s(2, 2),
-        s(0, 1) + s(1, 0),
-        s(2, 0) + s(0, 2),
-        s(2, 0) - s(0, 2),
-        s(0, 1) + s(1, 0),
-        -s(0, 0) + s(1, 1) - s(2, 2),
-        s(1, 2) + s(2, 1),
-        s(0, 1) - s(1, 0),
-        s(2, 0) + s(0, 2),
-        s(1, 2) + s(2, 1),
-        -s(0, 0) - s(1, 1) + s(2, 2),
-    );
-    let e = SymmetricEigen::new(k);
-    let q = e.eigenvectors.column(e.eigenvalues.imax());
-    let r = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-        q[0], q[1], q[2], q[3],
-    ));
-    let sum: f64 = a
-        .iter()
-        .zip(b)
-        .map(|(p, q)| ((r * (q - cb)) - (p - ca)).norm_squared())
-        .sum();
-    (sum / n).sqrt()
 }
 
 /// The mesh of five bundled designs (one uniform lattice) and three Table 1 designs (graded

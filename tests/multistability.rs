@@ -6,8 +6,9 @@
 
 mod common;
 use common::abi::{last_error, scene, CScene};
+use common::aligned_rms;
 use kps::ffi::*;
-use nalgebra::{Matrix3, Matrix4, SymmetricEigen, Vector3};
+use nalgebra::Vector3;
 
 /// The design report (`kps_scene_design_report`) parsed.
 fn design_report(s: &CScene) -> serde_json::Value {
@@ -46,52 +47,6 @@ fn found(s: &CScene, i: u32) -> KpsFoundState {
 fn control_points(s: &CScene, n: usize) -> Vec<Vector3<f64>> {
     let x = s.positions();
     (0..n).map(|i| x[s.cp_vertex(i)]).collect()
-}
-
-/// RMS distance between point sets `a` and `b` after the best rigid motion of `b` (Horn 1987:
-/// the optimal rotation is the unit quaternion of the largest eigenvalue of a 4×4 symmetric
-/// matrix built from the cross-covariance).
-fn aligned_rms(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> f64 {
-    let n = a.len() as f64;
-    let ca = a.iter().sum::<Vector3<f64>>() / n;
-    let cb = b.iter().sum::<Vector3<f64>>() / n;
-    let mut m = Matrix3::zeros();
-    for (p, q) in a.iter().zip(b) {
-        m += (q - cb) * (p - ca).transpose();
-    }
-    let (sxx, sxy, sxz) = (m[(0, 0)], m[(0, 1)], m[(0, 2)]);
-    let (syx, syy, syz) = (m[(1, 0)], m[(1, 1)], m[(1, 2)]);
-    let (szx, szy, szz) = (m[(2, 0)], m[(2, 1)], m[(2, 2)]);
-    let k = Matrix4::new(
-        sxx + syy + szz,
-        syz - szy,
-        szx - sxz,
-        sxy - syx,
-        syz - szy,
-        sxx - syy - szz,
-        sxy + syx,
-        szx + sxz,
-        szx - sxz,
-        sxy + syx,
-        -sxx + syy - szz,
-        syz + szy,
-        sxy - syx,
-        szx + sxz,
-        syz + szy,
-        -sxx - syy + szz,
-    );
-    let e = SymmetricEigen::new(k);
-    let i = e.eigenvalues.imax();
-    let q = e.eigenvectors.column(i);
-    let r = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-        q[0], q[1], q[2], q[3],
-    ));
-    let sum: f64 = a
-        .iter()
-        .zip(b)
-        .map(|(p, q)| ((r * (q - cb)) - (p - ca)).norm_squared())
-        .sum();
-    (sum / n).sqrt()
 }
 
 /// Fig. 2's frame has thin rods that snap between states: a control point moved by 1e-6 mm

@@ -44,21 +44,8 @@ pub fn points(
     let grid = SegmentGrid::new(pos, edges, lo, hi, clearance);
     let (u, v) = (axis, [-axis[1], axis[0]]);
     let row = a * 3f64.sqrt() / 2.0;
-    // Lattice index ranges that cover the box: project its corners onto the lattice axes.
-    let (mut smin, mut smax, mut tmin, mut tmax) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for c in [
-        [lo[0], lo[1]],
-        [hi[0], lo[1]],
-        [hi[0], hi[1]],
-        [lo[0], hi[1]],
-    ] {
-        let d = [c[0] - origin[0], c[1] - origin[1]];
-        let (s, t) = (d[0] * u[0] + d[1] * u[1], d[0] * v[0] + d[1] * v[1]);
-        smin = smin.min(s);
-        smax = smax.max(s);
-        tmin = tmin.min(t);
-        tmax = tmax.max(t);
-    }
+    // Lattice index ranges that cover the box.
+    let ([smin, smax], [tmin, tmax]) = box_extent(lo, hi, origin, u, v);
     let (j0, j1) = ((tmin / row).floor() as i64, (tmax / row).ceil() as i64);
     let (i0, i1) = ((smin / a).floor() as i64 - 1, (smax / a).ceil() as i64 + 1);
     let mut out = Vec::new();
@@ -154,20 +141,8 @@ pub fn graded_points(
     let (u, v) = (axis, [-axis[1], axis[0]]);
     // Skew basis: e1 = a0·u, e2 = a0·(u/2 + √3/2 v).
     let row = a0 * 3f64.sqrt() / 2.0;
-    let (mut tmin, mut tmax, mut smin, mut smax) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for c in [
-        [lo[0], lo[1]],
-        [hi[0], lo[1]],
-        [hi[0], hi[1]],
-        [lo[0], hi[1]],
-    ] {
-        let d = [c[0] - origin[0], c[1] - origin[1]];
-        let (s, t) = (d[0] * u[0] + d[1] * u[1], d[0] * v[0] + d[1] * v[1]);
-        smin = smin.min(s);
-        smax = smax.max(s);
-        tmin = tmin.min(t);
-        tmax = tmax.max(t);
-    }
+    // Lattice index ranges that cover the box.
+    let ([smin, smax], [tmin, tmax]) = box_extent(lo, hi, origin, u, v);
     let (j0, j1) = ((tmin / row).floor() as i64, (tmax / row).ceil() as i64);
     let spacing = |k: u32| a0 * f64::from(1u32 << k);
     let coarsest = spacing(levels);
@@ -249,6 +224,30 @@ fn jitter(i: i64, j: i64) -> (f64, f64) {
 fn level_of(i: i64, j: i64, levels: u32) -> u32 {
     let tz = |x: i64| if x == 0 { u32::MAX } else { x.trailing_zeros() };
     tz(i).min(tz(j)).min(levels)
+}
+
+/// The box `lo..hi` projected onto the lattice axes `u`, `v` from `origin`: the ranges of
+/// its corners' coordinates.
+fn box_extent(
+    lo: [f64; 2],
+    hi: [f64; 2],
+    origin: [f64; 2],
+    u: [f64; 2],
+    v: [f64; 2],
+) -> ([f64; 2], [f64; 2]) {
+    let (mut s_range, mut t_range) = ([f64::MAX, f64::MIN], [f64::MAX, f64::MIN]);
+    for c in [
+        [lo[0], lo[1]],
+        [hi[0], lo[1]],
+        [hi[0], hi[1]],
+        [lo[0], hi[1]],
+    ] {
+        let d = [c[0] - origin[0], c[1] - origin[1]];
+        let (s, t) = (d[0] * u[0] + d[1] * u[1], d[0] * v[0] + d[1] * v[1]);
+        s_range = [s_range[0].min(s), s_range[1].max(s)];
+        t_range = [t_range[0].min(t), t_range[1].max(t)];
+    }
+    (s_range, t_range)
 }
 
 /// Distance from p to the segment a–b.
