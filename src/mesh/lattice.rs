@@ -28,9 +28,9 @@ pub(crate) const CLEARANCE: f64 = 0.45;
 /// be a decision that round-off can flip.
 pub(crate) const MIN_ANGLE_DEG: f64 = 20.0;
 
-/// Lattice points in the box `lo..hi` (at least `clearance` inside it) farther than
-/// `clearance` from every segment `(pos[a], pos[b])` of `edges`, in lattice order. The lattice
-/// has spacing `a`, origin `origin` and first axis `axis` (unit).
+/// Lattice points in the box `lo..hi` (at least the clearance `CLEARANCE·a` inside it) at
+/// least that clearance from every segment `(pos[a], pos[b])` of `edges`, in lattice order.
+/// The lattice has spacing `a`, origin `origin` and first axis `axis` (unit).
 pub fn points(
     pos: &[[f64; 2]],
     edges: &[(usize, usize)],

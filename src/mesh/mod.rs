@@ -1,6 +1,7 @@
-//! Conforming fabric mesh (docs/DESIGN.md §4): constrained Delaunay triangulation of the rod
-//! vertices with every rod edge a constraint, refined with spade to the target edge length and
-//! a minimum angle, restricted to the fabric domain; plus the harmonic rest interpolation.
+//! Conforming fabric mesh (docs/DESIGN.md §4): the constrained Delaunay triangulation of the
+//! rod vertices (every rod edge a constraint; `design::domain`), seeded with the design-fixed
+//! lattice (`lattice`), refined with spade to the target edge length and a minimum angle,
+//! restricted to the fabric domain; plus the harmonic rest interpolation.
 
 pub mod harmonic;
 pub mod lattice;
