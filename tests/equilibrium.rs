@@ -417,13 +417,20 @@ fn up_branch_is_the_result_and_the_mirror_is_an_exact_equilibrium() {
 /// intermediate stage tolerance), and the steps end at the solve's equilibrium. Before,
 /// every step moved the supports one stage further whatever the residual (the pinned elastica
 /// converged in 21 steps against 67 solve iterations, through energies of 1e4 N·mm).
+/// Both run to residual 1e-12 and must agree within what their residuals leave open (the
+/// two paths end at different last iterates of one equilibrium: 3.6e-6 mm apart with the
+/// secant stage predictor, 1.4e-8 mm with the Shepard one).
 #[test]
 fn single_steps_finish_each_anchor_stage_before_the_next() {
     let d = common::load("elastica");
+    let set = NewtonSettings {
+        tolerance: 1e-12,
+        ..Default::default()
+    };
     let mut a = Scene::new(&d).unwrap();
-    let solved = solve(&mut a);
+    let (solved, res) = a.solve(&set, &mut no_progress);
+    res.unwrap();
     let mut s = Scene::new(&d).unwrap();
-    let set = NewtonSettings::default();
     let mut residual = f64::INFINITY;
     let mut advances = 0;
     let mut steps = 0;
@@ -452,6 +459,23 @@ fn single_steps_finish_each_anchor_stage_before_the_next() {
         "{steps} steps ({advances} stage advances) vs {} solve iterations; max |Δx| {dx:.2e} mm",
         solved.iterations
     );
+    // Two converged states of one equilibrium differ by at most ‖H⁻¹(g_a − g_b)‖ ≤
+    // (‖g_a‖ + ‖g_b‖)/λ_min to first order (the elastica's softest mode is 4e-7 in DOF units,
+    // so a residual that meets the tolerance still leaves µm along it); 2× for the rest.
+    let free_gradient = |sc: &Scene| {
+        let n = sc.model.n_dofs();
+        let (mut g, mut ga) = (vec![0.0; n], vec![0.0; n]);
+        sc.model.assemble(&sc.state, &mut g, &mut ga, None);
+        let free = &sc.solver.as_ref().unwrap().free_dofs;
+        free.iter().map(|&i| g[i] * g[i]).sum::<f64>().sqrt()
+    };
+    let lambda = solved.min_eigenvalue;
+    assert!(lambda > 0.0, "stable: λ_min {lambda:.3e}");
+    let bound = 2.0 * (free_gradient(&a) + free_gradient(&s)) / lambda;
+    println!("bound {bound:.2e} mm (λ_min {lambda:.2e})");
     assert!(advances >= 8, "the continuation has 10 stages");
-    assert!(dx <= 1e-6, "max |Δx| {dx:.2e} mm");
+    assert!(
+        dx <= bound.max(1e-9),
+        "max |Δx| {dx:.2e} mm, bound {bound:.2e} mm"
+    );
 }

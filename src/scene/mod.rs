@@ -17,6 +17,15 @@ mod seed;
 mod states;
 pub use states::{FoundState, StateSearch, StateSearchReport};
 
+/// Two converged anchor-continuation stages: the earlier one's λ and DOFs, and the later
+/// one's DOFs (the secant predictor applies while the scene's state is exactly `to`).
+#[derive(Clone, Debug)]
+struct StageSecant {
+    lambda: f64,
+    z: Vec<f64>,
+    to: Vec<f64>,
+}
+
 /// Largest support displacement per anchor-continuation stage, as a fraction of the design
 /// diameter.
 pub const ANCHOR_STAGE: f64 = 0.05;
@@ -114,6 +123,10 @@ pub struct Scene {
     /// converged yet (a step, a cancel or an iteration limit): the next solve finishes it
     /// before moving the anchors on, so n single steps equal one n-iteration solve.
     stage_open: bool,
+    /// Where the stage under way started (λ and DOFs; `predict_anchors`), until it converges.
+    stage_start: Option<(f64, Vec<f64>)>,
+    /// The last two converged stages, for the next stage's secant predictor.
+    stage_secant: Option<StageSecant>,
     /// `state` is the result of a converged solve with a positive definite Hessian.
     pub at_equilibrium: bool,
     /// `state` descends from the flat layout through the solver's own iterations only (no
@@ -219,6 +232,8 @@ impl Scene {
             last_report: None,
             anchor_progress: if has_offsets { 0.0 } else { 1.0 },
             stage_open: false,
+            stage_start: None,
+            stage_secant: None,
             at_equilibrium: false,
             from_flat: true,
             rest_jacobian: None,
@@ -660,6 +675,21 @@ impl Scene {
             let kept = st.z.iter().all(|v| v.is_finite())
                 && (!predicted || rep.iterations > 0 || res.is_ok());
             if kept {
+                if predicted {
+                    self.stage_start = Some((self.anchor_progress, self.state.z.clone()));
+                }
+                self.stage_secant = match (&res, self.stage_start.take()) {
+                    (Ok(()), Some((l0, z0))) if *lambda < 1.0 => Some(StageSecant {
+                        lambda: l0,
+                        z: z0,
+                        to: st.z.clone(),
+                    }),
+                    (Err(_), start) => {
+                        self.stage_start = start;
+                        None
+                    }
+                    _ => None,
+                };
                 self.state = st;
                 self.anchor_progress = *lambda;
                 self.stage_open = res.is_err() && *lambda < 1.0;
@@ -990,6 +1020,7 @@ impl Scene {
                     s.forget_factored_state(); // it is the old model's
                 }
                 self.design = d.clone();
+                self.stage_start = None;
                 self.layout = layout;
                 self.model = model;
                 self.state = state;
@@ -1163,6 +1194,7 @@ impl Scene {
             s.forget_factored_state();
         }
         self.set_design(d)?;
+        self.stage_start = None;
         self.state = st;
         self.positions = self.model.positions(&self.state);
         self.from_flat = false;
@@ -1243,9 +1275,58 @@ impl Scene {
             .collect()
     }
 
+    /// The start of the continuation stage at `lambda`: the secant predictor through the last
+    /// two converged stages (`stage_secant`, when the current state is the later one) where it is lower in energy than the Shepard interpolation
+    /// (`shepard_anchor_prediction`), else the latter. Why: the Shepard start compresses the
+    /// rods against the supports' move (the elastica's stages started at ≈ 1e3 N·mm against
+    /// ≈ 10 at equilibrium, and each spent 4–8 iterations turning that into bending), while
+    /// the secant carries the shape's own change along the path.
+    fn predict_anchors(&self, lambda: f64) -> State {
+        let shepard = self.shepard_anchor_prediction(lambda);
+        let Some(StageSecant {
+            lambda: l0,
+            z: z0,
+            to,
+        }) = &self.stage_secant
+        else {
+            return shepard;
+        };
+        let span = self.anchor_progress - l0;
+        if *to != self.state.z || span <= 0.0 {
+            return shepard;
+        }
+        let t = (lambda - self.anchor_progress) / span;
+        let mut z: Vec<f64> = self
+            .state
+            .z
+            .iter()
+            .zip(z0)
+            .map(|(a, b)| a + t * (a - b))
+            .collect();
+        // The supports exactly where the stage puts them.
+        for (v, k) in self
+            .anchors
+            .iter()
+            .flat_map(|(v, _)| (0..3).map(move |k| (*v, k)))
+        {
+            z[3 * v + k] = shepard.z[3 * v + k];
+        }
+        let (rot, inc) = self.model.step_limits(&self.state, &z);
+        let lim = NewtonSettings::default();
+        if rot <= lim.max_tangent_rotation
+            && inc <= lim.max_twist_increment
+            && self.model.energy_trial(&self.state, &z)
+                < self.model.energy_trial(&self.state, &shepard.z)
+        {
+            self.model.accept(&self.state, &z)
+        } else {
+            shepard
+        }
+    }
+
     /// The current state with anchors moved to `lambda` of their offsets and free vertices
     /// moved by inverse-distance (Shepard) interpolation of the support increments.
-    fn predict_anchors(&self, lambda: f64) -> State {
+    fn shepard_anchor_prediction(&self, lambda: f64) -> State {
         let dl = lambda - self.anchor_progress;
         let inc: Vec<(usize, [f64; 3])> = self
             .anchors

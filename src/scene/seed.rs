@@ -101,6 +101,7 @@ impl Scene {
         }
         self.positions = self.model.positions(&self.state);
         self.from_flat = false;
+        self.stage_start = None;
         self.anchor_progress = if self.anchors.is_empty() {
             1.0
         } else {

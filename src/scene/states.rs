@@ -278,6 +278,7 @@ impl Scene {
         self.from_flat = false;
         self.anchor_progress = 1.0;
         self.stage_open = false;
+        self.stage_start = None;
         self.at_equilibrium = true;
         self.last_report = None;
         self.drop_sensitivity();
@@ -357,6 +358,7 @@ impl Scene {
         self.from_flat = saved.from_flat;
         self.anchor_progress = saved.anchor_progress;
         self.stage_open = saved.stage_open;
+        self.stage_start = None;
         self.at_equilibrium = saved.at_equilibrium;
         self.last_report = saved.last_report;
         self.sensitivity = saved.sensitivity;
