@@ -104,6 +104,52 @@ fn mesh_quality_and_orientation_on_bundled_designs() {
     }
 }
 
+/// `MeshSettings::lattice = false` refines from the rod vertices alone: still conforming
+/// (every rod edge a mesh edge), counter-clockwise, at its own 25° bound, with a vertex count
+/// near the lattice mesh's (the lattice spacing √(2/3)·membrane_edge was chosen to match the
+/// plain refinement's density: measured, the plain meshes have 2.2–5.8 % more vertices on
+/// the bundled designs; the bounds allow a third either way).
+#[test]
+fn plain_refinement_without_the_lattice_is_conforming_at_25_degrees() {
+    let plain = mesh::MeshSettings {
+        lattice: false,
+        ..Default::default()
+    };
+    assert_eq!(mesh::refinement_min_angle(&plain), 25.0);
+    for (name, text) in common::bundled() {
+        let d = kps::design::from_json(&text).unwrap();
+        if d.membrane.is_none() {
+            continue;
+        }
+        let s = Scene::with_settings(&d, &plain).unwrap();
+        let edges = edge_set(s.triangles());
+        for c in &s.sampling.chains {
+            for w in c.vertices.windows(2) {
+                let e = (w[0].min(w[1]), w[0].max(w[1]));
+                assert!(
+                    edges.binary_search(&e).is_ok(),
+                    "{name}: rod edge {e:?} missing"
+                );
+            }
+        }
+        let mut min_angle = f64::INFINITY;
+        for t in s.triangles() {
+            assert!(mesh::signed_area(&s.layout, t) > 0.0, "{name}");
+            for a in mesh::angles(&s.layout, t) {
+                min_angle = min_angle.min(a.to_degrees());
+            }
+        }
+        assert!(min_angle >= 25.0 - 1e-9, "{name}: min angle {min_angle}°");
+        let lattice = Scene::new(&d).unwrap().layout.len() as f64;
+        let ratio = s.layout.len() as f64 / lattice;
+        assert!(
+            (0.75..1.33).contains(&ratio),
+            "{name}: {} vertices plain, {lattice} with the lattice",
+            s.layout.len()
+        );
+    }
+}
+
 #[test]
 fn holes_and_parts_are_respected() {
     let d = common::load("square-with-hole");

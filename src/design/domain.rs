@@ -13,7 +13,7 @@ pub type Cdt = ConstrainedDelaunayTriangulation<Point2<f64>>;
 
 /// Insert the rod vertices (in order, so spade index = rod vertex index) and the rod edges
 /// (all chains, ghost included) as constraints.
-pub fn build_cdt(d: &Design, s: &Sampling, pos: &[[f64; 2]]) -> Result<Cdt> {
+pub fn build_cdt(s: &Sampling, pos: &[[f64; 2]]) -> Result<Cdt> {
     let mut cdt = Cdt::new();
     for (v, p) in pos.iter().enumerate() {
         // spade rejects non-zero magnitudes below ~1e-19; such offsets are far below any
@@ -36,7 +36,6 @@ pub fn build_cdt(d: &Design, s: &Sampling, pos: &[[f64; 2]]) -> Result<Cdt> {
         }
     }
     let (lo, hi) = hull_box(pos);
-    let _ = d;
     for (bx, by) in [
         (lo[0], lo[1]),
         (hi[0], lo[1]),
@@ -245,7 +244,7 @@ pub fn check_rods_border_fabric(s: &Sampling, tr: &Tris, inside: &[bool]) -> Res
 pub fn check_design_domain(d: &Design) -> Result<()> {
     let s = Sampling::new(d, true);
     let pos = s.positions(&d.control_points);
-    let cdt = build_cdt(d, &s, &pos)?;
+    let cdt = build_cdt(&s, &pos)?;
     let tr = extract(&cdt);
     let holes = &d.membrane.as_ref().expect("membrane").holes;
     let inside = classify(&tr, holes)?;

@@ -222,7 +222,9 @@ fn check_size(d: &Design) -> Result<()> {
         let m = if rod.closed { n } else { n - 1 };
         for k in 0..m {
             let (a, b) = (q[rod.points[k]], q[rod.points[(k + 1) % n]]);
-            est += ((a[0] - b[0]).hypot(a[1] - b[1]) / d.resolution.rod_edge)
+            // The sampling's count rule (`spline::samples_for`) on the chord.
+            est += ((a[0] - b[0]).hypot(a[1] - b[1]) / d.resolution.rod_edge
+                - super::spline::COUNT_SLACK)
                 .ceil()
                 .max(1.0);
         }

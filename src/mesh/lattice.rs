@@ -412,4 +412,106 @@ mod tests {
             .fold(f64::MAX, f64::min);
         assert!((d - 1.0).abs() < 1e-12, "{d}");
     }
+    /// `seeding`: the coarsest spacing is always `SPACING·membrane_edge`; one lattice where
+    /// that is within √2 of `FINEST_IN_ROD_EDGES` rod edges (or finer), else nested levels
+    /// whose finest spacing is within √2 of it (each halving moves the ratio by 2, so the
+    /// nearest power of two lands in [1/√2, √2]).
+    #[test]
+    fn seeding_halves_the_fabric_spacing_down_to_the_rod_scale() {
+        let r2 = 2f64.sqrt() * (1.0 + 1e-12);
+        for (me, re) in [
+            (4.0, 2.0),
+            (2.0, 2.0),
+            (20.0, 1.0),
+            (37.0, 0.8),
+            (100.0, 0.5),
+        ] {
+            let sd = seeding(me, re);
+            assert!(
+                (sd.coarsest() - SPACING * me).abs() <= 1e-12 * me,
+                "{me}/{re}"
+            );
+            match sd {
+                Seeding::Uniform { spacing } => {
+                    assert!(
+                        spacing / (FINEST_IN_ROD_EDGES * re) < r2,
+                        "{me}/{re}: {sd:?}"
+                    )
+                }
+                Seeding::Graded { finest, levels } => {
+                    let ratio = finest / (FINEST_IN_ROD_EDGES * re);
+                    assert!(
+                        levels >= 1 && ratio < r2 && ratio > 1.0 / r2,
+                        "{me}/{re}: {sd:?}"
+                    );
+                }
+            }
+        }
+        // The bundled designs' 4 mm fabric over 2 mm rod edges is one lattice.
+        assert_eq!(
+            seeding(4.0, 2.0),
+            Seeding::Uniform {
+                spacing: SPACING * 4.0
+            }
+        );
+    }
+
+    /// Nearest-neighbour distance of each point of `pts` (brute force).
+    fn nearest_neighbour(pts: &[[f64; 2]]) -> Vec<f64> {
+        pts.iter()
+            .enumerate()
+            .map(|(k, p)| {
+                pts.iter()
+                    .enumerate()
+                    .filter(|&(m, _)| m != k)
+                    .map(|(_, q)| (p[0] - q[0]).hypot(p[1] - q[1]))
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .collect()
+    }
+
+    /// `graded_points` around one segment, finest spacing 1, 4 levels, in a 160 × 160 box:
+    /// every point is inside the box and at least `CLEARANCE` finest spacings from the
+    /// segment; the spacing grades with the distance d — where the wanted spacing
+    /// w = 1 + GROWTH·d lies in [2^m, 2^(m+1)), the levels kept around a point are m and m − 1,
+    /// so its nearest neighbour is within [2^(m−1), 2^m] ⊂ (w/4, w], up to the jitter (2 % of
+    /// the finest spacing per coordinate); and moving the segment by 1e-9 moves every point by
+    /// the same 1e-9 (the lattice's origin is the segment's first end) and keeps the count.
+    #[test]
+    fn graded_points_grade_with_the_distance_and_follow_the_design() {
+        let pos: [[f64; 2]; 2] = [[40.0, 70.0], [110.0, 95.0]];
+        let edges = [(0, 1)];
+        let (lo, hi) = ([0.0, 0.0], [160.0, 160.0]);
+        let len = (pos[1][0] - pos[0][0]).hypot(pos[1][1] - pos[0][1]);
+        let axis = [(pos[1][0] - pos[0][0]) / len, (pos[1][1] - pos[0][1]) / len];
+        let levels = 4;
+        let pts = graded_points(&pos, &edges, lo, hi, pos[0], axis, 1.0, levels);
+        assert!(pts.len() > 100, "{} points", pts.len());
+        let jit = 2.0 * JITTER * 2f64.sqrt();
+        let coarsest = f64::from(1u32 << levels);
+        for (p, nn) in pts.iter().zip(nearest_neighbour(&pts)) {
+            assert!(p[0] > lo[0] && p[0] < hi[0] && p[1] > lo[1] && p[1] < hi[1]);
+            let d = segment_distance(*p, pos[0], pos[1]);
+            assert!(d >= CLEARANCE, "{p:?}: {d} from the segment");
+            // Away from the box edges, whose margin drops points of every level.
+            let margin = (p[0] - lo[0])
+                .min(hi[0] - p[0])
+                .min(p[1] - lo[1])
+                .min(hi[1] - p[1]);
+            if margin < 2.0 * coarsest {
+                continue;
+            }
+            let w = (1.0 + GROWTH * d).min(coarsest);
+            assert!(
+                nn > w / 4.0 - jit && nn <= w + jit,
+                "{p:?}: nearest neighbour {nn} at distance {d} (wanted spacing {w})"
+            );
+        }
+        let moved = [[pos[0][0] + 1e-9, pos[0][1]], [pos[1][0] + 1e-9, pos[1][1]]];
+        let again = graded_points(&moved, &edges, lo, hi, moved[0], axis, 1.0, levels);
+        assert_eq!(again.len(), pts.len());
+        for (a, b) in again.iter().zip(&pts) {
+            assert!((a[0] - b[0] - 1e-9).abs() < 1e-12 && (a[1] - b[1]).abs() < 1e-12);
+        }
+    }
 }

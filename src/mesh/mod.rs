@@ -64,7 +64,7 @@ pub fn build(d: &Design, s: &mut Sampling, settings: &MeshSettings) -> Result<Fa
     let m = d.membrane.as_ref().expect("build() needs a membrane");
     let pos = s.positions(&d.control_points);
     let n_input = pos.len();
-    let mut cdt = domain::build_cdt(d, s, &pos)?;
+    let mut cdt = domain::build_cdt(s, &pos)?;
     let h = d.resolution.membrane_edge;
     if settings.lattice {
         seed_lattice(
