@@ -36,6 +36,32 @@ fn main() {
         }
     }
     println!("positions hash {hash:016x}, energy {:.17e}", r.energy);
+    if std::env::var("KPS_STALL").is_ok() {
+        // Smallest relative energy fall over any 20- and 40-iterate window of one level
+        // (coarse levels excluded), and the residual at the window's start.
+        let h = &r.history[r.coarse_records..];
+        for w in [20usize, 40] {
+            let mut worst = (f64::INFINITY, 0usize, 0.0);
+            for i in 0..h.len().saturating_sub(w) {
+                let e0 = h[i].energy;
+                let lo = h[i..=i + w]
+                    .iter()
+                    .map(|x| x.energy)
+                    .fold(f64::INFINITY, f64::min);
+                let fall = (e0 - lo) / e0.abs();
+                if fall < worst.0 {
+                    worst = (fall, i, h[i].residual);
+                }
+            }
+            println!(
+                "stall window {w}: least fall {:.2e} at {} (residual {:.1e}) of {}",
+                worst.0,
+                worst.1,
+                worst.2,
+                h.len()
+            );
+        }
+    }
     if std::env::var("KPS_MSG").is_ok() {
         println!("{}", r.message);
     }
