@@ -326,8 +326,8 @@ fn catenoid_matches_the_catenary() {
 /// in-plane bending stiffness a spanning a σ film stays circular and stable for σR³/a < 3 and
 /// buckles in-plane (mode 2) above. Out-of-plane bending is made 9× stiffer (w_n = 3 w_b) so
 /// the in-plane mode comes first. At ±10% of the critical tension the discretization
-/// (157 edges, O(h²/R²) ≈ 2e-4) and the film regularization (ε = 1e-3 of σ, shifting the
-/// threshold by ≈ 0.3%) cannot move the verdict.
+/// (157 edges, O(h²/R²) ≈ 2e-4) and the film regularization (ε = 3e-3 of σ, shifting the
+/// threshold by ≈ 1%) cannot move the verdict.
 fn euler_plateau(ratio: f64) -> (Scene, kps::solve::newton::SolveReport) {
     let (r, wn, wb, e): (f64, f64, f64, f64) = (50.0, 3.0, 1.0, 3310.0);
     let a = e * wn * wb.powi(3) / 12.0;

@@ -65,9 +65,9 @@ pub enum Fabric {
     /// σ·area plus a weak tangential regularization: in-plane motion of film vertices is an
     /// exact null space of σ·area (and the discrete area even rewards collapsing triangles),
     /// so each film triangle also carries an isotropic StVK membrane (ν = 0, rest = layout) of
-    /// stiffness E·t = `TENSION_REGULARIZATION`·σ. Measured on the catenoid (area is
+    /// stiffness E·t = `TENSION_REGULARIZATION`·σ = ε·σ. Measured on the catenoid (area is
     /// stationary, so its error is second order): ε = 1e-2 → 1e-3 changes the area by 6.4e-6
-    /// relative, so ε = 1e-3 affects it by ≈ 7e-7; ε = 1e-4 no longer converges in 500 steps.
+    /// relative; ε = 1e-4 no longer converges in 500 steps.
     Tension {
         sigma: f64,
         films: Vec<CstEl>,
@@ -75,9 +75,16 @@ pub enum Fabric {
     },
 }
 
-/// Stiffness of the tension film's tangential regularization relative to σ (see `Fabric`):
-/// the smallest value with which Newton converges robustly (25 iterations on the catenoid).
-pub const TENSION_REGULARIZATION: f64 = 1e-3;
+/// Stiffness ε of the tension film's tangential regularization relative to σ (see `Fabric`).
+/// Why 3e-3: the StVK term resists a collapsing triangle only by ≈ ε·σ/8 per area, so at
+/// 1e-3 the catenoid with a control point moved by 0.5–1.5 % of its diameter pulled a film
+/// vertex onto a ring vertex (two triangles at |n|/Σ|e|² = 3e-13); the area's cone there made
+/// the Newton direction an ascent direction and 2 of 6 such solves stalled for 400
+/// iterations. At 3e-3 all 8 of ±0.1–3 % converge in 7–12 iterations (the default catenoid
+/// in 7 instead of 14), and the catenary's largest radial error grows from 0.0175 to
+/// 0.0239 mm (the discretization's is ≈ 0.014; tests/equilibrium.rs allows 0.03); at 1e-2
+/// it is 0.031 mm.
+pub const TENSION_REGULARIZATION: f64 = 3e-3;
 
 /// Fabric elements (CSTs + hinges) from which the Hessian assembly runs in two parts, in
 /// parallel (below, thread start-up and the second buffers cost more than they save).
