@@ -15,6 +15,45 @@ fn main() {
         "cold: {} it, stable {}, E {:.8}",
         r.iterations, r.stable, r.energy
     );
+    if let Ok(spec) = std::env::var("KPS_DRAG") {
+        // The drag benchmark's soft lift: "fraction,rest_weight".
+        let v: Vec<f64> = spec.split(',').map(|x| x.parse().unwrap()).collect();
+        let c = s.control_point_vertex(0).unwrap();
+        let (r, dz) = (0.15 * s.diameter(), v[0] * s.diameter());
+        let x0 = s.reported_positions();
+        let (mut verts, mut goal, mut w) = (Vec::new(), Vec::new(), Vec::new());
+        for (k, p) in x0.iter().enumerate() {
+            let d = (s.layout[k][0] - s.layout[c][0]).hypot(s.layout[k][1] - s.layout[c][1]);
+            if d < r {
+                verts.push(k as u32);
+                w.push(1.0 - d / r);
+                goal.extend([p[0], p[1], p[2] + dz]);
+            }
+        }
+        let mut e = Edit::new(&mut s).unwrap();
+        e.set_goal(&verts, &goal, &w).unwrap();
+        let tg = e.target(&mut s).unwrap();
+        let rs = ResultSettings {
+            max_iterations: 10,
+            rest_weight: v[1],
+            ..Default::default()
+        };
+        let (rep, res) = optimize(&e, &mut s, &tg.x_star, &rs, &mut |it, f| {
+            println!("  sqp it {it} F {f:.6e}");
+            false
+        });
+        println!(
+            "result: {} it, {} solves, {:.2} s, ok {}, {:.4} → {:.4}: {}",
+            rep.iterations,
+            rep.solves,
+            rep.seconds,
+            res.is_ok(),
+            rep.goal_distance_before,
+            rep.goal_distance_after,
+            rep.message
+        );
+        return;
+    }
     if std::env::var("KPS_TABLE1").is_ok() {
         let nv = s.layout.len();
         let mut e = Edit::new(&mut s).unwrap();
@@ -35,10 +74,13 @@ fn main() {
         let vs: Vec<u32> = (0..nv as u32).collect();
         e.set_goal(&vs, &goal, &w).unwrap();
         let tg = e.target(&mut s).unwrap();
-        let rs = ResultSettings {
+        let mut rs = ResultSettings {
             max_iterations: 10,
             ..Default::default()
         };
+        if std::env::var("KPS_NOWD").is_ok() {
+            rs.newton.watchdog = false;
+        }
         let t0 = std::time::Instant::now();
         let (rep, res) = optimize(&e, &mut s, &tg.x_star, &rs, &mut |it, f| {
             println!(
