@@ -479,3 +479,30 @@ fn single_steps_finish_each_anchor_stage_before_the_next() {
         "max |Δx| {dx:.2e} mm, bound {bound:.2e} mm"
     );
 }
+
+/// A converged solve names a nearly neutral softest mode exactly where its softness
+/// ½·λ_min·D²/E (the energy of moving along the mode by one diameter, relative to the stored
+/// energy) is below 1e-6: two-disks, two nearly axisymmetric disks whose saddle orientation
+/// only the mesh pins (2.5e-8), has it; the square frame (5e-4) and disk-cross (1e-2) do not.
+#[test]
+fn a_nearly_neutral_softest_mode_is_reported() {
+    for (name, neutral) in [
+        ("two-disks", true),
+        ("square-frame", false),
+        ("disk-cross", false),
+    ] {
+        let mut s = Scene::new(&common::load(name)).unwrap();
+        let rep = solve(&mut s);
+        let softness = 0.5 * rep.min_eigenvalue * s.diameter().powi(2) / rep.energy;
+        let noted = rep.message.contains("nearly neutral mode");
+        println!("{name}: softness {softness:.2e}, noted {noted}");
+        assert!(rep.stable && softness >= 0.0, "{name}: {}", rep.message);
+        assert_eq!(
+            noted,
+            softness < 1e-6,
+            "{name}: softness {softness:.2e}: {}",
+            rep.message
+        );
+        assert_eq!(noted, neutral, "{name}: softness {softness:.2e}");
+    }
+}

@@ -437,12 +437,42 @@ impl Solver {
         }
         rep.seconds = t0.elapsed().as_secs_f64();
         rep.message = stop.message(set);
+        if stop.converged() {
+            rep.message.push_str(&neutral_mode_note(
+                rep.min_eigenvalue,
+                rep.energy,
+                self.diameter,
+            ));
+        }
         if matches!(stop, Termination::IterationLimit { .. }) {
             rep.message.push_str(&limit_trend(&rep.history));
         }
         let result = stop.result(&rep.message);
         (rep, result)
     }
+}
+
+/// Softness ½·λ_min·D²/E below which a converged state's softest mode is reported as nearly
+/// neutral: the energy of moving along it by one design diameter D (in the DOF norm its
+/// eigenvector is normalized in) relative to the stored energy E. Measured on the bundled
+/// designs: two-disks 2e-8 and disk-spokes 1e-7 (the saddle orientation of a nearly
+/// axisymmetric disk, a symmetry of the continuum that only the mesh breaks: cold deploys of
+/// two-disks with a control point moved by 1e-6 mm land up to 3.3 mm apart along it); the
+/// other seven 4e-5–1e-2; the Table 1 designs stay above the threshold too.
+const NEUTRAL_SOFTNESS: f64 = 1e-6;
+
+/// The solve report's note on a nearly neutral softest mode (`NEUTRAL_SOFTNESS`), or "".
+fn neutral_mode_note(min_eigenvalue: f64, energy: f64, diameter: f64) -> String {
+    let softness = 0.5 * min_eigenvalue * diameter * diameter / energy.abs();
+    if !(0.0..NEUTRAL_SOFTNESS).contains(&softness) {
+        return String::new();
+    }
+    format!(
+        "; nearly neutral mode: moving along the softest mode (eigenvalue {min_eigenvalue:.2e}) by \
+         the design's diameter changes the energy by {softness:.1e} of itself, so the shape \
+         along it is set by the mesh and round-off rather than by the design (e.g. the \
+         orientation of a buckled, nearly axisymmetric part)"
+    )
 }
 
 /// Iterations over which an iteration-limit report measures the trend.
