@@ -1,10 +1,48 @@
-//! Developer probe: the recovery case of the drag benchmark on one design (control point 1
-//! moved by 1.5 % of the diameter, widths 0 and 1 of rod 0/1 scaled): the warm re-solve's
-//! Newton history and the result optimization's report.
+//! Developer probe: one inverse case on one design, with the result optimization's progress
+//! and report. Default: the drag benchmark's recovery case (control point 1 moved by 1.5 % of
+//! the diameter, two widths scaled; `KPS_DX`, `KPS_W0`, `KPS_W1` change them; `KPS_COLD`
+//! solves the perturbed design cold, `KPS_ONLY_SOLVE` stops after that solve and
+//! `KPS_DESCENT` checks its final Newton direction against the energy). `KPS_TABLE1`: the
+//! Table 1 inverse edit. `KPS_DRAG=fraction,rest`: a drag of the benchmark.
 use kps::inverse::edit::Edit;
 use kps::inverse::result::{optimize, ResultSettings};
 use kps::scene::Scene;
 use kps::solve::newton::{no_progress, NewtonSettings};
+
+/// Edit session on `s` with this goal, first-order target, then the result optimization
+/// (10 SQP iterations, `rest` weight; `KPS_NOWD`: trial solves without the watchdog), with
+/// its progress and report printed.
+fn edit_and_result(s: &mut Scene, verts: &[u32], goal: &[f64], w: &[f64], rest: f64) {
+    let mut e = Edit::new(s).unwrap();
+    e.set_goal(verts, goal, w).unwrap();
+    let tg = e.target(s).unwrap();
+    let mut rs = ResultSettings {
+        max_iterations: 10,
+        rest_weight: rest,
+        ..Default::default()
+    };
+    if std::env::var("KPS_NOWD").is_ok() {
+        rs.newton.watchdog = false;
+    }
+    let t0 = std::time::Instant::now();
+    let (rep, res) = optimize(&e, s, &tg.x_star, &rs, &mut |it, f| {
+        println!(
+            "  sqp it {it} F {f:.6e} t {:.2}",
+            t0.elapsed().as_secs_f64()
+        );
+        false
+    });
+    println!(
+        "result: {} it, {} solves, {:.2} s, ok {}, {:.4} → {:.4}: {}",
+        rep.iterations,
+        rep.solves,
+        rep.seconds,
+        res.is_ok(),
+        rep.goal_distance_before,
+        rep.goal_distance_after,
+        rep.message
+    );
+}
 
 fn main() {
     let path = std::env::args().nth(1).unwrap();
@@ -30,33 +68,11 @@ fn main() {
                 goal.extend([p[0], p[1], p[2] + dz]);
             }
         }
-        let mut e = Edit::new(&mut s).unwrap();
-        e.set_goal(&verts, &goal, &w).unwrap();
-        let tg = e.target(&mut s).unwrap();
-        let rs = ResultSettings {
-            max_iterations: 10,
-            rest_weight: v[1],
-            ..Default::default()
-        };
-        let (rep, res) = optimize(&e, &mut s, &tg.x_star, &rs, &mut |it, f| {
-            println!("  sqp it {it} F {f:.6e}");
-            false
-        });
-        println!(
-            "result: {} it, {} solves, {:.2} s, ok {}, {:.4} → {:.4}: {}",
-            rep.iterations,
-            rep.solves,
-            rep.seconds,
-            res.is_ok(),
-            rep.goal_distance_before,
-            rep.goal_distance_after,
-            rep.message
-        );
+        edit_and_result(&mut s, &verts, &goal, &w, v[1]);
         return;
     }
     if std::env::var("KPS_TABLE1").is_ok() {
         let nv = s.layout.len();
-        let mut e = Edit::new(&mut s).unwrap();
         let c = s.control_point_vertex(0).unwrap();
         let r = 0.3 * s.diameter();
         let x0 = s.reported_positions();
@@ -72,33 +88,7 @@ fn main() {
             }
         }
         let vs: Vec<u32> = (0..nv as u32).collect();
-        e.set_goal(&vs, &goal, &w).unwrap();
-        let tg = e.target(&mut s).unwrap();
-        let mut rs = ResultSettings {
-            max_iterations: 10,
-            ..Default::default()
-        };
-        if std::env::var("KPS_NOWD").is_ok() {
-            rs.newton.watchdog = false;
-        }
-        let t0 = std::time::Instant::now();
-        let (rep, res) = optimize(&e, &mut s, &tg.x_star, &rs, &mut |it, f| {
-            println!(
-                "  sqp it {it} F {f:.6e} t {:.2}",
-                t0.elapsed().as_secs_f64()
-            );
-            false
-        });
-        println!(
-            "result: {} it, {} solves, {:.2} s, ok {}, {:.4} → {:.4}: {}",
-            rep.iterations,
-            rep.solves,
-            rep.seconds,
-            res.is_ok(),
-            rep.goal_distance_before,
-            rep.goal_distance_after,
-            rep.message
-        );
+        edit_and_result(&mut s, &vs, &goal, &w, 0.0);
         return;
     }
     let st0 = s.state.clone();
@@ -241,26 +231,6 @@ fn main() {
     }
     let goal = t.reported_positions_flat();
     let nv = s.layout.len();
-    let mut e = Edit::new(&mut s).unwrap();
     let verts: Vec<u32> = (0..nv as u32).collect();
-    e.set_goal(&verts, &goal, &vec![1.0; nv]).unwrap();
-    let tg = e.target(&mut s).unwrap();
-    let rs = ResultSettings {
-        max_iterations: 10,
-        ..Default::default()
-    };
-    let (rep, res) = optimize(&e, &mut s, &tg.x_star, &rs, &mut |it, f| {
-        println!("  sqp it {it} F {f:.6e}");
-        false
-    });
-    println!(
-        "result: {} it, {} solves, {:.2} s, ok {}, {:.4} → {:.4}: {}",
-        rep.iterations,
-        rep.solves,
-        rep.seconds,
-        res.is_ok(),
-        rep.goal_distance_before,
-        rep.goal_distance_after,
-        rep.message
-    );
+    edit_and_result(&mut s, &verts, &goal, &vec![1.0; nv], 0.0);
 }
