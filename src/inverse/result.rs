@@ -21,7 +21,8 @@
 //! initial value, or F ≤ 1e-20·(1 + F₀), or an accepted iteration lowered F by less than
 //! `objective_tolerance` of itself, or the goal is within `goal_tolerance` of the diameter
 //! (RMS) while the objective stalls; (2) no trial of the line search decreases F — converged
-//! if the projected gradient is within 1e-6 of its initial value (round-off), else not
+//! if the projected gradient is within 1e-6 of its initial value (a stationary point, which a
+//! goal beyond reach also gives: the report's goal distance says how close it got), else not
 //! converged; (3) the iteration limit (not converged); (4) cancel by the progress callback;
 //! (5) a stop of (1) or (2) short of the goal while steps of the last `REFUSAL_WINDOW`
 //! iterations were refused because the mesh or the design could not follow them is not
@@ -552,8 +553,13 @@ fn run(
         let Some(next) = accepted else {
             let gp = projected_norm(&best.grad, &best.p, &lo, &hi);
             if gp <= 1e-6 * g0.max(gp) && gp <= 1e-6 * g0 {
-                rep.message =
-                    "converged: no step decreases the objective further (round-off)".into();
+                // (a stationary point of the objective: not necessarily the goal, whose
+                // distance the message's tail gives)
+                rep.message = format!(
+                    "converged: no step decreases the objective further, projected gradient \
+                     {:.1e} of its initial value (a stationary point)",
+                    gp / g0
+                );
                 result = Ok(());
             } else {
                 rep.message = format!(
