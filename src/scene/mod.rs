@@ -26,6 +26,17 @@ struct StageSecant {
     to: Vec<f64>,
 }
 
+/// Whether the predicted DOFs `z` (from `base`) are a better start than `other`: within the
+/// default Newton step limits and lower in energy (warm starts of edits and of
+/// anchor-continuation stages).
+fn better_start(model: &Model, base: &State, z: &[f64], other: &[f64]) -> bool {
+    let (rot, inc) = model.step_limits(base, z);
+    let lim = NewtonSettings::default();
+    rot <= lim.max_tangent_rotation
+        && inc <= lim.max_twist_increment
+        && model.energy_trial(base, z) < model.energy_trial(base, other)
+}
+
 /// Largest support displacement per anchor-continuation stage, as a fraction of the design
 /// diameter.
 pub const ANCHOR_STAGE: f64 = 0.05;
@@ -988,16 +999,10 @@ impl Scene {
                     let solver = self.solver.as_mut().expect("factored_at needs a solver");
                     if let Some(mut z1) = solver.first_order_step(&model, &state, minus) {
                         strip(&mut z1, &state);
-                        let (rot, inc) = model.step_limits(&state, &z1);
-                        let lim = NewtonSettings::default();
                         // Within the step limits, and lower in energy: a large edit (the
                         // stretch 1.3 → 1.4 of the square frame) can put the linear
                         // prediction far off (5.6e6 N·mm against 19).
-                        if rot <= lim.max_tangent_rotation
-                            && inc <= lim.max_twist_increment
-                            && model.energy_trial(&state, &z1)
-                                < model.energy_trial(&state, &state.z)
-                        {
+                        if better_start(&model, &state, &z1, &state.z) {
                             state = model.accept(&state, &z1);
                         }
                     }
@@ -1276,8 +1281,9 @@ impl Scene {
     }
 
     /// The start of the continuation stage at `lambda`: the secant predictor through the last
-    /// two converged stages (`stage_secant`, when the current state is the later one) where it is lower in energy than the Shepard interpolation
-    /// (`shepard_anchor_prediction`), else the latter. Why: the Shepard start compresses the
+    /// two converged stages (`stage_secant`, when the current state is the later one) where
+    /// it is lower in energy than the Shepard interpolation (`shepard_anchor_prediction`),
+    /// else the latter. Why: the Shepard start compresses the
     /// rods against the supports' move (the elastica's stages started at ≈ 1e3 N·mm against
     /// ≈ 10 at equilibrium, and each spent 4–8 iterations turning that into bending), while
     /// the secant carries the shape's own change along the path.
@@ -1311,13 +1317,7 @@ impl Scene {
         {
             z[3 * v + k] = shepard.z[3 * v + k];
         }
-        let (rot, inc) = self.model.step_limits(&self.state, &z);
-        let lim = NewtonSettings::default();
-        if rot <= lim.max_tangent_rotation
-            && inc <= lim.max_twist_increment
-            && self.model.energy_trial(&self.state, &z)
-                < self.model.energy_trial(&self.state, &shepard.z)
-        {
+        if better_start(&self.model, &self.state, &z, &shepard.z) {
             self.model.accept(&self.state, &z)
         } else {
             shepard

@@ -1,4 +1,5 @@
-//! Developer tool: time the inverse-design steps on a design (the benchmark's edit).
+//! Developer tool: time the inverse-design steps on a design (the benchmark's Table 1 edit,
+//! `kps_probes::table1_goal`).
 use kps::inverse::edit::Edit;
 use kps::inverse::result::{optimize, ResultSettings};
 use std::time::Instant;
@@ -11,22 +12,8 @@ fn main() {
     let t = Instant::now();
     let mut e = Edit::new(&mut s).unwrap();
     println!("edit new {:.3} s", t.elapsed().as_secs_f64());
-    let nv = s.layout.len();
-    let c = s.control_point_vertex(0).unwrap();
-    let r = 0.3 * s.diameter();
-    let (mut goal, mut w) = (vec![], vec![]);
-    for v in 0..nv {
-        let d = (s.layout[v][0] - s.layout[c][0]).hypot(s.layout[v][1] - s.layout[c][1]);
-        let p = s.positions[v];
-        if d < r {
-            goal.extend([p[0], p[1], p[2] + 2.0]);
-            w.push((1.0 - d / r).max(0.2));
-        } else {
-            goal.extend(p);
-            w.push(0.2);
-        }
-    }
-    let vs: Vec<u32> = (0..nv as u32).collect();
+    // (the goal in the frame of the reported positions, as the benchmark gives it)
+    let (vs, goal, w) = kps_probes::table1_goal(&s);
     e.set_goal(&vs, &goal, &w).unwrap();
     let tr = e.target(&mut s).unwrap();
     println!(

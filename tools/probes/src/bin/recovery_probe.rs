@@ -72,22 +72,7 @@ fn main() {
         return;
     }
     if std::env::var("KPS_TABLE1").is_ok() {
-        let nv = s.layout.len();
-        let c = s.control_point_vertex(0).unwrap();
-        let r = 0.3 * s.diameter();
-        let x0 = s.reported_positions();
-        let (mut goal, mut w) = (Vec::new(), Vec::new());
-        for (v, &p) in x0.iter().enumerate() {
-            let d = (s.layout[v][0] - s.layout[c][0]).hypot(s.layout[v][1] - s.layout[c][1]);
-            if d < r {
-                goal.extend([p[0], p[1], p[2] + 2.0]);
-                w.push((1.0 - d / r).max(0.2));
-            } else {
-                goal.extend(p);
-                w.push(0.2);
-            }
-        }
-        let vs: Vec<u32> = (0..nv as u32).collect();
+        let (vs, goal, w) = kps_probes::table1_goal(&s);
         edit_and_result(&mut s, &vs, &goal, &w, 0.0);
         return;
     }
