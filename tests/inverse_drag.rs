@@ -438,7 +438,11 @@ fn stretch_compensation_that_gains_nothing_is_not_ok() {
 /// by 5 % of the diameter with nothing else selected. The optimizer's steps move control points
 /// until the moved layout would need a remesh; the result must say so (NOT_CONVERGED with
 /// KPS_RESULT_LIMIT_MESH), not "converged" at the stalled point, still end closer to the goal,
-/// and `kps_scene_remesh` must then give a new mesh that starts from the same shape.
+/// and `kps_scene_remesh` must then give a new mesh that starts from the same shape. Refused
+/// steps shrink the trust box below them, so the optimizer goes on in shorter steps until the
+/// mesh stops it: measured 43.6 → 1.4 mm (97 % closed); when a refusal only raised the
+/// damping, the refusals used up the trials and the run stopped at 39.8 mm (9 %). The bound
+/// below (half) is a regression bound with room for round-off, not the measured value.
 #[test]
 fn a_result_cut_short_by_the_mesh_says_so_and_remeshing_continues() {
     let s = solved(&common::load("disk-cross"));
@@ -456,7 +460,7 @@ fn a_result_cut_short_by_the_mesh_says_so_and_remeshing_continues() {
     let (verts, goal, w) = soft_lift(&s, 0, 0.15 * dia, 0.05 * dia);
     let o = drag(&s, &verts, &goal, &w, 0.0);
     check_truthful("disk-cross rim lift", &o);
-    assert!(o.after < o.before);
+    assert!(o.after < 0.5 * o.before, "{} of {} mm", o.after, o.before);
     assert_eq!(
         o.status,
         KpsStatus::KPS_ERROR_NOT_CONVERGED,

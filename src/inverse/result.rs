@@ -14,8 +14,11 @@
 //! damping λ·diag(H_GN) adapted between iterations; the bound- and trust-constrained QP solved by
 //! clarabel; every trial step is an equilibrium solve (warm, first-order predictor) and is
 //! accepted only if it decreases F (Armijo) and does not end farther from the goal than the
-//! start, else λ grows ×10 and the QP is re-solved (up to `max_trials`); the objective never
-//! increases and the goal distance never exceeds its initial value.
+//! start, else λ grows ×10 and the QP is re-solved (up to `max_trials`); a step whose design
+//! is invalid or whose layout needs a remesh costs no solve and halves the trust box below
+//! it (up to `MAX_REFUSED_SHAPES` per iteration; an accepted step doubles it back, up to its
+//! full size); the objective never increases and the goal distance never exceeds its
+//! initial value.
 //!
 //! Stop rules: (1) converged — the bound-projected gradient fell below `tolerance` times its
 //! initial value, or F ≤ 1e-20·(1 + F₀), or an accepted iteration lowered F by less than
@@ -68,7 +71,8 @@ pub struct ResultSettings {
     /// than for the target positions").
     pub constraint_weight: f64,
     /// Largest control-point move per iteration, as a fraction of the design diameter (0.05):
-    /// keeps each equilibrium solve warm and the mesh's harmonic rest update valid.
+    /// keeps each equilibrium solve warm and the mesh's harmonic rest update valid. The box
+    /// shrinks below steps the design or the mesh refuses (module doc).
     pub trust_fraction: f64,
     /// Largest width change per iteration, as a fraction of the width bound range (0.25).
     pub trust_width_fraction: f64,
@@ -156,6 +160,10 @@ pub const LIMIT_CONSTRAINTS: u32 = 16;
 /// Iterations looked back on for `LIMIT_MESH` / `LIMIT_INVALID_DESIGN`: refusals there mean
 /// the steps the optimizer wanted were cut short by them.
 const REFUSAL_WINDOW: usize = 3;
+
+/// Refused steps (invalid design, remesh needed) per iteration before giving up: each halves
+/// the trust box, so 12 leave 2.4e-4 of the step first refused.
+const MAX_REFUSED_SHAPES: u32 = 12;
 
 /// Relative objective decrease over `REFUSAL_WINDOW` iterations with refused steps, below
 /// which the run stops (not converged): the limit, not the optimizer, sets the pace.
@@ -321,6 +329,58 @@ fn solve_qp(h: &Mat<f64>, g: &[f64], lo: &[f64], hi: &[f64]) -> Result<Vec<f64>>
     }
 }
 
+/// What the trial solves of one iteration did, for the message when none was accepted.
+#[derive(Default)]
+struct TrialTally {
+    not_converged: u32,
+    unstable: u32,
+    no_decrease: u32,
+    farther: u32,
+    /// The last failed solve's message.
+    last_failure: String,
+}
+
+impl TrialTally {
+    /// "; of its 8 trial solves, 8 did not converge (the last: …)", or "" without trials.
+    fn describe(&self) -> String {
+        let n = self.not_converged + self.unstable + self.no_decrease + self.farther;
+        if n == 0 {
+            return String::new();
+        }
+        let mut parts = Vec::new();
+        if self.not_converged > 0 {
+            parts.push(format!(
+                "{} did not converge (the last: {})",
+                self.not_converged, self.last_failure
+            ));
+        }
+        if self.unstable > 0 {
+            parts.push(format!("{} ended at an unstable state", self.unstable));
+        }
+        if self.no_decrease > 0 {
+            parts.push(format!(
+                "{} did not decrease the objective",
+                self.no_decrease
+            ));
+        }
+        if self.farther > 0 {
+            parts.push(format!("{} ended farther from the goal", self.farther));
+        }
+        format!(
+            "; of the last iteration's {n} trial equilibrium solves, {}",
+            parts.join(", ")
+        )
+    }
+}
+
+/// A step's extent in units of the full trust box: the largest control-point move ÷ `tr_pos`
+/// or width change ÷ `tr_w`, whichever is larger.
+fn step_radius(delta: &[f64], nq: usize, tr_pos: f64, tr_w: f64) -> f64 {
+    delta.iter().enumerate().fold(0.0, |m: f64, (j, d)| {
+        m.max(d.abs() / if j < 2 * nq { tr_pos } else { tr_w })
+    })
+}
+
 fn is_pd(h: &Mat<f64>) -> bool {
     h.llt(Side::Lower).is_ok()
 }
@@ -420,6 +480,10 @@ fn run(
     let g0 = projected_norm(&best.grad, &best.p, &lo, &hi).max(1e-300);
     let mut a_corr = Mat::<f64>::zeros(np, np);
     let mut lambda = 1e-4;
+    // The trust box's scale (1: `trust_fraction`, `trust_width_fraction`): halved below a step
+    // the design or the mesh refused, doubled (up to 1) after an accepted step.
+    let mut radius = 1.0f64;
+    let mut trial_design = None;
     // Per iteration: trials refused for the mesh and for an invalid design.
     let mut refusals: Vec<(u32, u32)> = Vec::new();
     let mut result = Err(Error::new(
@@ -465,29 +529,33 @@ fn run(
             a_corr = Mat::zeros(np, np);
             h0 = hgn.clone();
         }
-        // Box: bounds, and a trust region (control points: a fraction of the diameter; widths:
-        // a fraction of the bound range and of the current width, whichever is smaller).
-        let dlo: Vec<f64> = (0..np)
-            .map(|j| {
-                if j < 2 * nq {
-                    -tr_pos
-                } else {
-                    (lo[j] - best.p[j]).max(-tr_w.min(0.5 * best.p[j]))
-                }
-            })
-            .collect();
-        let dhi: Vec<f64> = (0..np)
-            .map(|j| {
-                if j < 2 * nq {
-                    tr_pos
-                } else {
-                    (hi[j] - best.p[j]).min(tr_w.min(0.5 * best.p[j]))
-                }
-            })
-            .collect();
         let mut accepted = None;
         refusals.push((0, 0));
-        for _ in 0..set.max_trials {
+        let mut tally = TrialTally::default();
+        let (mut trials, mut shapes_refused) = (0, 0);
+        while trials < set.max_trials && shapes_refused < MAX_REFUSED_SHAPES {
+            // Box: bounds, and the trust region (control points: `radius` times a fraction of
+            // the diameter; widths: of the bound range and of the current width, whichever is
+            // smaller).
+            let (rq, rw) = (radius * tr_pos, radius * tr_w);
+            let dlo: Vec<f64> = (0..np)
+                .map(|j| {
+                    if j < 2 * nq {
+                        -rq
+                    } else {
+                        (lo[j] - best.p[j]).max(-rw.min(0.5 * best.p[j]))
+                    }
+                })
+                .collect();
+            let dhi: Vec<f64> = (0..np)
+                .map(|j| {
+                    if j < 2 * nq {
+                        rq
+                    } else {
+                        (hi[j] - best.p[j]).min(rw.min(0.5 * best.p[j]))
+                    }
+                })
+                .collect();
             let h = Mat::<f64>::from_fn(np, np, |i, j| {
                 h0[(i, j)]
                     + if i == j {
@@ -500,6 +568,7 @@ fn run(
                 Ok(d) => d,
                 Err(_) => {
                     // An ill-conditioned QP: more damping makes it better conditioned.
+                    trials += 1;
                     lambda *= 10.0;
                     continue;
                 }
@@ -508,24 +577,42 @@ fn run(
             let p: Vec<f64> = (0..np)
                 .map(|j| (best.p[j] + delta[j]).clamp(lo[j], hi[j]))
                 .collect();
-            let Ok(d) = design0.with_parameters(&p) else {
-                refusals.last_mut().expect("pushed above").1 += 1;
-                lambda *= 10.0; // e.g. rods would cross: a shorter step
-                continue;
+            // A step whose design is invalid (e.g. rods would cross) or whose layout would
+            // need a remesh is refused before touching the scene (a remeshed scene could not
+            // return to the best iterate's state): the box shrinks to half of that step, so
+            // the next one is shorter whatever the damping does, and no solve is spent.
+            let refused = match design0.with_parameters(&p) {
+                Err(_) => Some((0, 1)),
+                Ok(d) => match scene.warm_layout(&d)? {
+                    None => Some((1, 0)),
+                    Some(_) => {
+                        if !scene.set_design(&d)? {
+                            return Err(Error::numerical("inverse: unexpected remesh"));
+                        }
+                        trial_design = Some(d);
+                        None
+                    }
+                },
             };
-            // A step that would need a remesh is rejected before touching the scene (a remeshed
-            // scene could not return to the best iterate's state).
-            if scene.warm_layout(&d)?.is_none() {
-                refusals.last_mut().expect("pushed above").0 += 1;
-                lambda *= 10.0;
+            if let Some((m, i)) = refused {
+                let r = refusals.last_mut().expect("pushed above");
+                (r.0, r.1) = (r.0 + m, r.1 + i);
+                shapes_refused += 1;
+                radius = 0.5 * step_radius(&delta, nq, tr_pos, tr_w).min(radius);
                 continue;
             }
-            if !scene.set_design(&d)? {
-                return Err(Error::numerical("inverse: unexpected remesh"));
-            }
+            let d = trial_design.take().expect("set above");
+            trials += 1;
             rep.solves += 1;
             let (sr, res) = scene.solve(&set.newton, &mut crate::solve::newton::no_progress);
             if res.is_err() || !sr.stable {
+                match res {
+                    Err(e) => {
+                        tally.not_converged += 1;
+                        tally.last_failure = e.message;
+                    }
+                    Ok(()) => tally.unstable += 1,
+                }
                 scene.restore(&best.design, best.state.clone(), true)?;
                 lambda *= 10.0;
                 continue;
@@ -533,7 +620,13 @@ fn run(
             let e = evaluate(scene, &obj, edit)?;
             // (the goal distance may trade against other terms, never beyond its start)
             let closer = e.goal_d <= goal_d0 * (1.0 + 1e-12);
-            if e.f < best.f && e.f <= best.f + 1e-4 * slope.min(0.0) && closer {
+            let decreases = e.f < best.f && e.f <= best.f + 1e-4 * slope.min(0.0);
+            if !decreases {
+                tally.no_decrease += 1;
+            } else if !closer {
+                tally.farther += 1;
+            }
+            if decreases && closer {
                 accepted = Some(Iterate {
                     p,
                     design: d,
@@ -545,6 +638,7 @@ fn run(
                     goal_d: e.goal_d,
                 });
                 lambda = (lambda / 3.0).max(1e-9);
+                radius = (2.0 * radius).min(1.0);
                 break;
             }
             scene.restore(&best.design, best.state.clone(), true)?;
@@ -563,8 +657,9 @@ fn run(
                 result = Ok(());
             } else {
                 rep.message = format!(
-                    "stopped: no step decreases the objective (projected gradient {:.2e} of its initial value)",
-                    gp / g0
+                    "stopped: no step decreases the objective (projected gradient {:.2e} of its initial value){}",
+                    gp / g0,
+                    tally.describe()
                 );
                 result = Err(Error::new(ErrorKind::NotConverged, rep.message.clone()));
             }
