@@ -279,6 +279,69 @@ fn warm_start_after_a_small_edit_is_cheaper_than_cold_and_reaches_equilibrium() 
     );
 }
 
+/// `NewtonSettings::max_move`: a solve whose iterate moves some vertex farther than the limit
+/// from where the call started stops NOT_CONVERGED and says so, at an iterate that did move
+/// that far (measured here from the positions); a limit the solve stays within changes
+/// nothing (the same iterates bit for bit as without a limit). Reference: the unlimited solve.
+#[test]
+fn a_solve_that_strays_beyond_max_move_stops_and_says_so() {
+    let d = common::load("disk-cross");
+    let moved_from = |s: &Scene, z0: &[f64]| {
+        let n = s.positions.len();
+        (0..n)
+            .map(|v| {
+                (0..3)
+                    .map(|k| (s.state.z[3 * v + k] - z0[3 * v + k]).powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .fold(0.0, f64::max)
+    };
+    // Warm after a 1 mm edit, without a limit: the reference.
+    let edited = |s: &mut Scene| {
+        let mut p = d.parameters();
+        p[2 * 16] += 1.0;
+        assert!(s.set_design(&d.with_parameters(&p).unwrap()).unwrap());
+    };
+    let mut a = Scene::new(&d).unwrap();
+    solve(&mut a);
+    let mut b = Scene::new(&d).unwrap();
+    solve(&mut b);
+    edited(&mut a);
+    edited(&mut b);
+    let z0 = a.state.z.clone();
+    let free = solve(&mut a);
+    let travel = moved_from(&a, &z0);
+    assert!(travel > 0.0);
+    // A limit twice the travel: bit-identical.
+    let set = NewtonSettings {
+        max_move: 2.0 * travel,
+        ..Default::default()
+    };
+    let (limited, res) = b.solve(&set, &mut no_progress);
+    res.unwrap();
+    assert_eq!(limited.iterations, free.iterations);
+    assert_eq!(b.state.z, a.state.z);
+    // A cold solve limited to 1 mm: stops once an iterate went beyond it.
+    let mut c = Scene::new(&d).unwrap();
+    let z0 = c.state.z.clone();
+    let set = NewtonSettings {
+        max_move: 1.0,
+        ..Default::default()
+    };
+    let (rep, res) = c.solve(&set, &mut no_progress);
+    let e = res.unwrap_err();
+    assert_eq!(e.kind, kps::error::ErrorKind::NotConverged);
+    assert!(e.message.contains("max_move"), "{}", e.message);
+    assert!(!rep.stable);
+    let moved = moved_from(&c, &z0);
+    assert!(moved > 1.0, "stopped at a move of {moved} mm");
+    eprintln!(
+        "max_move: warm travel {travel:.4} mm in {} iterations; cold limited to 1 mm stopped after {} at {moved:.3} mm",
+        free.iterations, rep.iterations
+    );
+}
+
 #[test]
 fn a_flat_design_that_is_stable_stays_flat() {
     // Stiff rods hold the fabric flat: the flat state is a stable minimum, no escape.

@@ -108,3 +108,33 @@ fn warm_edits_of_gauge_vertices_cost_like_the_others() {
         "warm-start energy excess {excess:?}"
     );
 }
+
+/// An inverse-design trial: edit, then `restore` to the equilibrium the edit left. The
+/// restored scene gets S back (it was computed there), so the next edit's warm start is again
+/// z + S Δp: the same start bit for bit as the first time. Without it the second start was
+/// the push-forward of the layout change: on Car's 2 % drag the later trials of an SQP
+/// iteration took 9–18 Newton iterations, with S 3–8.
+#[test]
+fn a_restored_equilibrium_keeps_its_sensitivity_for_the_next_warm_start() {
+    let d = common::load("disk-cross");
+    let mut s = solved(&d);
+    let (z0, st0) = (s.state.z.clone(), s.state.clone());
+    let dz0 = s.sensitivity().unwrap().dz.clone();
+    let mut p = d.parameters();
+    p[2 * 3] += 0.5;
+    p[2 * 16 + 1] -= 0.5;
+    let d2 = d.with_parameters(&p).unwrap();
+    assert!(s.set_design(&d2).unwrap());
+    let first = s.state.z.clone();
+    assert_ne!(first, z0);
+    s.restore(&d, st0.clone(), true).unwrap();
+    assert_eq!(s.state.z, z0);
+    assert!(s.set_design(&d2).unwrap());
+    assert_eq!(
+        s.state.z, first,
+        "the second warm start differs from the first"
+    );
+    // And S itself is the one computed at that equilibrium.
+    s.restore(&d, st0, true).unwrap();
+    assert_eq!(s.sensitivity().unwrap().dz, dz0);
+}

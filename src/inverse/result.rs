@@ -17,8 +17,11 @@
 //! start, else λ grows ×10 and the QP is re-solved (up to `max_trials`); a step whose design
 //! is invalid or whose layout needs a remesh costs no solve and halves the trust box below
 //! it (up to `MAX_REFUSED_SHAPES` per iteration; an accepted step doubles it back, up to its
-//! full size); the objective never increases and the goal distance never exceeds its
-//! initial value.
+//! full size); a trial solve that does not converge, strays from its warm start towards
+//! another equilibrium (`MOVE_FACTOR`) or is rejected halves the box below its step too. A
+//! restored best iterate keeps its S (`Scene::restore`), so every trial starts from
+//! z + S Δp. The objective never increases and the goal distance never exceeds its initial
+//! value.
 //!
 //! Stop rules: (1) converged — the bound-projected gradient fell below `tolerance` times its
 //! initial value, or F ≤ 1e-20·(1 + F₀), or an accepted iteration lowered F by less than
@@ -38,7 +41,7 @@
 use super::edit::Edit;
 use crate::error::{Error, ErrorKind, Result};
 use crate::scene::Scene;
-use crate::solve::newton::NewtonSettings;
+use crate::solve::newton::{largest_move, NewtonSettings};
 use clarabel::algebra::*;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT::NonnegativeConeT,
@@ -95,7 +98,8 @@ pub struct ResultSettings {
     /// iterations), a cap of 50 cut the total time 1391 → 970 s but ended 12 drags farther
     /// from their goals (disk-spokes 2 %: 0.25 → 3.1 mm; Car 5 %: 66 → 164 mm; Car 10 % with
     /// the rest kept: 161 → 449 mm), 3 closer; a cap of 30 was worse (square-ghost-split 5 %:
-    /// 1.2 → 32.7 mm).
+    /// 1.2 → 32.7 mm). Each trial also stops once it strays from its warm start
+    /// (`MOVE_FACTOR`; `max_move` here is overridden per trial).
     pub newton: NewtonSettings,
 }
 
@@ -137,6 +141,9 @@ pub struct ResultReport {
     pub parameters: Vec<Vec<f64>>,
     /// Equilibrium solves (line-search trials).
     pub solves: u32,
+    /// Newton iterations of each trial solve, in order, and whether the trial was accepted
+    /// (diagnostics: what the trials cost).
+    pub trial_iterations: Vec<(u32, bool)>,
     /// ‖W(x̃ − X)‖ over the goal vertices at the start and at the end (mm, output frame).
     pub goal_distance_before: f64,
     pub goal_distance_after: f64,
@@ -160,6 +167,16 @@ pub const LIMIT_CONSTRAINTS: u32 = 16;
 /// Iterations looked back on for `LIMIT_MESH` / `LIMIT_INVALID_DESIGN`: refusals there mean
 /// the steps the optimizer wanted were cut short by them.
 const REFUSAL_WINDOW: usize = 3;
+
+/// A trial solve stops as heading for another equilibrium once a vertex has moved more than
+/// `MOVE_FACTOR` × the warm start's own largest vertex move (from the best iterate) plus
+/// `MOVE_FLOOR` × the diameter from that start (`NewtonSettings::max_move`). Why: measured on
+/// Car's 2 % drag (rest kept), the 13 trials that stayed on the branch ended at most 2.1× their
+/// predicted move from the warm start (0.005–6.0 mm), the 4 that went to other equilibria
+/// 3.8–61× (51–158 mm) after 80–100 Newton iterations each, 371 of the run's 480; stopped by
+/// this rule they took 17–41, the run 57 s instead of 121 s for the same result.
+const MOVE_FACTOR: f64 = 2.0;
+const MOVE_FLOOR: f64 = 0.02;
 
 /// Refused steps (invalid design, remesh needed) per iteration before giving up: each halves
 /// the trust box, so 12 leave 2.4e-4 of the step first refused.
@@ -225,11 +242,10 @@ impl Objective {
     }
 }
 
-/// F, ∇F = S_outᵀ q, S_out and q (per vertex Σ weight·(X − target)) at the scene's equilibrium,
-/// with the goal distance.
-fn evaluate(scene: &mut Scene, obj: &Objective, edit: &Edit) -> Result<Eval> {
+/// F, the weighted residual q (per vertex Σ weight·(X − target)) and the goal distance at the
+/// scene's equilibrium: what a trial needs to be judged, without S.
+fn objective(scene: &Scene, obj: &Objective, edit: &Edit) -> (f64, Vec<f64>, f64) {
     let nv = scene.layout.len();
-    let s = scene.reported_sensitivity()?;
     let x: Vec<f64> = scene.reported_positions_flat();
     let mut f = 0.0;
     let mut q = vec![0.0; 3 * nv];
@@ -241,7 +257,15 @@ fn evaluate(scene: &mut Scene, obj: &Objective, edit: &Edit) -> Result<Eval> {
             q[i] = obj.star_w * a + obj.own_w[v] * b + obj.c_w[v] * d;
         }
     }
-    let qm = Mat::<f64>::from_fn(3 * nv, 1, |i, _| q[i]);
+    (f, q, edit.goal_distance(&x))
+}
+
+/// F, ∇F = S_outᵀ q, S_out and q at the scene's equilibrium, with the goal distance: an
+/// accepted iterate (S costs a multi-RHS solve, ≈ 1 s at Car size; rejected trials skip it).
+fn evaluate(scene: &mut Scene, obj: &Objective, edit: &Edit) -> Result<Eval> {
+    let (f, q, goal_d) = objective(scene, obj, edit);
+    let s = scene.reported_sensitivity()?;
+    let qm = Mat::<f64>::from_fn(q.len(), 1, |i, _| q[i]);
     let g = s.transpose() * &qm;
     let grad = (0..s.ncols()).map(|j| g[(j, 0)]).collect();
     Ok(Eval {
@@ -249,7 +273,7 @@ fn evaluate(scene: &mut Scene, obj: &Objective, edit: &Edit) -> Result<Eval> {
         grad,
         s,
         q,
-        goal_d: edit.goal_distance(&x),
+        goal_d,
     })
 }
 
@@ -604,7 +628,14 @@ fn run(
             let d = trial_design.take().expect("set above");
             trials += 1;
             rep.solves += 1;
-            let (sr, res) = scene.solve(&set.newton, &mut crate::solve::newton::no_progress);
+            let n3 = 3 * nv;
+            let predicted = largest_move(&scene.state.z[..n3], &best.state.z[..n3]);
+            let newton = NewtonSettings {
+                max_move: MOVE_FACTOR * predicted + MOVE_FLOOR * diameter,
+                ..set.newton.clone()
+            };
+            let (sr, res) = scene.solve(&newton, &mut crate::solve::newton::no_progress);
+            rep.trial_iterations.push((sr.iterations, false));
             if res.is_err() || !sr.stable {
                 match res {
                     Err(e) => {
@@ -613,20 +644,27 @@ fn run(
                     }
                     Ok(()) => tally.unstable += 1,
                 }
+                // A step the equilibrium cannot follow warm is too long: shorten it in every
+                // direction (the damping alone shortens mostly the soft ones).
                 scene.restore(&best.design, best.state.clone(), true)?;
                 lambda *= 10.0;
+                radius = 0.5 * step_radius(&delta, nq, tr_pos, tr_w).min(radius);
                 continue;
             }
-            let e = evaluate(scene, &obj, edit)?;
+            let (f, _, goal_d) = objective(scene, &obj, edit);
             // (the goal distance may trade against other terms, never beyond its start)
-            let closer = e.goal_d <= goal_d0 * (1.0 + 1e-12);
-            let decreases = e.f < best.f && e.f <= best.f + 1e-4 * slope.min(0.0);
+            let closer = goal_d <= goal_d0 * (1.0 + 1e-12);
+            let decreases = f < best.f && f <= best.f + 1e-4 * slope.min(0.0);
             if !decreases {
                 tally.no_decrease += 1;
             } else if !closer {
                 tally.farther += 1;
             }
             if decreases && closer {
+                if let Some(t) = rep.trial_iterations.last_mut() {
+                    t.1 = true;
+                }
+                let e = evaluate(scene, &obj, edit)?;
                 accepted = Some(Iterate {
                     p,
                     design: d,
@@ -643,6 +681,7 @@ fn run(
             }
             scene.restore(&best.design, best.state.clone(), true)?;
             lambda *= 10.0;
+            radius = 0.5 * step_radius(&delta, nq, tr_pos, tr_w).min(radius);
         }
         let Some(next) = accepted else {
             let gp = projected_norm(&best.grad, &best.p, &lo, &hi);

@@ -154,6 +154,10 @@ pub struct Scene {
     sensitivity: Option<Sensitivity>,
     /// Storage of the last dropped S (S itself, the right-hand-side block).
     sensitivity_buffers: Option<(faer::Mat<f64>, faer::Mat<f64>)>,
+    /// The S a forward edit left behind, with the design and DOFs it belongs to: `restore`
+    /// to exactly that equilibrium (an SQP or compensation trial rejected) gets it back, so
+    /// the next trial's warm start is again z + S Δp instead of the push-forward.
+    retired_sensitivity: Option<(Design, Vec<f64>, Sensitivity)>,
     /// Use z + S Δp as the warm start of same-topology edits when S is cached (default true;
     /// the benchmark switches it off to measure the warm start without S).
     pub use_sensitivity_predictor: bool,
@@ -252,6 +256,7 @@ impl Scene {
             sensitivity: None,
             use_sensitivity_predictor: true,
             sensitivity_buffers: None,
+            retired_sensitivity: None,
             frame,
             frame_jacobian: None,
             found_states: Vec::new(),
@@ -416,7 +421,11 @@ impl Scene {
             self.ensure_solver_default()?;
             let mut buffers = crate::sensitivity::Buffers {
                 pattern: self.rest_force_pattern.take(),
-                spare: self.sensitivity_buffers.take(),
+                spare: self.sensitivity_buffers.take().or_else(|| {
+                    self.retired_sensitivity
+                        .take()
+                        .map(|(_, _, s)| s.into_buffers())
+                }),
             };
             let eq = crate::sensitivity::Equilibrium {
                 design: &self.design,
@@ -472,6 +481,17 @@ impl Scene {
         // In the output frame: the modes' shape changes are what the user would see.
         let s = self.reported_sensitivity()?;
         crate::sensitivity::modes::compute(s.as_ref().subrows(0, 3 * nv), &q, &cv, k)
+    }
+
+    /// Keep the cached S of the equilibrium a forward edit leaves (`retired_sensitivity`);
+    /// the one retired before gives its storage to the next computation.
+    fn retire_sensitivity(&mut self) {
+        if let Some(s) = self.sensitivity.take() {
+            if let Some((_, _, old)) = self.retired_sensitivity.take() {
+                self.sensitivity_buffers = Some(old.into_buffers());
+            }
+            self.retired_sensitivity = Some((self.design.clone(), self.state.z.clone(), s));
+        }
     }
 
     /// Invalidate the cached S, keeping its storage for the next computation (S and the solve's
@@ -1024,6 +1044,7 @@ impl Scene {
                 if let Some(s) = self.solver.as_mut() {
                     s.forget_factored_state(); // it is the old model's
                 }
+                self.retire_sensitivity();
                 self.design = d.clone();
                 self.stage_start = None;
                 self.layout = layout;
@@ -1205,6 +1226,13 @@ impl Scene {
         self.from_flat = false;
         self.at_equilibrium = stable;
         self.drop_sensitivity();
+        if let Some((rd, rz, s)) = self.retired_sensitivity.take() {
+            if stable && rd == *d && rz == self.state.z {
+                self.sensitivity = Some(s);
+            } else {
+                self.retired_sensitivity = Some((rd, rz, s));
+            }
+        }
         Ok(())
     }
 

@@ -267,6 +267,7 @@ impl Solver {
         if !set.watchdog {
             self.watch = None;
         }
+        let start_z = set.max_move.is_finite().then(|| st.z.clone());
         let mut t_iterate = Instant::now();
         let stop = loop {
             if let Some(h) = rep.history.last_mut() {
@@ -287,6 +288,13 @@ impl Solver {
             }
             if progress(rep.iterations, res, energy) {
                 break Termination::Cancelled;
+            }
+            // (a watchdog step on trial may stray; the next iterate judges it)
+            if let (Some(z0), None) = (&start_z, &self.watch) {
+                let moved = largest_move(&st.z[..3 * model.n_vertices], z0);
+                if moved > set.max_move {
+                    break Termination::LeftNeighbourhood { moved };
+                }
             }
             self.factored_z = None;
             let inertia = self.examine(model, st, set, res, gnorm);
@@ -473,6 +481,14 @@ fn neutral_mode_note(min_eigenvalue: f64, energy: f64, diameter: f64) -> String 
          along it is set by the mesh and round-off rather than by the design (e.g. the \
          orientation of a buckled, nearly axisymmetric part)"
     )
+}
+
+/// The largest vertex displacement (mm) between two position blocks (3 per vertex).
+pub(crate) fn largest_move(a: &[f64], b: &[f64]) -> f64 {
+    a.chunks_exact(3)
+        .zip(b.chunks_exact(3))
+        .map(|(p, q)| (p[0] - q[0]).hypot(p[1] - q[1]).hypot(p[2] - q[2]))
+        .fold(0.0, f64::max)
 }
 
 /// Iterations over which an iteration-limit report measures the trend.

@@ -47,6 +47,10 @@ pub struct NewtonSettings {
     /// Skip factorizations certified to fail by the last negative-curvature direction (the
     /// iterates are the same either way). Default true.
     pub skip_certified_failures: bool,
+    /// A solve stops (not converged) once an iterate has moved some vertex farther than this
+    /// from where the call started (mm): a warm solve that far from its prediction is heading
+    /// for another equilibrium. Default ∞ (no limit); inverse design's trial solves set it.
+    pub max_move: f64,
     /// faer parallelism. Default `Par::Seq` (≈ 2× faster than rayon on 2 cores).
     pub par: Par,
 }
@@ -68,6 +72,7 @@ impl Default for NewtonSettings {
             watchdog: true,
             watchdog_max_rise: 3e4,
             skip_certified_failures: true,
+            max_move: f64::INFINITY,
             par: Par::Seq,
         }
     }
@@ -110,6 +115,7 @@ impl NewtonSettings {
             ("escape_residual", self.escape_residual),
             ("projected_step_mu", self.projected_step_mu),
             ("watchdog_max_rise", self.watchdog_max_rise),
+            ("max_move", self.max_move),
         ] {
             if v.is_nan() || v <= 0.0 {
                 return bad(field, "must be positive (∞ allowed)", v.to_string());

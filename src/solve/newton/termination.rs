@@ -31,6 +31,10 @@ pub(super) enum Termination {
         residual: f64,
     },
     NonFinite,
+    /// An iterate moved a vertex farther than `NewtonSettings::max_move` from the start.
+    LeftNeighbourhood {
+        moved: f64,
+    },
     NotRegularizable,
     RegularizedFactorizationFailed,
     Cancelled,
@@ -85,6 +89,12 @@ impl Termination {
                 format!("line search failed at residual {res:.3e}: no step decreases the energy")
             }
             Termination::NonFinite => "non-finite energy or gradient at the current iterate".into(),
+            Termination::LeftNeighbourhood { moved } => format!(
+                "left the start's neighbourhood: a vertex moved {moved:.3e} mm from where the \
+                 solve started, more than max_move = {:.3e} mm (the iterates are heading for \
+                 another equilibrium)",
+                set.max_move
+            ),
             Termination::NotRegularizable => {
                 "the Hessian could not be regularized to positive definite".into()
             }
@@ -99,9 +109,9 @@ impl Termination {
     pub(super) fn result(&self, message: &str) -> Result<()> {
         let kind = match self {
             _ if self.converged() => return Ok(()),
-            Termination::IterationLimit { .. } | Termination::LineSearchFailed { .. } => {
-                ErrorKind::NotConverged
-            }
+            Termination::IterationLimit { .. }
+            | Termination::LineSearchFailed { .. }
+            | Termination::LeftNeighbourhood { .. } => ErrorKind::NotConverged,
             Termination::Cancelled => ErrorKind::Cancelled,
             _ => ErrorKind::Numerical,
         };

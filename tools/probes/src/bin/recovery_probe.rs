@@ -3,7 +3,8 @@
 //! the diameter, two widths scaled; `KPS_DX`, `KPS_W0`, `KPS_W1` change them; `KPS_COLD`
 //! solves the perturbed design cold, `KPS_ONLY_SOLVE` stops after that solve and
 //! `KPS_DESCENT` checks its final Newton direction against the energy). `KPS_TABLE1`: the
-//! Table 1 inverse edit. `KPS_DRAG=fraction,rest`: a drag of the benchmark.
+//! Table 1 inverse edit. `KPS_DRAG=fraction,rest`: a drag of the benchmark. `KPS_COMP=s`:
+//! stretch compensation to stretch s.
 use kps::inverse::edit::Edit;
 use kps::inverse::result::{optimize, ResultSettings};
 use kps::scene::Scene;
@@ -32,6 +33,14 @@ fn edit_and_result(s: &mut Scene, verts: &[u32], goal: &[f64], w: &[f64], rest: 
         );
         false
     });
+    println!(
+        "trial Newton iterations (* accepted): {}",
+        rep.trial_iterations
+            .iter()
+            .map(|(n, a)| format!("{n}{}", if *a { "*" } else { "" }))
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
     println!(
         "result: {} it, {} solves, {:.2} s, ok {}, {:.4} → {:.4}: {}",
         rep.iterations,
@@ -69,6 +78,26 @@ fn main() {
             }
         }
         edit_and_result(&mut s, &verts, &goal, &w, v[1]);
+        return;
+    }
+    if let Ok(to) = std::env::var("KPS_COMP") {
+        // Stretch compensation to this stretch, with its report.
+        let to: f64 = to.parse().unwrap();
+        let set = kps::inverse::stretch::CompensationSettings::default();
+        let (rep, d, res) = kps::inverse::stretch::compensate(&mut s, to, &set);
+        println!(
+            "compensation to {to}: ok {} design {}: predicted {:.4} / {:.4}, re-solved {:.4} / {:.4} mm, {} steps, {} solves, {:.2} s: {}",
+            res.is_ok(),
+            d.is_some(),
+            rep.predicted_uncompensated,
+            rep.predicted_compensated,
+            rep.resolved_uncompensated,
+            rep.resolved_compensated,
+            rep.iterations,
+            rep.solves,
+            rep.seconds,
+            rep.message
+        );
         return;
     }
     if std::env::var("KPS_TABLE1").is_ok() {
