@@ -144,6 +144,12 @@ pub struct ResultReport {
     /// Newton iterations of each trial solve, in order, and whether the trial was accepted
     /// (diagnostics: what the trials cost).
     pub trial_iterations: Vec<(u32, bool)>,
+    /// Where the time went (s): the trial solves, S and ∇F at accepted iterates, the
+    /// Gauss-Newton matrix and the QPs.
+    pub seconds_solves: f64,
+    pub seconds_sensitivity: f64,
+    pub seconds_gauss_newton: f64,
+    pub seconds_qp: f64,
     /// ‖W(x̃ − X)‖ over the goal vertices at the start and at the end (mm, output frame).
     pub goal_distance_before: f64,
     pub goal_distance_after: f64,
@@ -286,12 +292,35 @@ struct Eval {
     goal_d: f64,
 }
 
-/// The Gauss-Newton matrix Σ_v ω_v S_vᵀ S_v.
+/// The Gauss-Newton matrix Σ_v ω_v S_vᵀ S_v over the vertices of nonzero weight (with the
+/// rest free only the goal's: a drag's goal region is a few percent of the mesh), the lower
+/// triangle by one product and mirrored (half the flops of the full product: 0.44 s per
+/// iteration at Car size with every vertex weighted).
 fn gauss_newton(s: &Mat<f64>, obj: &Objective) -> Mat<f64> {
-    let ws = Mat::<f64>::from_fn(s.nrows(), s.ncols(), |i, j| {
-        obj.omega(i / 3).sqrt() * s[(i, j)]
+    use faer::linalg::matmul::triangular::{matmul, BlockStructure};
+    let rows: Vec<usize> = (0..s.nrows()).filter(|&i| obj.omega(i / 3) > 0.0).collect();
+    let np = s.ncols();
+    let ws = Mat::<f64>::from_fn(rows.len(), np, |r, j| {
+        obj.omega(rows[r] / 3).sqrt() * s[(rows[r], j)]
     });
-    ws.transpose() * &ws
+    let mut h = Mat::<f64>::zeros(np, np);
+    matmul(
+        h.as_mut(),
+        BlockStructure::TriangularLower,
+        faer::Accum::Replace,
+        ws.transpose(),
+        BlockStructure::Rectangular,
+        ws.as_ref(),
+        BlockStructure::Rectangular,
+        1.0,
+        faer::Par::Seq,
+    );
+    for j in 0..np {
+        for i in 0..j {
+            h[(i, j)] = h[(j, i)];
+        }
+    }
+    h
 }
 
 /// Bound-projected gradient norm: components at an active bound that push outward are zero.
@@ -482,7 +511,9 @@ fn run(
     let tr_pos = set.trust_fraction * diameter;
     let tr_w = set.trust_width_fraction * (wu - wl);
 
+    let t = Instant::now();
     let e = evaluate(scene, &obj, edit)?;
+    rep.seconds_sensitivity += t.elapsed().as_secs_f64();
     let f = e.f;
     let mut best = Iterate {
         p: design0.parameters(),
@@ -546,7 +577,9 @@ fn run(
         // H = Gauss-Newton + secant correction (dropped if not PD) + Levenberg-Marquardt damping
         // λ·diag(H_GN) (adapted: ÷3 after a full success, ×10 after a rejected trial) + a tiny
         // ridge for strict convexity in parameter directions with no effect.
+        let t = Instant::now();
         let hgn = gauss_newton(&best.s, &obj);
+        rep.seconds_gauss_newton += t.elapsed().as_secs_f64();
         let tr = (0..np).map(|i| hgn[(i, i)]).sum::<f64>() / np as f64;
         let mut h0 = &hgn + &a_corr;
         if !is_pd(&h0) {
@@ -588,7 +621,10 @@ fn run(
                         0.0
                     }
             });
-            let delta = match solve_qp(&h, &best.grad, &dlo, &dhi) {
+            let t = Instant::now();
+            let qp = solve_qp(&h, &best.grad, &dlo, &dhi);
+            rep.seconds_qp += t.elapsed().as_secs_f64();
+            let delta = match qp {
                 Ok(d) => d,
                 Err(_) => {
                     // An ill-conditioned QP: more damping makes it better conditioned.
@@ -634,7 +670,9 @@ fn run(
                 max_move: MOVE_FACTOR * predicted + MOVE_FLOOR * diameter,
                 ..set.newton.clone()
             };
+            let t = Instant::now();
             let (sr, res) = scene.solve(&newton, &mut crate::solve::newton::no_progress);
+            rep.seconds_solves += t.elapsed().as_secs_f64();
             rep.trial_iterations.push((sr.iterations, false));
             if res.is_err() || !sr.stable {
                 match res {
@@ -664,7 +702,9 @@ fn run(
                 if let Some(t) = rep.trial_iterations.last_mut() {
                     t.1 = true;
                 }
+                let t = Instant::now();
                 let e = evaluate(scene, &obj, edit)?;
+                rep.seconds_sensitivity += t.elapsed().as_secs_f64();
                 accepted = Some(Iterate {
                     p,
                     design: d,

@@ -34,6 +34,10 @@ fn edit_and_result(s: &mut Scene, verts: &[u32], goal: &[f64], w: &[f64], rest: 
         false
     });
     println!(
+        "seconds: solves {:.2}, S {:.2}, Gauss-Newton {:.2}, QP {:.2}",
+        rep.seconds_solves, rep.seconds_sensitivity, rep.seconds_gauss_newton, rep.seconds_qp
+    );
+    println!(
         "trial Newton iterations (* accepted): {}",
         rep.trial_iterations
             .iter()
