@@ -138,3 +138,31 @@ fn a_restored_equilibrium_keeps_its_sensitivity_for_the_next_warm_start() {
     s.restore(&d, st0, true).unwrap();
     assert_eq!(s.sensitivity().unwrap().dz, dz0);
 }
+
+/// With S cached, a same-topology edit that changes only control points and widths starts
+/// from z + S Δp; one that also changes the pre-stretch (stretch compensation's candidates)
+/// does not, since S has no stretch column and S Δp is then only part of the change (for a
+/// compensated design, the opposite of the stretch's part). It starts from the first-order
+/// step instead, exactly as in a scene without S. Reference: the same edit on a twin scene
+/// that never computed S.
+#[test]
+fn a_stretch_edit_does_not_take_the_s_predictor() {
+    let d = common::load("disk-cross");
+    let mut with_s = solved(&d);
+    with_s.sensitivity().unwrap();
+    let mut without = solved(&d);
+    let mut p = d.parameters();
+    let nq = d.control_points.len();
+    p[2 * nq] *= 1.1;
+    let widths = d.with_parameters(&p).unwrap();
+    let stretched = kps::design::edit::set_stretch(&widths, 1.35).unwrap();
+    for (s, name) in [(&mut with_s, "with S"), (&mut without, "without S")] {
+        assert!(s.set_design(&stretched).unwrap(), "{name}: warm path");
+    }
+    assert_eq!(with_s.state.z, without.state.z);
+    // A pure width edit does take it (the two starts differ).
+    let (mut a, mut b) = (solved(&d), solved(&d));
+    a.sensitivity().unwrap();
+    assert!(a.set_design(&widths).unwrap() && b.set_design(&widths).unwrap());
+    assert_ne!(a.state.z, b.state.z);
+}

@@ -428,7 +428,10 @@ fn run(
     };
     // The failures of the bare stretch are not the candidates' (it returned above if any).
     tally = Tally::default();
-    if let Some((state, change)) = trial(scene, &fo.design, &best, &x0, set, rep, &mut tally)? {
+    // From the start: the first-order compensation predicts its equilibrium near x₀ (that is
+    // its point), while the bare stretch's is a whole stretch change away (Car 1.3 → 1.4:
+    // 15.7 mm RMS; started there, it re-solved to another state).
+    if let Some((state, change)) = trial(scene, &fo.design, &start, &x0, set, rep, &mut tally)? {
         if change >= best.change {
             tally.worse(change);
         }

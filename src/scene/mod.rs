@@ -916,15 +916,30 @@ impl Scene {
             .solver
             .as_ref()
             .is_some_and(|s| s.factored_at(&self.state.z));
-        if factored && !(self.sensitivity.is_some() && self.use_sensitivity_predictor) {
+        if factored && !self.sensitivity_predicts(d) {
             return (self.state.z.clone(), true);
         }
         (self.predict_without_factor(d, layout), false)
     }
 
+    /// z + S Δp predicts the edit to `d`: S is at hand (and wanted) and `d` differs from the
+    /// scene's design only in the parameters p S is the derivative in (control points,
+    /// widths). A stretch or material change is not in S: with it, S Δp is only part of the
+    /// change (stretch compensation's widths are its opposite) and the first-order step or
+    /// the push-forward predicts better.
+    fn sensitivity_predicts(&self, d: &Design) -> bool {
+        if self.sensitivity.is_none() || !self.use_sensitivity_predictor {
+            return false;
+        }
+        // Both with d's parameters (and per-point widths): equal iff only p differs.
+        let p = d.parameters();
+        p.len() == self.design.parameter_count()
+            && self.design.with_parameters_unchecked(&p) == d.with_parameters_unchecked(&p)
+    }
+
     fn predict_without_factor(&self, d: &Design, layout: &[[f64; 2]]) -> Vec<f64> {
         match &self.sensitivity {
-            Some(s) if self.use_sensitivity_predictor => {
+            Some(s) if self.sensitivity_predicts(d) => {
                 let dp: Vec<f64> = d
                     .parameters()
                     .iter()

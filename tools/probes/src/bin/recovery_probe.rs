@@ -87,7 +87,10 @@ fn main() {
     if let Ok(to) = std::env::var("KPS_COMP") {
         // Stretch compensation to this stretch, with its report.
         let to: f64 = to.parse().unwrap();
-        let set = kps::inverse::stretch::CompensationSettings::default();
+        let mut set = kps::inverse::stretch::CompensationSettings::default();
+        if let Some(c) = std::env::var("KPS_CSTEP").ok().and_then(|v| v.parse().ok()) {
+            set.continuation_step = c;
+        }
         let (rep, d, res) = kps::inverse::stretch::compensate(&mut s, to, &set);
         println!(
             "compensation to {to}: ok {} design {}: predicted {:.4} / {:.4}, re-solved {:.4} / {:.4} mm, {} steps, {} solves, {:.2} s: {}",
