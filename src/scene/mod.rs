@@ -13,8 +13,10 @@ use crate::sensitivity::rest_map::RestJacobian;
 use crate::sensitivity::Sensitivity;
 use crate::solve::newton::{Branch, NewtonSettings, SolveReport, Solver};
 
+mod caches;
 mod seed;
 mod states;
+use caches::Caches;
 pub use states::{FoundState, StateSearch, StateSearchReport};
 
 /// Two converged anchor-continuation stages: the earlier one's λ and DOFs, and the later
@@ -146,30 +148,13 @@ pub struct Scene {
     /// lower-energy candidate and can leave the basin a warm start was put in, which a
     /// branch-tracking solve (an edit, an SQP trial) must not do.
     pub from_flat: bool,
-    /// ∂x̄/∂q, constant per topology (built on first use).
-    rest_jacobian: Option<RestJacobian>,
-    /// Block pattern of ∂g/∂x̄ (per topology, built on first use).
-    pub(crate) rest_force_pattern: Option<crate::sensitivity::rest_force::RestForcePattern>,
-    /// S at the current state (cleared whenever the state or the design changes).
-    sensitivity: Option<Sensitivity>,
-    /// Storage of the last dropped S (S itself, the right-hand-side block).
-    sensitivity_buffers: Option<(faer::Mat<f64>, faer::Mat<f64>)>,
-    /// The S a forward edit left behind, with the design and DOFs it belongs to: `restore`
-    /// to exactly that equilibrium (an SQP or compensation trial rejected) gets it back, so
-    /// the next trial's warm start is again z + S Δp instead of the push-forward.
-    retired_sensitivity: Option<(Design, Vec<f64>, Sensitivity)>,
     /// Use z + S Δp as the warm start of same-topology edits when S is cached (default true;
     /// the benchmark switches it off to measure the warm start without S).
     pub use_sensitivity_predictor: bool,
     /// The output-frame rule (reported positions, S, modes, targets; `output_frame`).
     frame: OutputFrame,
-    /// The output-frame derivative of the reported positions at the cached S.
-    frame_jacobian: Option<FrameJacobian>,
-    /// Other stable states of the last `find_states` (states.rs; cleared with S whenever
-    /// the state or the design changes).
-    found_states: Vec<FoundState>,
-    /// The report of that search (None: no search since the last change).
-    state_search: Option<StateSearchReport>,
+    /// S, the frame derivative, the found states and what they reuse (`caches`).
+    cache: Caches,
 }
 
 impl Scene {
@@ -251,16 +236,9 @@ impl Scene {
             stage_secant: None,
             at_equilibrium: false,
             from_flat: true,
-            rest_jacobian: None,
-            rest_force_pattern: None,
-            sensitivity: None,
             use_sensitivity_predictor: true,
-            sensitivity_buffers: None,
-            retired_sensitivity: None,
+            cache: Caches::default(),
             frame,
-            frame_jacobian: None,
-            found_states: Vec::new(),
-            state_search: None,
         })
     }
 
@@ -309,10 +287,11 @@ impl Scene {
     /// The output-frame derivative of the reported positions at the current equilibrium
     /// (computed from S on first use, cached with it): S_out = d(reported positions)/dp.
     pub fn frame_jacobian(&mut self) -> Result<&FrameJacobian> {
-        if self.frame_jacobian.is_none() {
+        if self.cache.frame_jacobian.is_none() {
             self.sensitivity()?;
-            let s = self.sensitivity.as_ref().expect("just computed");
+            let s = self.cache.sensitivity.as_ref().expect("just computed");
             let rj = self
+                .cache
                 .rest_jacobian
                 .as_ref()
                 .expect("S builds the rest Jacobian");
@@ -332,17 +311,22 @@ impl Scene {
                     })
                 },
             );
-            self.frame_jacobian = Some(fj);
+            self.cache.frame_jacobian = Some(fj);
         }
-        Ok(self.frame_jacobian.as_ref().expect("just computed"))
+        Ok(self.cache.frame_jacobian.as_ref().expect("just computed"))
     }
 
     /// S_out (3V × 4Q): the derivative of the reported positions, column-major into `out`.
     pub fn write_reported_sensitivity(&mut self, out: &mut [f64]) -> Result<()> {
         let nv3 = 3 * self.layout.len();
         self.frame_jacobian()?;
-        let fj = self.frame_jacobian.as_ref().expect("just computed");
-        let dz = &self.sensitivity.as_ref().expect("computed with it").dz;
+        let fj = self.cache.frame_jacobian.as_ref().expect("just computed");
+        let dz = &self
+            .cache
+            .sensitivity
+            .as_ref()
+            .expect("computed with it")
+            .dz;
         for (j, chunk) in out.chunks_exact_mut(nv3).enumerate() {
             let col = &dz.col(j).try_as_col_major().expect("contiguous").as_slice()[..nv3];
             fj.column(j, col, chunk);
@@ -355,8 +339,13 @@ impl Scene {
         let nv3 = 3 * self.layout.len();
         let np = 4 * self.design.control_points.len();
         self.frame_jacobian()?;
-        let fj = self.frame_jacobian.as_ref().expect("just computed");
-        let dz = &self.sensitivity.as_ref().expect("computed with it").dz;
+        let fj = self.cache.frame_jacobian.as_ref().expect("just computed");
+        let dz = &self
+            .cache
+            .sensitivity
+            .as_ref()
+            .expect("computed with it")
+            .dz;
         let mut out = faer::Mat::<f64>::zeros(nv3, np);
         for j in 0..np {
             let col = &dz.col(j).try_as_col_major().expect("contiguous").as_slice()[..nv3];
@@ -389,9 +378,9 @@ impl Scene {
 
     /// The rest Jacobian ∂x̄/∂q (built once per topology).
     pub fn ensure_rest_jacobian(&mut self) -> Result<()> {
-        if self.rest_jacobian.is_none() {
+        if self.cache.rest_jacobian.is_none() {
             let nq = self.design.control_points.len();
-            self.rest_jacobian = Some(RestJacobian::new(
+            self.cache.rest_jacobian = Some(RestJacobian::new(
                 &self.sampling,
                 self.harmonic.as_mut(),
                 nq,
@@ -401,13 +390,13 @@ impl Scene {
     }
 
     pub fn rest_jacobian(&self) -> Option<&RestJacobian> {
-        self.rest_jacobian.as_ref()
+        self.cache.rest_jacobian.as_ref()
     }
 
     /// S = dz/dp at the current equilibrium, computed on first use and cached until the state
     /// or the design changes (docs/DESIGN.md §6).
     pub fn sensitivity(&mut self) -> Result<&Sensitivity> {
-        if self.sensitivity.is_none() {
+        if self.cache.sensitivity.is_none() {
             if !self.at_equilibrium {
                 return Err(Error::new(
                     ErrorKind::NotConverged,
@@ -420,12 +409,8 @@ impl Scene {
             let (wn, wb) = self.rod_vertex_widths();
             self.ensure_solver_default()?;
             let mut buffers = crate::sensitivity::Buffers {
-                pattern: self.rest_force_pattern.take(),
-                spare: self.sensitivity_buffers.take().or_else(|| {
-                    self.retired_sensitivity
-                        .take()
-                        .map(|(_, _, s)| s.into_buffers())
-                }),
+                pattern: self.cache.rest_force_pattern.take(),
+                spare: self.cache.spare(),
             };
             let eq = crate::sensitivity::Equilibrium {
                 design: &self.design,
@@ -434,6 +419,7 @@ impl Scene {
                 state: &self.state,
                 fixed: &self.fixed,
                 rest_jacobian: self
+                    .cache
                     .rest_jacobian
                     .as_ref()
                     .expect("rest Jacobian was just built"),
@@ -441,11 +427,11 @@ impl Scene {
                 solver: self.solver.as_mut().expect("solver was just built"),
             };
             let s = crate::sensitivity::compute(eq, &mut buffers, rest_jacobian_seconds);
-            self.rest_force_pattern = buffers.pattern;
-            self.sensitivity_buffers = buffers.spare;
-            self.sensitivity = Some(s?);
+            self.cache.rest_force_pattern = buffers.pattern;
+            self.cache.sensitivity_buffers = buffers.spare;
+            self.cache.sensitivity = Some(s?);
         }
-        Ok(self.sensitivity.as_ref().expect("just computed"))
+        Ok(self.cache.sensitivity.as_ref().expect("just computed"))
     }
 
     /// x_s = dz/ds at the current equilibrium (`sensitivity::stretch::stretch_derivative`).
@@ -483,27 +469,9 @@ impl Scene {
         crate::sensitivity::modes::compute(s.as_ref().subrows(0, 3 * nv), &q, &cv, k)
     }
 
-    /// Keep the cached S of the equilibrium a forward edit leaves (`retired_sensitivity`);
-    /// the one retired before gives its storage to the next computation.
-    fn retire_sensitivity(&mut self) {
-        if let Some(s) = self.sensitivity.take() {
-            if let Some((_, _, old)) = self.retired_sensitivity.take() {
-                self.sensitivity_buffers = Some(old.into_buffers());
-            }
-            self.retired_sensitivity = Some((self.design.clone(), self.state.z.clone(), s));
-        }
-    }
-
-    /// Invalidate the cached S, keeping its storage for the next computation (S and the solve's
-    /// right-hand sides are dense n_dofs × 4Q: first-touching them costs ~40 ms each at Car
-    /// size), and the found states (both belong to the state and design at hand).
+    /// Invalidate S and what goes with it (`Caches::drop_state`).
     fn drop_sensitivity(&mut self) {
-        self.frame_jacobian = None;
-        self.found_states.clear();
-        self.state_search = None;
-        if let Some(s) = self.sensitivity.take() {
-            self.sensitivity_buffers = Some(s.into_buffers());
-        }
+        self.cache.drop_state();
     }
 
     pub fn ensure_solver_default(&mut self) -> Result<()> {
@@ -928,7 +896,7 @@ impl Scene {
     /// change (stretch compensation's widths are its opposite) and the first-order step or
     /// the push-forward predicts better.
     fn sensitivity_predicts(&self, d: &Design) -> bool {
-        if self.sensitivity.is_none() || !self.use_sensitivity_predictor {
+        if self.cache.sensitivity.is_none() || !self.use_sensitivity_predictor {
             return false;
         }
         // Both with d's parameters (and per-point widths): equal iff only p differs.
@@ -938,7 +906,7 @@ impl Scene {
     }
 
     fn predict_without_factor(&self, d: &Design, layout: &[[f64; 2]]) -> Vec<f64> {
-        match &self.sensitivity {
+        match &self.cache.sensitivity {
             Some(s) if self.sensitivity_predicts(d) => {
                 let dp: Vec<f64> = d
                     .parameters()
@@ -1059,7 +1027,7 @@ impl Scene {
                 if let Some(s) = self.solver.as_mut() {
                     s.forget_factored_state(); // it is the old model's
                 }
-                self.retire_sensitivity();
+                self.cache.retire(&self.design, &self.state.z);
                 self.design = d.clone();
                 self.stage_start = None;
                 self.layout = layout;
@@ -1241,12 +1209,8 @@ impl Scene {
         self.from_flat = false;
         self.at_equilibrium = stable;
         self.drop_sensitivity();
-        if let Some((rd, rz, s)) = self.retired_sensitivity.take() {
-            if stable && rd == *d && rz == self.state.z {
-                self.sensitivity = Some(s);
-            } else {
-                self.retired_sensitivity = Some((rd, rz, s));
-            }
+        if stable {
+            self.cache.reinstate(d, &self.state.z);
         }
         Ok(())
     }

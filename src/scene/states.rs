@@ -231,8 +231,8 @@ impl Scene {
                 String::new()
             }
         );
-        self.found_states = found;
-        self.state_search = Some(rep.clone());
+        self.cache.found_states = found;
+        self.cache.state_search = Some(rep.clone());
         if cancelled {
             return Err(Error::new(ErrorKind::Cancelled, rep.message.clone()));
         }
@@ -241,30 +241,30 @@ impl Scene {
 
     /// The other stable states of the last `find_states`, lowest energy first.
     pub fn found_states(&self) -> &[FoundState] {
-        &self.found_states
+        &self.cache.found_states
     }
 
     /// The report of the last `find_states` since the state or design last changed (its
     /// `current_energy` follows `adopt_state`), or None.
     pub fn state_search(&self) -> Option<&StateSearchReport> {
-        self.state_search.as_ref()
+        self.cache.state_search.as_ref()
     }
 
     /// Make found state `i` the scene's state. The state it replaces takes its place in the
     /// list (adopting `i` again goes back), and every distance is then measured from the new
     /// current state.
     pub fn adopt_state(&mut self, i: usize) -> Result<()> {
-        if i >= self.found_states.len() {
+        if i >= self.cache.found_states.len() {
             return Err(Error::invalid_argument(format!(
                 "index: {i} is out of range ({} found states)",
-                self.found_states.len()
+                self.cache.found_states.len()
             )));
         }
         // Found states and their search report are set and cleared together.
-        let Some(mut search) = self.state_search.take() else {
+        let Some(mut search) = self.cache.state_search.take() else {
             return Err(Error::invalid_argument("index: no state search at hand"));
         };
-        let mut list = std::mem::take(&mut self.found_states);
+        let mut list = std::mem::take(&mut self.cache.found_states);
         let chosen = &mut list[i];
         std::mem::swap(&mut chosen.state, &mut self.state);
         std::mem::swap(&mut chosen.fixed, &mut self.fixed);
@@ -285,8 +285,8 @@ impl Scene {
         for f in &mut list {
             (f.rms, f.max) = self.control_point_distance(&self.state, &f.state);
         }
-        self.found_states = list;
-        self.state_search = Some(search);
+        self.cache.found_states = list;
+        self.cache.state_search = Some(search);
         Ok(())
     }
 
@@ -342,8 +342,8 @@ impl Scene {
             stage_open: self.stage_open,
             at_equilibrium: self.at_equilibrium,
             last_report: self.last_report.take(),
-            sensitivity: self.sensitivity.take(),
-            frame_jacobian: self.frame_jacobian.take(),
+            sensitivity: self.cache.sensitivity.take(),
+            frame_jacobian: self.cache.frame_jacobian.take(),
         };
         let out = if self.seed_from(&probe) {
             let (rep, res) = self.solve(newton, &mut crate::solve::newton::no_progress);
@@ -361,8 +361,8 @@ impl Scene {
         self.stage_start = None;
         self.at_equilibrium = saved.at_equilibrium;
         self.last_report = saved.last_report;
-        self.sensitivity = saved.sensitivity;
-        self.frame_jacobian = saved.frame_jacobian;
+        self.cache.sensitivity = saved.sensitivity;
+        self.cache.frame_jacobian = saved.frame_jacobian;
         out
     }
 
