@@ -11,7 +11,8 @@ use kps::scene::Scene;
 use kps::solve::newton::{no_progress, NewtonSettings};
 
 /// Edit session on `s` with this goal, first-order target, then the result optimization
-/// (10 SQP iterations, `rest` weight; `KPS_NOWD`: trial solves without the watchdog), with
+/// (10 SQP iterations, `rest` weight; `KPS_NOWD`: trial solves without the watchdog,
+/// `KPS_TRIAL_TOL`: their tolerance), with
 /// its progress and report printed.
 fn edit_and_result(s: &mut Scene, verts: &[u32], goal: &[f64], w: &[f64], rest: f64) {
     let mut e = Edit::new(s).unwrap();
@@ -24,6 +25,12 @@ fn edit_and_result(s: &mut Scene, verts: &[u32], goal: &[f64], w: &[f64], rest: 
     };
     if std::env::var("KPS_NOWD").is_ok() {
         rs.newton.watchdog = false;
+    }
+    if let Some(t) = std::env::var("KPS_TRIAL_TOL")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        rs.newton.tolerance = t;
     }
     let t0 = std::time::Instant::now();
     let (rep, res) = optimize(&e, s, &tg.x_star, &rs, &mut |it, f| {
