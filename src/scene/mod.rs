@@ -316,17 +316,18 @@ impl Scene {
         Ok(self.cache.frame_jacobian.as_ref().expect("just computed"))
     }
 
+    /// The frame Jacobian and dz/dp at the current equilibrium (both computed on first use).
+    fn frame_and_sensitivity(&mut self) -> Result<(&FrameJacobian, &faer::Mat<f64>)> {
+        self.frame_jacobian()?;
+        let fj = self.cache.frame_jacobian.as_ref().expect("just computed");
+        let s = self.cache.sensitivity.as_ref().expect("computed with it");
+        Ok((fj, &s.dz))
+    }
+
     /// S_out (3V × 4Q): the derivative of the reported positions, column-major into `out`.
     pub fn write_reported_sensitivity(&mut self, out: &mut [f64]) -> Result<()> {
         let nv3 = 3 * self.layout.len();
-        self.frame_jacobian()?;
-        let fj = self.cache.frame_jacobian.as_ref().expect("just computed");
-        let dz = &self
-            .cache
-            .sensitivity
-            .as_ref()
-            .expect("computed with it")
-            .dz;
+        let (fj, dz) = self.frame_and_sensitivity()?;
         for (j, chunk) in out.chunks_exact_mut(nv3).enumerate() {
             let col = &dz.col(j).try_as_col_major().expect("contiguous").as_slice()[..nv3];
             fj.column(j, col, chunk);
@@ -338,14 +339,7 @@ impl Scene {
     pub fn reported_sensitivity(&mut self) -> Result<faer::Mat<f64>> {
         let nv3 = 3 * self.layout.len();
         let np = 4 * self.design.control_points.len();
-        self.frame_jacobian()?;
-        let fj = self.cache.frame_jacobian.as_ref().expect("just computed");
-        let dz = &self
-            .cache
-            .sensitivity
-            .as_ref()
-            .expect("computed with it")
-            .dz;
+        let (fj, dz) = self.frame_and_sensitivity()?;
         let mut out = faer::Mat::<f64>::zeros(nv3, np);
         for j in 0..np {
             let col = &dz.col(j).try_as_col_major().expect("contiguous").as_slice()[..nv3];
