@@ -569,3 +569,70 @@ fn a_nearly_neutral_softest_mode_is_reported() {
         assert_eq!(noted, neutral, "{name}: softness {softness:.2e}");
     }
 }
+
+/// `fallback_tolerance`: along two-disks' nearly neutral mode, 1e-11 is out of reach after an
+/// edit (Newton creeps along the mode, driven by the gradient's round-off). With the fallback
+/// the solve returns to its first stable iterate at 1e-9, which is exactly where a solve at
+/// tolerance 1e-9 ends (the iterates before it are the same). Where 1e-11 is reachable
+/// (disk-cross) the fallback changes nothing.
+#[test]
+fn an_unreachable_tolerance_falls_back_to_the_first_stable_iterate_at_the_looser_one() {
+    let edited = |name: &str, frac: f64| {
+        let d = common::load(name);
+        let mut s = Scene::new(&d).unwrap();
+        solve(&mut s);
+        let nq = d.control_points.len();
+        let mut p = d.parameters();
+        p[2] += frac * s.diameter();
+        p[2 * nq] *= 1.2;
+        p[3 * nq + 1] *= 1.25;
+        assert!(s.set_design(&d.with_parameters(&p).unwrap()).unwrap());
+        s
+    };
+    let strict = NewtonSettings {
+        tolerance: 1e-11,
+        max_iterations: 60,
+        ..Default::default()
+    };
+    let with_fallback = NewtonSettings {
+        fallback_tolerance: 1e-9,
+        ..strict.clone()
+    };
+    // two-disks, control point 1 moved by 1.5 % of the diameter, two widths +20/25 %.
+    let mut a = edited("two-disks", 0.015);
+    let (ra, res) = a.solve(&strict, &mut no_progress);
+    assert!(res.is_err(), "1e-11 reached: {}", ra.message);
+    let mut b = edited("two-disks", 0.015);
+    let (rb, res) = b.solve(&with_fallback, &mut no_progress);
+    res.unwrap_or_else(|e| panic!("{e}"));
+    assert!(rb.stable && rb.residual <= 1e-9, "{}", rb.message);
+    assert!(rb.message.contains("fallback tolerance"), "{}", rb.message);
+    let mut c = edited("two-disks", 0.015);
+    let rc = solve(&mut c);
+    assert_eq!(
+        b.state.z, c.state.z,
+        "not the 1e-9 solve's end: {}",
+        rb.message
+    );
+    assert_eq!(rb.energy, rc.energy);
+    assert!(
+        rb.iterations <= rc.iterations + 5,
+        "{} vs {}",
+        rb.iterations,
+        rc.iterations
+    );
+    println!(
+        "two-disks: strict {} it ({}); fallback {} it, 1e-9 solve {} it",
+        ra.iterations, ra.message, rb.iterations, rc.iterations
+    );
+    // disk-cross: 1e-11 is reached; the fallback leaves every iterate as it was.
+    let mut a = edited("disk-cross", 0.015);
+    let (ra, res) = a.solve(&strict, &mut no_progress);
+    res.unwrap_or_else(|e| panic!("{e}"));
+    let mut b = edited("disk-cross", 0.015);
+    let (rb, res) = b.solve(&with_fallback, &mut no_progress);
+    res.unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(ra.iterations, rb.iterations);
+    assert_eq!(a.state.z, b.state.z);
+    assert!(!rb.message.contains("fallback"), "{}", rb.message);
+}

@@ -92,7 +92,9 @@ pub struct ResultSettings {
     /// weight 1 (default 0: the rest is free).
     pub rest_weight: f64,
     /// Newton settings of the equilibrium solves (tolerance 1e-11: the objective compares
-    /// equilibria to ~1e-6 of an edit; at most 100 iterations: a trial that needs more is a step
+    /// equilibria to ~1e-6 of an edit; where a nearly neutral mode puts that out of reach, the
+    /// library's default 1e-9 (`NewtonSettings::fallback_tolerance`: two-disks' trials crept
+    /// to the iteration cap without it, and its drags closed 0 %); at most 100 iterations: a trial that needs more is a step
     /// too far and is rejected like one that does not decrease F). Why not fewer: a lower cap
     /// refuses trials the soft designs need. Measured over the drag benchmark (72 drags, 10 SQP
     /// iterations), a cap of 50 cut the total time 1391 → 970 s but ended 12 drags farther
@@ -118,6 +120,7 @@ impl Default for ResultSettings {
             max_trials: 8,
             newton: NewtonSettings {
                 tolerance: 1e-11,
+                fallback_tolerance: 1e-9,
                 max_iterations: 100,
                 ..Default::default()
             },

@@ -116,8 +116,9 @@ pub struct CompensationSettings {
     pub max_trials: u32,
     /// Largest stretch change per step of the continuation candidate (0.02; see `run`).
     pub continuation_step: f64,
-    /// Newton settings of the re-solves (tolerance 1e-10, at most 100 iterations: a trial that
-    /// needs more is a step too far).
+    /// Newton settings of the re-solves (tolerance 1e-10, falling back to 1e-9 where a nearly
+    /// neutral mode puts 1e-10 out of reach (`NewtonSettings::fallback_tolerance`), at most
+    /// 100 iterations: a trial that needs more is a step too far).
     pub newton: NewtonSettings,
 }
 
@@ -132,6 +133,7 @@ impl Default for CompensationSettings {
             continuation_step: 0.02,
             newton: NewtonSettings {
                 tolerance: 1e-10,
+                fallback_tolerance: 1e-9,
                 max_iterations: 100,
                 ..Default::default()
             },

@@ -268,6 +268,8 @@ impl Solver {
             self.watch = None;
         }
         let start_z = set.max_move.is_finite().then(|| st.z.clone());
+        // The first iterate that met `fallback_tolerance` (stable), and when.
+        let mut fallback: Option<(State, u32)> = None;
         let mut t_iterate = Instant::now();
         let stop = loop {
             if let Some(h) = rep.history.last_mut() {
@@ -305,6 +307,18 @@ impl Solver {
                 rep.min_eigenvalue = self.min_eigenvalue_pd(30);
                 self.factored_z = Some(st.z.clone());
                 break done;
+            }
+            if inertia.loosely && fallback.is_none() {
+                fallback = Some((st.clone(), rep.iterations));
+            }
+            if fallback
+                .as_ref()
+                .is_some_and(|(_, at)| rep.iterations >= at + FALLBACK_PATIENCE)
+            {
+                let why = "patience exhausted";
+                if let Some(t) = self.return_to_fallback(model, st, &mut rep, &mut fallback, why) {
+                    break t;
+                }
             }
             if rep.iterations >= set.max_iterations {
                 rep.iteration_limit = true;
@@ -437,6 +451,15 @@ impl Solver {
             }
             *st = model.accept(st, &trial);
         };
+        let why = match stop {
+            Termination::IterationLimit { .. } => Some("iteration limit"),
+            Termination::LineSearchFailed { .. } => Some("line search failed"),
+            Termination::LeftNeighbourhood { .. } => Some("left max_move"),
+            _ => None,
+        };
+        let stop = why
+            .and_then(|why| self.return_to_fallback(model, st, &mut rep, &mut fallback, why))
+            .unwrap_or(stop);
         self.mu = mu;
         let resumable = !stop.converged() && st.z.iter().all(|v| v.is_finite());
         self.resume_z = resumable.then(|| st.z.clone());
@@ -457,6 +480,51 @@ impl Solver {
         }
         let result = stop.result(&rep.message);
         (rep, result)
+    }
+}
+
+/// Iterations a solve goes on towards `tolerance` after meeting `fallback_tolerance`: Newton
+/// converges quadratically there (one or two iterations from 1e-9 to 1e-11 on the bundled
+/// designs), so five without it mean the tolerance is out of reach.
+const FALLBACK_PATIENCE: u32 = 5;
+
+impl Solver {
+    /// Return to the iterate kept by `NewtonSettings::fallback_tolerance` (if any) and certify
+    /// it again (the factorization and the stability estimate at the final state); None
+    /// without one (or if it no longer factors, which a deterministic re-assembly rules out).
+    fn return_to_fallback(
+        &mut self,
+        model: &Model,
+        st: &mut State,
+        rep: &mut SolveReport,
+        fallback: &mut Option<(State, u32)>,
+        why: &'static str,
+    ) -> Option<Termination> {
+        let (kept, at) = fallback.take()?;
+        let energy = model.assemble(&kept, &mut self.g, &mut self.gabs, Some(&mut self.asm));
+        let (res, _) = self.residual();
+        let (pd, _) = self.factorize_to_roundoff(&mut None);
+        if !pd {
+            return None;
+        }
+        *st = kept;
+        self.watch = None;
+        rep.residual = res;
+        rep.energy = energy;
+        rep.stable = true;
+        rep.iteration_limit = false;
+        rep.history.push(IterationRecord {
+            residual: res,
+            energy,
+            ..Default::default()
+        });
+        rep.min_eigenvalue = self.min_eigenvalue_pd(30);
+        self.factored_z = Some(st.z.clone());
+        Some(Termination::ConvergedLoosely {
+            residual: res,
+            further: rep.iterations - at,
+            why,
+        })
     }
 }
 

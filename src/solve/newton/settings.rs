@@ -51,6 +51,15 @@ pub struct NewtonSettings {
     /// from where the call started (mm): a warm solve that far from its prediction is heading
     /// for another equilibrium. Default ∞ (no limit); inverse design's trial solves set it.
     pub max_move: f64,
+    /// A looser residual tolerance for a solve whose `tolerance` is out of reach: the first
+    /// stable iterate (positive definite, to round-off at least) with a residual at or below
+    /// it is kept, and when `tolerance` is not met within `FALLBACK_PATIENCE` more iterations
+    /// (or the solve stops otherwise) the solve returns there, converged at this tolerance
+    /// and saying so. Why: along a nearly neutral mode (the orientation of a buckled, nearly
+    /// axisymmetric part) the gradient's round-off drives Newton to creep: two-disks after a
+    /// 1.5 % edit reaches 9.7e-11 in 21 iterations, then creeps 380 more at tolerance 1e-11.
+    /// Default 0 (off); inverse design's trial solves use 1e-9, the default `tolerance`.
+    pub fallback_tolerance: f64,
     /// faer parallelism. Default `Par::Seq` (≈ 2× faster than rayon on 2 cores).
     pub par: Par,
 }
@@ -73,6 +82,7 @@ impl Default for NewtonSettings {
             watchdog_max_rise: 3e4,
             skip_certified_failures: true,
             max_move: f64::INFINITY,
+            fallback_tolerance: 0.0,
             par: Par::Seq,
         }
     }
@@ -94,6 +104,13 @@ impl NewtonSettings {
                 "tolerance",
                 "must be a positive finite number",
                 self.tolerance.to_string(),
+            );
+        }
+        if !(self.fallback_tolerance.is_finite() && self.fallback_tolerance >= 0.0) {
+            return bad(
+                "fallback_tolerance",
+                "must be a finite number ≥ 0 (0 = off)",
+                self.fallback_tolerance.to_string(),
             );
         }
         if self.max_iterations == 0 {
@@ -165,5 +182,16 @@ mod tests {
         .validate("s")
         .unwrap_err();
         assert!(e.message.contains("armijo"), "{}", e.message);
+        let e = NewtonSettings {
+            fallback_tolerance: -1.0,
+            ..Default::default()
+        }
+        .validate("s")
+        .unwrap_err();
+        assert!(
+            e.message.starts_with("s.fallback_tolerance:"),
+            "{}",
+            e.message
+        );
     }
 }

@@ -23,6 +23,14 @@ pub(super) enum Termination {
         gradient: f64,
         floor: f64,
     },
+    /// `tolerance` out of reach: returned to the first stable iterate with residual ≤
+    /// `fallback_tolerance` (`NewtonSettings::fallback_tolerance`).
+    ConvergedLoosely {
+        residual: f64,
+        /// Iterations spent after it, and why they ended.
+        further: u32,
+        why: &'static str,
+    },
     IterationLimit {
         residual: f64,
         positive_definite: bool,
@@ -48,6 +56,7 @@ impl Termination {
             Termination::Converged { .. }
                 | Termination::ConvergedToRoundoff { .. }
                 | Termination::ConvergedAtFloor { .. }
+                | Termination::ConvergedLoosely { .. }
         )
     }
 
@@ -72,6 +81,17 @@ impl Termination {
                 "converged at round-off: |g| = {gradient:.3e} ≤ ε·|diag H|·max|x| = {floor:.3e} \
                  (the gradient cannot be resolved further; residual {res:.3e}), \
                  Hessian positive definite (stable)"
+            ),
+            Termination::ConvergedLoosely {
+                residual: res,
+                further,
+                why,
+            } => format!(
+                "converged at the fallback tolerance: residual {res:.3e} ≤ {:.1e}, Hessian \
+                 positive definite (to round-off at least; stable); the tolerance {tol:.1e} was \
+                 out of reach ({further} further iterations did not meet it: {why}), so the \
+                 solve returned to that iterate",
+                set.fallback_tolerance
             ),
             Termination::IterationLimit {
                 residual: res,
@@ -129,6 +149,8 @@ pub(super) struct Inertia {
     pub dscale: Option<Vec<f64>>,
     /// Converged (and how), or None.
     pub converged: Option<Termination>,
+    /// Not converged, but stable with residual ≤ `fallback_tolerance`.
+    pub loosely: bool,
 }
 
 impl Solver {
@@ -187,12 +209,15 @@ impl Solver {
         } else {
             None
         };
+        let loose = res <= set.fallback_tolerance;
         let (pd, roundoff) = match lb {
             Some(_) => (false, false),
-            None if res <= set.tolerance => self.factorize_to_roundoff(&mut dscale),
+            None if res <= set.tolerance || loose => self.factorize_to_roundoff(&mut dscale),
             None => (self.chol.factorize(&self.asm.mat), false),
         };
-        let floor = if pd && res > set.tolerance {
+        // (the floor test is for H itself: a shifted factorization occurs above tolerance
+        // only with a fallback tolerance)
+        let floor = if pd && !roundoff && res > set.tolerance {
             self.roundoff_floor(model, st)
         } else {
             0.0
@@ -213,6 +238,7 @@ impl Solver {
             positive_definite: pd,
             bound: lb.unwrap_or(0.0),
             dscale,
+            loosely: converged.is_none() && pd && loose,
             converged,
         }
     }

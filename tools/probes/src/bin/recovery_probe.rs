@@ -168,7 +168,7 @@ fn main() {
         return;
     }
     let set = NewtonSettings {
-        tolerance: 1e-11,
+        tolerance: f("KPS_TOL", 1e-11),
         max_iterations: 400,
         ..Default::default()
     };
