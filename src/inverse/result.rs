@@ -18,7 +18,7 @@
 //! is invalid or whose layout needs a remesh costs no solve and halves the trust box below
 //! it (up to `MAX_REFUSED_SHAPES` per iteration; an accepted step doubles it back, up to its
 //! full size); a trial solve that does not converge, strays from its warm start towards
-//! another equilibrium (`MOVE_FACTOR`) or is rejected halves the box below its step too. A
+//! another equilibrium (`trial_max_move`) or is rejected halves the box below its step too. A
 //! restored best iterate keeps its S (`Scene::restore`), so every trial starts from
 //! z + S Δp. The objective never increases and the goal distance never exceeds its initial
 //! value.
@@ -39,9 +39,10 @@
 //! report gives the goal distance before and after.
 
 use super::edit::Edit;
+use super::trial_max_move;
 use crate::error::{Error, ErrorKind, Result};
 use crate::scene::Scene;
-use crate::solve::newton::{largest_move, NewtonSettings};
+use crate::solve::newton::NewtonSettings;
 use clarabel::algebra::*;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT::NonnegativeConeT,
@@ -101,7 +102,7 @@ pub struct ResultSettings {
     /// from their goals (disk-spokes 2 %: 0.25 → 3.1 mm; Car 5 %: 66 → 164 mm; Car 10 % with
     /// the rest kept: 161 → 449 mm), 3 closer; a cap of 30 was worse (square-ghost-split 5 %:
     /// 1.2 → 32.7 mm). Each trial also stops once it strays from its warm start
-    /// (`MOVE_FACTOR`; `max_move` here is overridden per trial).
+    /// (`trial_max_move`; `max_move` here is overridden per trial).
     pub newton: NewtonSettings,
 }
 
@@ -176,16 +177,6 @@ pub const LIMIT_CONSTRAINTS: u32 = 16;
 /// Iterations looked back on for `LIMIT_MESH` / `LIMIT_INVALID_DESIGN`: refusals there mean
 /// the steps the optimizer wanted were cut short by them.
 const REFUSAL_WINDOW: usize = 3;
-
-/// A trial solve stops as heading for another equilibrium once a vertex has moved more than
-/// `MOVE_FACTOR` × the warm start's own largest vertex move (from the best iterate) plus
-/// `MOVE_FLOOR` × the diameter from that start (`NewtonSettings::max_move`). Why: measured on
-/// Car's 2 % drag (rest kept), the 13 trials that stayed on the branch ended at most 2.1× their
-/// predicted move from the warm start (0.005–6.0 mm), the 4 that went to other equilibria
-/// 3.8–61× (51–158 mm) after 80–100 Newton iterations each, 371 of the run's 480; stopped by
-/// this rule they took 17–41, the run 57 s instead of 121 s for the same result.
-const MOVE_FACTOR: f64 = 2.0;
-const MOVE_FLOOR: f64 = 0.02;
 
 /// Refused steps (invalid design, remesh needed) per iteration before giving up: each halves
 /// the trust box, so 12 leave 2.4e-4 of the step first refused.
@@ -667,10 +658,8 @@ fn run(
             let d = trial_design.take().expect("set above");
             trials += 1;
             rep.solves += 1;
-            let n3 = 3 * nv;
-            let predicted = largest_move(&scene.state.z[..n3], &best.state.z[..n3]);
             let newton = NewtonSettings {
-                max_move: MOVE_FACTOR * predicted + MOVE_FLOOR * diameter,
+                max_move: trial_max_move(scene, &best.state),
                 ..set.newton.clone()
             };
             let t = Instant::now();

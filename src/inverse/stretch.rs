@@ -29,6 +29,7 @@
 //! not converge, so the bare stretch's 16.0 mm stood), and the message says what the
 //! candidates re-solved to. The scene ends where it started.
 
+use super::trial_max_move;
 use crate::align::kabsch;
 use crate::design::{edit, Design};
 use crate::error::{Error, ErrorKind, Result};
@@ -170,6 +171,8 @@ struct Tally {
     worse_count: u32,
     /// Did not converge within the trial budget, or converged to an unstable state.
     not_converged: u32,
+    /// Stopped heading for another equilibrium (`trial_max_move`).
+    strayed: u32,
     unstable: u32,
     /// Would need a remesh (the layout change inverts or flattens a fabric triangle).
     remesh: u32,
@@ -199,6 +202,13 @@ impl Tally {
             parts.push(format!(
                 "{} did not converge (a trial gets {budget} Newton iterations, a continuation step a full solve's)",
                 self.not_converged
+            ));
+        }
+        if self.strayed > 0 {
+            parts.push(format!(
+                "{} headed for another equilibrium (a vertex moved more than twice the warm \
+                 start's predicted move plus 2 % of the diameter)",
+                self.strayed
             ));
         }
         if self.unstable > 0 {
@@ -276,10 +286,13 @@ fn aligned_residual(x: &[f64], x0: &[f64]) -> (Vec<f64>, nalgebra::Matrix3<f64>)
 
 /// Re-solve design `d` warm from `from` (the scene is put there first if it is elsewhere):
 /// the equilibrium and its change, or None if it does not converge to a stable state or would
-/// need a remesh. A rejected trial leaves the scene at `from`.
+/// need a remesh. A rejected trial leaves the scene at `from`. `bare`: the stretch alone (no
+/// `trial_max_move` limit).
+#[allow(clippy::too_many_arguments)]
 fn trial(
     scene: &mut Scene,
     d: &Design,
+    bare: bool,
     from: &Best,
     x0: &[f64],
     set: &CompensationSettings,
@@ -295,9 +308,21 @@ fn trial(
     }
     scene.set_design(d)?;
     rep.solves += 1;
-    let (sr, res) = scene.solve(&set.newton, &mut crate::solve::newton::no_progress);
+    // A candidate heading for another equilibrium is stopped early (`trial_max_move`); the
+    // bare stretch, the reference, goes wherever it deploys.
+    let newton = NewtonSettings {
+        max_move: if bare {
+            f64::INFINITY
+        } else {
+            trial_max_move(scene, &from.state)
+        },
+        ..set.newton.clone()
+    };
+    let (sr, res) = scene.solve(&newton, &mut crate::solve::newton::no_progress);
     if res.is_err() || !sr.stable {
-        if res.is_err() {
+        if sr.strayed {
+            tally.strayed += 1;
+        } else if res.is_err() {
             tally.not_converged += 1;
         } else {
             tally.unstable += 1;
@@ -393,7 +418,7 @@ fn run(
         ..set.clone()
     };
     let mut tally = Tally::default();
-    let Some((state, change)) = trial(scene, &bare, &start, &x0, &bare_set, rep, &mut tally)?
+    let Some((state, change)) = trial(scene, &bare, true, &start, &x0, &bare_set, rep, &mut tally)?
     else {
         return Err(Error::new(
             ErrorKind::NotConverged,
@@ -433,7 +458,9 @@ fn run(
     // From the start: the first-order compensation predicts its equilibrium near x₀ (that is
     // its point), while the bare stretch's is a whole stretch change away (Car 1.3 → 1.4:
     // 15.7 mm RMS; started there, it re-solved to another state).
-    if let Some((state, change)) = trial(scene, &fo.design, &start, &x0, set, rep, &mut tally)? {
+    if let Some((state, change)) =
+        trial(scene, &fo.design, false, &start, &x0, set, rep, &mut tally)?
+    {
         if change >= best.change {
             tally.worse(change);
         }
@@ -538,7 +565,7 @@ fn run(
                     continue;
                 }
             };
-            match trial(scene, &d, &best, &x0, set, rep, &mut tally)? {
+            match trial(scene, &d, false, &best, &x0, set, rep, &mut tally)? {
                 Some((state, change)) if change < best.change => {
                     accepted = Some(Best {
                         design: d,

@@ -478,6 +478,7 @@ impl Solver {
         if matches!(stop, Termination::IterationLimit { .. }) {
             rep.message.push_str(&limit_trend(&rep.history));
         }
+        rep.strayed = matches!(stop, Termination::LeftNeighbourhood { .. });
         let result = stop.result(&rep.message);
         (rep, result)
     }

@@ -60,6 +60,8 @@ pub struct SolveReport {
     pub escapes: u32,
     /// Stopped because the iteration budget was used up (not for any other failure).
     pub iteration_limit: bool,
+    /// Stopped because an iterate left `NewtonSettings::max_move` of the start.
+    pub strayed: bool,
     /// One record per iterate visited (the last one is the final state).
     pub history: Vec<IterationRecord>,
     /// Leading `history` records that belong to a coarse start's levels (other meshes: the
