@@ -13,6 +13,7 @@ pub mod output_frame;
 pub mod rod_bend_twist;
 pub mod rod_stretch;
 pub mod system;
+pub mod terms;
 
 #[cfg(test)]
 mod rod_demo_tests;

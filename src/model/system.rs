@@ -7,15 +7,15 @@
 
 use super::fabric_hinge::{self as hinge, HingeRest};
 use super::fabric_stvk::{self as stvk, CstRest, PlaneStress};
-use super::fabric_tension as tension;
 use super::junction::{self, Attachment, AttachmentState, V10};
 use super::materials::Section;
 use super::rod_bend_twist::{self as bt, StencilFrames, StencilRest, V11};
-use super::rod_stretch::{self as stretch, StretchParams};
+use super::rod_stretch::StretchParams;
+use super::terms::{Group, Term, Visitor};
 use crate::design::topology::{End, Network};
 use crate::design::{Design, FabricMaterial, StvkYoung};
 use crate::error::{Error, Result};
-use crate::linalg::sparse::{Assembler, PartBuffers};
+use crate::linalg::sparse::{Assembler, PartBuffers, ScatterLists};
 use nalgebra::{Vector2, Vector3};
 
 #[derive(Clone, Debug)]
@@ -89,14 +89,6 @@ pub const TENSION_REGULARIZATION: f64 = 3e-3;
 /// Fabric elements (CSTs + hinges) from which the Hessian assembly runs in two parts, in
 /// parallel (below, thread start-up and the second buffers cost more than they save).
 const PARALLEL_MIN_ELEMENTS: usize = 4000;
-
-/// Rod stencils from which two threads evaluate them (`assemble`): a scoped thread's start
-/// costs tens of µs, a stencil's gradient and Hessian a few µs (Car: the rod part took 11 ms
-/// for 3 300 stencils with their stretch and junction terms).
-const PARALLEL_MIN_STENCILS: usize = 256;
-
-/// f64s per buffered stencil result: energy, gradient (11), Hessian (11 × 11).
-const STENCIL_RECORD: usize = 1 + 11 + 121;
 
 /// Threads of the parallel element evaluation: the available cores, capped at 8;
 /// `KPS_ASSEMBLY_THREADS` overrides (1 = serial).
@@ -547,35 +539,15 @@ impl Model {
 
     /// Global DOF lists of all elements, in the order `assemble` visits them.
     pub fn element_dofs(&self) -> Vec<Vec<usize>> {
-        let mut out = Vec::new();
-        for s in &self.stretch {
-            let (a, b) = (3 * s.v[0], 3 * s.v[1]);
-            out.push(vec![a, a + 1, a + 2, b, b + 1, b + 2]);
+        struct Lists(Vec<Vec<usize>>);
+        impl Visitor for Lists {
+            fn visit<const N: usize, T: Term<N>>(&mut self, t: &T) {
+                self.0.extend((0..t.len()).map(|i| t.dofs(i).to_vec()));
+            }
         }
-        for s in &self.stencils {
-            out.push(self.stencil_dofs(s).to_vec());
-        }
-        for a in &self.attachments {
-            out.push(self.attach_dofs(a).to_vec());
-        }
-        let tri = |t: &[usize; 3]| {
-            t.iter()
-                .flat_map(|&v| [3 * v, 3 * v + 1, 3 * v + 2])
-                .collect::<Vec<_>>()
-        };
-        match &self.fabric {
-            Fabric::None => {}
-            Fabric::Stvk { csts, .. } => out.extend(csts.iter().map(|c| tri(&c.v))),
-            Fabric::Tension { films, .. } => out.extend(films.iter().map(|c| tri(&c.v))),
-        }
-        for h in &self.hinges {
-            out.push(
-                h.v.iter()
-                    .flat_map(|&v| [3 * v, 3 * v + 1, 3 * v + 2])
-                    .collect(),
-            );
-        }
-        out
+        let mut out = Lists(Vec::new());
+        self.visit_terms(&mut out);
+        out.0
     }
 
     /// Whether the projected Newton step suits this model (`NewtonSettings::projected_step_mu`):
@@ -586,169 +558,99 @@ impl Model {
 
     /// Energy at a trial point z, with rod frames transported from the base `st` (E_k of the
     /// DER sheet §1.6: the function a line search must use). Non-finite for invalid states.
+    /// The rod terms and the fabric terms are summed apart, each in element order.
     pub fn energy_trial(&self, st: &State, z: &[f64]) -> f64 {
-        let mut e = 0.0;
-        for s in &self.stretch {
-            e += stretch::energy(&s.p, &v3(z, s.v[0]), &v3(z, s.v[1]));
+        struct Trial<'a> {
+            st: &'a State,
+            z: &'a [f64],
+            sums: [f64; 2],
         }
-        for (i, s) in self.stencils.iter().enumerate() {
-            e += bt::energy_transported(
-                &self.stencil_q(z, s),
-                &self.stencil_q(&st.z, s),
-                &self.stencil_frames(st, i),
-                &s.rest,
-            );
+        impl Visitor for Trial<'_> {
+            fn visit<const N: usize, T: Term<N>>(&mut self, t: &T) {
+                // (a local running sum: kept in a register, the same additions in order)
+                let (st, z) = (self.st, self.z);
+                let k = (T::GROUP == Group::Fabric) as usize;
+                let mut sum = self.sums[k];
+                for i in 0..t.len() {
+                    sum += t.energy_trial(i, st, z);
+                }
+                self.sums[k] = sum;
+            }
         }
-        for (i, a) in self.attachments.iter().enumerate() {
-            e += junction::energy_transported(
-                &self.attach_y(z, a),
-                &self.attach_y(&st.z, a),
-                &a.att,
-                &st.att[i],
-            );
-        }
-        e + self.frame_free_energy(z)
+        let mut v = Trial {
+            st,
+            z,
+            sums: [0.0; 2],
+        };
+        self.visit_terms(&mut v);
+        v.sums[0] + v.sums[1]
     }
 
     /// Energy by term at `st`: [rod stretch, rod bending and twist, junctions, fabric
     /// (membrane or film), fabric hinges] (N·mm), for diagnostics.
     pub fn energy_terms(&self, st: &State) -> [f64; 5] {
-        let z = &st.z;
-        let mut t = [0.0; 5];
-        for s in &self.stretch {
-            t[0] += stretch::energy(&s.p, &v3(z, s.v[0]), &v3(z, s.v[1]));
+        struct Terms<'a> {
+            st: &'a State,
+            /// Per term visited, and the running fabric sum (membrane or film, then hinges).
+            each: Vec<f64>,
+            fabric: f64,
         }
-        for (i, s) in self.stencils.iter().enumerate() {
-            t[1] += bt::energy(&self.stencil_q(z, s), &self.stencil_frames(st, i), &s.rest);
-        }
-        for (i, a) in self.attachments.iter().enumerate() {
-            t[2] += junction::energy(&self.attach_y(z, a), &a.att, &st.att[i]);
-        }
-        let hinges: f64 = self
-            .hinges
-            .iter()
-            .map(|h| {
-                let x = |k: usize| v3(z, h.v[k]);
-                hinge::energy(&x(0), &x(1), &x(2), &x(3), &h.rest, self.hinge_k)
-            })
-            .sum();
-        t[3] = self.frame_free_energy(z) - hinges;
-        t[4] = hinges;
-        t
-    }
-
-    fn frame_free_energy(&self, z: &[f64]) -> f64 {
-        let mut e = 0.0;
-        match &self.fabric {
-            Fabric::None => {}
-            Fabric::Stvk {
-                mat,
-                thickness,
-                csts,
-            } => {
-                for c in csts {
-                    e += stvk::energy(
-                        &v3(z, c.v[0]),
-                        &v3(z, c.v[1]),
-                        &v3(z, c.v[2]),
-                        &c.rest,
-                        mat,
-                        *thickness,
-                    );
+        impl Visitor for Terms<'_> {
+            fn visit<const N: usize, T: Term<N>>(&mut self, t: &T) {
+                let mut sum = 0.0;
+                for i in 0..t.len() {
+                    let e = t.energy(i, self.st);
+                    sum += e;
+                    if T::GROUP == Group::Fabric {
+                        self.fabric += e;
+                    }
                 }
-            }
-            Fabric::Tension { sigma, films, reg } => {
-                for c in films {
-                    let (x0, x1, x2) = (v3(z, c.v[0]), v3(z, c.v[1]), v3(z, c.v[2]));
-                    e += tension::energy(&x0, &x1, &x2, *sigma)
-                        + stvk::energy(&x0, &x1, &x2, &c.rest, reg, 1.0);
-                }
+                self.each.push(sum);
             }
         }
-        for h in &self.hinges {
-            e += hinge::energy(
-                &v3(z, h.v[0]),
-                &v3(z, h.v[1]),
-                &v3(z, h.v[2]),
-                &v3(z, h.v[3]),
-                &h.rest,
-                self.hinge_k,
-            );
-        }
-        e
+        let mut v = Terms {
+            st,
+            each: Vec::new(),
+            fabric: 0.0,
+        };
+        self.visit_terms(&mut v);
+        let hinges = *v.each.last().expect("the hinges are visited last");
+        [v.each[0], v.each[1], v.each[2], v.fabric - hinges, hinges]
     }
 
-    /// Fabric part of `assemble` for a large StVK fabric (CST elements numbered from `el`,
-    /// hinges after them): energy returned, gradient and |gradient| added to `g`, `gabs`,
-    /// Hessian to `asm`. Part A (the first halves of the CSTs and of the hinges) goes straight
-    /// into the outputs, part B into the assembler's second buffers, added at the end; with
-    /// `threads` > 1 the two parts run concurrently. Why not evaluate in parallel and scatter
-    /// serially: the per-element results (≈ 50 MB at Car size) went through memory twice and
-    /// the scatter, a third of the assembly, stayed serial.
-    #[allow(clippy::too_many_arguments)]
+    /// Fabric part of `assemble` for a large StVK fabric (elements numbered from `el`):
+    /// energy returned, gradient and |gradient| added to `g`, `gabs`, Hessian to `asm`. Part A
+    /// (the first half of each fabric term's elements) goes straight into the outputs, part B
+    /// into the assembler's second buffers, added at the end; with `threads` > 1 the two parts
+    /// run concurrently. Why not evaluate in parallel and scatter serially: the per-element
+    /// results (≈ 50 MB at Car size) went through memory twice and the scatter, a third of the
+    /// assembly, stayed serial.
     fn fabric_two_part(
         &self,
-        z: &[f64],
-        mat: &PlaneStress,
-        thickness: f64,
-        csts: &[CstEl],
+        st: &State,
         el: usize,
         g: &mut [f64],
         gabs: &mut [f64],
         asm: &mut Assembler,
         threads: usize,
     ) -> f64 {
-        let (nc, nh) = (csts.len(), self.hinges.len());
         let (lists, vals, part) = asm.two_part(g.len());
-        let run = |cs: std::ops::Range<usize>,
-                   hs: std::ops::Range<usize>,
-                   vals: &mut [f64],
-                   g: &mut [f64],
-                   gabs: &mut [f64]|
-         -> f64 {
-            let mut energy = 0.0;
-            let mut psd_buf = Vec::new();
-            let mut add_grad = |dofs: &[usize], ge: &[f64]| {
-                for (k, &d) in dofs.iter().enumerate() {
-                    g[d] += ge[k];
-                    gabs[d] += ge[k].abs();
-                }
+        let lists = &lists;
+        let run = |second: bool, vals: &mut [f64], g: &mut [f64], gabs: &mut [f64]| -> f64 {
+            let mut v = HalfAssembly {
+                st,
+                second,
+                el,
+                lists,
+                vals,
+                g,
+                gabs,
+                psd_buf: Vec::new(),
+                energy: 0.0,
             };
-            for i in cs {
-                let c = &csts[i];
-                let (x0, x1, x2) = (v3(z, c.v[0]), v3(z, c.v[1]), v3(z, c.v[2]));
-                energy += stvk::energy(&x0, &x1, &x2, &c.rest, mat, thickness);
-                let (a, b, d) = (3 * c.v[0], 3 * c.v[1], 3 * c.v[2]);
-                add_grad(
-                    &[a, a + 1, a + 2, b, b + 1, b + 2, d, d + 1, d + 2],
-                    stvk::gradient(&x0, &x1, &x2, &c.rest, mat, thickness).as_slice(),
-                );
-                let he = stvk::hessian(&x0, &x1, &x2, &c.rest, mat, thickness);
-                lists.add(el + i, 9, he.as_slice(), vals, &mut psd_buf);
-            }
-            let mut dofs = [0usize; 12];
-            for i in hs {
-                let h = &self.hinges[i];
-                for (k, &v) in h.v.iter().enumerate() {
-                    dofs[3 * k..3 * k + 3].copy_from_slice(&[3 * v, 3 * v + 1, 3 * v + 2]);
-                }
-                let x = [v3(z, h.v[0]), v3(z, h.v[1]), v3(z, h.v[2]), v3(z, h.v[3])];
-                let (e, ge, he) = hinge::energy_gradient_hessian(
-                    &x[0],
-                    &x[1],
-                    &x[2],
-                    &x[3],
-                    &h.rest,
-                    self.hinge_k,
-                );
-                energy += e;
-                add_grad(&dofs, ge.as_slice());
-                lists.add(el + nc + i, 12, he.as_slice(), vals, &mut psd_buf);
-            }
-            energy
+            self.visit_fabric_terms(&mut v);
+            v.energy
         };
-        let (a_c, a_h) = (0..nc / 2, 0..nh / 2);
-        let (b_c, b_h) = (nc / 2..nc, nh / 2..nh);
         let PartBuffers {
             vals: pv,
             g: pg,
@@ -756,16 +658,16 @@ impl Model {
         } = part;
         let (ea, eb) = if threads > 1 {
             std::thread::scope(|sc| {
-                let second = sc.spawn(|| run(b_c, b_h, pv, pg, pa));
-                let ea = run(a_c, a_h, vals, g, gabs);
+                let second = sc.spawn(|| run(true, pv, pg, pa));
+                let ea = run(false, vals, g, gabs);
                 match second.join() {
                     Ok(eb) => (ea, eb),
                     Err(panic) => std::panic::resume_unwind(panic),
                 }
             })
         } else {
-            let ea = run(a_c, a_h, vals, g, gabs);
-            (ea, run(b_c, b_h, pv, pg, pa))
+            let ea = run(false, vals, g, gabs);
+            (ea, run(true, pv, pg, pa))
         };
         for (v, p) in vals.iter_mut().zip(pv.iter()) {
             *v += p;
@@ -803,204 +705,59 @@ impl Model {
         mut asm: Option<&mut Assembler>,
         threads: usize,
     ) -> f64 {
-        let z = &st.z;
         g.iter_mut().for_each(|v| *v = 0.0);
         gabs.iter_mut().for_each(|v| *v = 0.0);
         if let Some(a) = asm.as_deref_mut() {
             a.zero();
         }
-        let mut energy = 0.0;
-        let mut el = 0usize;
-        let scatter = |dofs: &[usize], ge: &[f64], g: &mut [f64], gabs: &mut [f64]| {
-            for (k, &d) in dofs.iter().enumerate() {
-                g[d] += ge[k];
-                gabs[d] += ge[k].abs();
-            }
-        };
-        for s in &self.stretch {
-            let (x0, x1) = (v3(z, s.v[0]), v3(z, s.v[1]));
-            energy += stretch::energy(&s.p, &x0, &x1);
-            let ge = stretch::gradient(&s.p, &x0, &x1);
-            let (a, b) = (3 * s.v[0], 3 * s.v[1]);
-            scatter(&[a, a + 1, a + 2, b, b + 1, b + 2], ge.as_slice(), g, gabs);
-            if let Some(asm) = asm.as_deref_mut() {
-                asm.add(el, 6, stretch::hessian(&s.p, &x0, &x1).as_slice());
-            }
-            el += 1;
-        }
-        // With a Hessian and two threads, a second thread evaluates the second half of the
-        // stencils into a buffer while this one does the first half; the buffer is then
-        // scattered in element order, so every sum is the serial loop's. Why: the rod part
-        // ran serially, ≈ ¼ of a Car-size assembly (11 of 41 ms).
-        let ns = self.stencils.len();
-        let split = if threads > 1 && asm.is_some() && ns >= PARALLEL_MIN_STENCILS {
-            ns / 2
-        } else {
-            ns
-        };
-        let mut second = asm
+        let scratch = asm
             .as_deref_mut()
             .map(|a| std::mem::take(&mut a.stencil_scratch))
             .unwrap_or_default();
-        let stencil = |i: usize| {
-            let s = &self.stencils[i];
-            let q = self.stencil_q(z, s);
-            let f = self.stencil_frames(st, i);
-            (q, f)
+        let mut v = Assembly {
+            st,
+            g,
+            gabs,
+            asm,
+            threads,
+            el: 0,
+            energy: 0.0,
+            scratch,
         };
-        std::thread::scope(|sc| {
-            let worker = (split < ns).then(|| {
-                let buf = &mut second;
-                sc.spawn(move || {
-                    buf.clear();
-                    for i in split..ns {
-                        let (q, f) = stencil(i);
-                        let rest = &self.stencils[i].rest;
-                        buf.push(bt::energy(&q, &f, rest));
-                        let (ge, he) = bt::gradient_hessian(&q, &f, rest);
-                        buf.extend_from_slice(ge.as_slice());
-                        buf.extend_from_slice(he.as_slice());
-                    }
-                })
-            });
-            for i in 0..split {
-                let (q, f) = stencil(i);
-                let s = &self.stencils[i];
-                energy += bt::energy(&q, &f, &s.rest);
-                let dofs = self.stencil_dofs(s);
-                if let Some(asm) = asm.as_deref_mut() {
-                    let (ge, he) = bt::gradient_hessian(&q, &f, &s.rest);
-                    scatter(&dofs, ge.as_slice(), g, gabs);
-                    asm.add(el, 11, he.as_slice());
-                } else {
-                    scatter(&dofs, bt::gradient(&q, &f, &s.rest).as_slice(), g, gabs);
-                }
-                el += 1;
-            }
-            if let Some(w) = worker {
-                if let Err(panic) = w.join() {
-                    std::panic::resume_unwind(panic);
-                }
-            }
-        });
-        if let Some(asm) = asm.as_deref_mut() {
-            for (k, i) in (split..ns).enumerate() {
-                let r = &second[k * STENCIL_RECORD..(k + 1) * STENCIL_RECORD];
-                energy += r[0];
-                scatter(&self.stencil_dofs(&self.stencils[i]), &r[1..12], g, gabs);
-                asm.add(el, 11, &r[12..]);
-                el += 1;
-            }
-            asm.stencil_scratch = second;
+        self.visit_rod_terms(&mut v);
+        let Assembly {
+            g,
+            gabs,
+            asm,
+            el,
+            energy,
+            scratch,
+            ..
+        } = v;
+        let mut asm = asm;
+        if let Some(a) = asm.as_deref_mut() {
+            a.stencil_scratch = scratch;
         }
-        for (i, a) in self.attachments.iter().enumerate() {
-            let y = self.attach_y(z, a);
-            energy += junction::energy(&y, &a.att, &st.att[i]);
-            let dofs = self.attach_dofs(a);
-            if let Some(asm) = asm.as_deref_mut() {
-                let (ge, he) = junction::gradient_hessian(&y, &a.att, &st.att[i]);
-                scatter(&dofs, ge.as_slice(), g, gabs);
-                asm.add(el, 10, he.as_slice());
-            } else {
-                scatter(
-                    &dofs,
-                    junction::gradient(&y, &a.att, &st.att[i]).as_slice(),
-                    g,
-                    gabs,
-                );
-            }
-            el += 1;
-        }
-        let tri = |t: &[usize; 3]| {
-            let (a, b, c) = (3 * t[0], 3 * t[1], 3 * t[2]);
-            [a, a + 1, a + 2, b, b + 1, b + 2, c, c + 1, c + 2]
-        };
-        // Large StVK fabrics with a Hessian: two fixed halves of the CSTs and of the hinges,
-        // each evaluated and scattered by one thread (the second into its own buffers, added
-        // at the end), so the result does not depend on the thread count.
-        if let (
-            Some(asm),
-            Fabric::Stvk {
-                mat,
-                thickness,
-                csts,
-            },
-        ) = (asm.as_deref_mut(), &self.fabric)
-        {
+        // Large StVK fabrics with a Hessian: two fixed halves of each fabric term, each
+        // evaluated and scattered by one thread (the second into its own buffers, added at the
+        // end), so the result does not depend on the thread count.
+        if let (Some(a), Fabric::Stvk { csts, .. }) = (asm.as_deref_mut(), &self.fabric) {
             if threads > 0 && csts.len() + self.hinges.len() >= PARALLEL_MIN_ELEMENTS {
-                let fabric =
-                    self.fabric_two_part(z, mat, *thickness, csts, el, g, gabs, asm, threads);
-                return energy + fabric;
+                return energy + self.fabric_two_part(st, el, g, gabs, a, threads);
             }
         }
-        match &self.fabric {
-            Fabric::None => {}
-            Fabric::Stvk {
-                mat,
-                thickness,
-                csts,
-            } => {
-                for c in csts {
-                    let (x0, x1, x2) = (v3(z, c.v[0]), v3(z, c.v[1]), v3(z, c.v[2]));
-                    energy += stvk::energy(&x0, &x1, &x2, &c.rest, mat, *thickness);
-                    scatter(
-                        &tri(&c.v),
-                        stvk::gradient(&x0, &x1, &x2, &c.rest, mat, *thickness).as_slice(),
-                        g,
-                        gabs,
-                    );
-                    if let Some(asm) = asm.as_deref_mut() {
-                        asm.add(
-                            el,
-                            9,
-                            stvk::hessian(&x0, &x1, &x2, &c.rest, mat, *thickness).as_slice(),
-                        );
-                    }
-                    el += 1;
-                }
-            }
-            Fabric::Tension { sigma, films, reg } => {
-                for c in films {
-                    let (x0, x1, x2) = (v3(z, c.v[0]), v3(z, c.v[1]), v3(z, c.v[2]));
-                    energy += tension::energy(&x0, &x1, &x2, *sigma)
-                        + stvk::energy(&x0, &x1, &x2, &c.rest, reg, 1.0);
-                    let ge = tension::gradient(&x0, &x1, &x2, *sigma)
-                        + stvk::gradient(&x0, &x1, &x2, &c.rest, reg, 1.0);
-                    scatter(&tri(&c.v), ge.as_slice(), g, gabs);
-                    if let Some(asm) = asm.as_deref_mut() {
-                        let he = tension::hessian(&x0, &x1, &x2, *sigma)
-                            + stvk::hessian(&x0, &x1, &x2, &c.rest, reg, 1.0);
-                        asm.add(el, 9, he.as_slice());
-                    }
-                    el += 1;
-                }
-            }
-        }
-        for h in &self.hinges {
-            let x = [v3(z, h.v[0]), v3(z, h.v[1]), v3(z, h.v[2]), v3(z, h.v[3])];
-            let mut dofs = [0usize; 12];
-            for (k, &v) in h.v.iter().enumerate() {
-                dofs[3 * k..3 * k + 3].copy_from_slice(&[3 * v, 3 * v + 1, 3 * v + 2]);
-            }
-            let k = self.hinge_k;
-            if let Some(asm) = asm.as_deref_mut() {
-                let (e, ge, he) =
-                    hinge::energy_gradient_hessian(&x[0], &x[1], &x[2], &x[3], &h.rest, k);
-                energy += e;
-                scatter(&dofs, ge.as_slice(), g, gabs);
-                asm.add(el, 12, he.as_slice());
-            } else {
-                energy += hinge::energy(&x[0], &x[1], &x[2], &x[3], &h.rest, k);
-                scatter(
-                    &dofs,
-                    hinge::gradient(&x[0], &x[1], &x[2], &x[3], &h.rest, k).as_slice(),
-                    g,
-                    gabs,
-                );
-            }
-            el += 1;
-        }
-        energy
+        let mut v = Assembly {
+            st,
+            g,
+            gabs,
+            asm,
+            threads,
+            el,
+            energy,
+            scratch: Vec::new(),
+        };
+        self.visit_fabric_terms(&mut v);
+        v.energy
     }
 
     /// Largest tangent rotation and largest raw reference-twist increment of a step (DER sheet
@@ -1158,5 +915,116 @@ impl Model {
         (0..self.n_vertices)
             .map(|v| [st.z[3 * v], st.z[3 * v + 1], st.z[3 * v + 2]])
             .collect()
+    }
+}
+
+/// Scatter an element gradient into `g` and its magnitudes into `gabs`.
+fn scatter(dofs: &[usize], ge: &[f64], g: &mut [f64], gabs: &mut [f64]) {
+    for (k, &d) in dofs.iter().enumerate() {
+        g[d] += ge[k];
+        gabs[d] += ge[k].abs();
+    }
+}
+
+/// `Model::assemble_with_threads` over the terms visited: energy, gradient, |gradient| and
+/// (with `asm`) the Hessian, element by element in order, numbering the elements from `el`.
+struct Assembly<'a, 'b> {
+    st: &'a State,
+    g: &'a mut [f64],
+    gabs: &'a mut [f64],
+    asm: Option<&'b mut Assembler>,
+    threads: usize,
+    el: usize,
+    energy: f64,
+    /// Records of a term's second half evaluated on a second thread (`Term::PARALLEL_MIN`).
+    scratch: Vec<f64>,
+}
+
+impl Visitor for Assembly<'_, '_> {
+    fn visit<const N: usize, T: Term<N>>(&mut self, t: &T) {
+        let n = t.len();
+        let Some(asm) = self.asm.as_deref_mut() else {
+            for i in 0..n {
+                let (e, ge) = t.energy_gradient(i, self.st);
+                self.energy += e;
+                scatter(&t.dofs(i), ge.as_slice(), self.g, self.gabs);
+            }
+            self.el += n;
+            return;
+        };
+        // With two threads and enough elements, a second thread evaluates the second half
+        // into records while this one does the first half; the records are then scattered in
+        // element order, so every sum is the serial loop's. Why (bending and twist from 256
+        // stencils): a scoped thread's start costs tens of µs, a stencil's gradient and
+        // Hessian a few µs; serially the rod part was ≈ ¼ of a Car-size assembly (11 of 41 ms).
+        let split = if self.threads > 1 && n >= T::PARALLEL_MIN {
+            n / 2
+        } else {
+            n
+        };
+        let record = 1 + N + N * N;
+        let st = self.st;
+        let buf = &mut self.scratch;
+        std::thread::scope(|sc| {
+            let worker = (split < n).then(|| {
+                sc.spawn(move || {
+                    buf.clear();
+                    for i in split..n {
+                        let (e, ge, he) = t.energy_gradient_hessian(i, st);
+                        buf.push(e);
+                        buf.extend_from_slice(ge.as_slice());
+                        buf.extend_from_slice(he.as_slice());
+                    }
+                })
+            });
+            for i in 0..split {
+                let (e, ge, he) = t.energy_gradient_hessian(i, st);
+                self.energy += e;
+                scatter(&t.dofs(i), ge.as_slice(), self.g, self.gabs);
+                asm.add(self.el, N, he.as_slice());
+                self.el += 1;
+            }
+            if let Some(w) = worker {
+                if let Err(panic) = w.join() {
+                    std::panic::resume_unwind(panic);
+                }
+            }
+        });
+        for (k, i) in (split..n).enumerate() {
+            let r = &self.scratch[k * record..(k + 1) * record];
+            self.energy += r[0];
+            scatter(&t.dofs(i), &r[1..1 + N], self.g, self.gabs);
+            asm.add(self.el, N, &r[1 + N..]);
+            self.el += 1;
+        }
+    }
+}
+
+/// One half of each fabric term for `Model::fabric_two_part`: the first (`second` false) into
+/// the outputs, the second into the part buffers; elements numbered from `el`.
+struct HalfAssembly<'a, 'b> {
+    st: &'a State,
+    second: bool,
+    el: usize,
+    lists: &'a ScatterLists<'b>,
+    vals: &'a mut [f64],
+    g: &'a mut [f64],
+    gabs: &'a mut [f64],
+    psd_buf: Vec<f64>,
+    energy: f64,
+}
+
+impl Visitor for HalfAssembly<'_, '_> {
+    fn visit<const N: usize, T: Term<N>>(&mut self, t: &T) {
+        let n = t.len();
+        let range = if self.second { n / 2..n } else { 0..n / 2 };
+        for i in range {
+            let (e, ge, he) = t.energy_gradient_hessian(i, self.st);
+            self.energy += e;
+            scatter(&t.dofs(i), ge.as_slice(), self.g, self.gabs);
+            self.lists
+                .add(self.el + i, N, he.as_slice(), self.vals, &mut self.psd_buf);
+        }
+        self.el += n;
     }
 }

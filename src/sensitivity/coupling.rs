@@ -3,21 +3,9 @@
 //! their rest change): out += K[:, c] · S[c, :], visiting only the elements that touch a moving
 //! prescribed DOF.
 
-use crate::model::system::{Fabric, Model, State};
-use crate::model::{fabric_hinge as hinge, fabric_stvk as stvk, fabric_tension as tension};
-use crate::model::{junction, rod_bend_twist as bt, rod_stretch as stretch};
+use crate::model::system::{Model, State};
+use crate::model::terms::{Term, Visitor};
 use faer::Mat;
-use nalgebra::Vector3;
-
-fn v3(z: &[f64], v: usize) -> Vector3<f64> {
-    Vector3::new(z[3 * v], z[3 * v + 1], z[3 * v + 2])
-}
-
-fn tri_dofs(t: &[usize]) -> Vec<usize> {
-    t.iter()
-        .flat_map(|&v| [3 * v, 3 * v + 1, 3 * v + 2])
-        .collect()
-}
 
 /// Add K_e[:, moving] · s[moving, :] of one element (k×k column-major `he`) to `out` (row of
 /// DOF d: `rows[d]`).
@@ -58,68 +46,36 @@ pub fn add_prescribed_coupling(
     rows: &[Option<usize>],
     out: &mut Mat<f64>,
 ) {
-    let z = &st.z;
-    let touches = |dofs: &[usize]| dofs.iter().any(|&d| moving[d]);
-    for e in &model.stretch {
-        let (a, b) = (3 * e.v[0], 3 * e.v[1]);
-        let dofs = [a, a + 1, a + 2, b, b + 1, b + 2];
-        if touches(&dofs) {
-            let h = stretch::hessian(&e.p, &v3(z, e.v[0]), &v3(z, e.v[1]));
-            apply(out, rows, &dofs, h.as_slice(), moving, s);
-        }
+    struct Coupling<'a> {
+        st: &'a State,
+        moving: &'a [bool],
+        s: &'a Mat<f64>,
+        rows: &'a [Option<usize>],
+        out: &'a mut Mat<f64>,
     }
-    for (i, e) in model.stencils.iter().enumerate() {
-        let dofs = model.stencil_dofs(e);
-        if touches(&dofs) {
-            let h = bt::hessian(
-                &model.stencil_q(z, e),
-                &model.stencil_frames(st, i),
-                &e.rest,
-            );
-            apply(out, rows, &dofs, h.as_slice(), moving, s);
-        }
-    }
-    for (i, a) in model.attachments.iter().enumerate() {
-        let dofs = model.attach_dofs(a);
-        if touches(&dofs) {
-            let h = junction::hessian(&model.attach_y(z, a), &a.att, &st.att[i]);
-            apply(out, rows, &dofs, h.as_slice(), moving, s);
-        }
-    }
-    match &model.fabric {
-        Fabric::None => {}
-        Fabric::Stvk {
-            mat,
-            thickness,
-            csts,
-        } => {
-            for c in csts {
-                let dofs = tri_dofs(&c.v);
-                if touches(&dofs) {
-                    let (x0, x1, x2) = (v3(z, c.v[0]), v3(z, c.v[1]), v3(z, c.v[2]));
-                    let h = stvk::hessian(&x0, &x1, &x2, &c.rest, mat, *thickness);
-                    apply(out, rows, &dofs, h.as_slice(), moving, s);
-                }
-            }
-        }
-        Fabric::Tension { sigma, films, reg } => {
-            for c in films {
-                let dofs = tri_dofs(&c.v);
-                if touches(&dofs) {
-                    let (x0, x1, x2) = (v3(z, c.v[0]), v3(z, c.v[1]), v3(z, c.v[2]));
-                    let h = tension::hessian(&x0, &x1, &x2, *sigma)
-                        + stvk::hessian(&x0, &x1, &x2, &c.rest, reg, 1.0);
-                    apply(out, rows, &dofs, h.as_slice(), moving, s);
+    impl Visitor for Coupling<'_> {
+        fn visit<const N: usize, T: Term<N>>(&mut self, t: &T) {
+            for i in 0..t.len() {
+                let dofs = t.dofs(i);
+                if dofs.iter().any(|&d| self.moving[d]) {
+                    let h = t.hessian(i, self.st);
+                    apply(
+                        self.out,
+                        self.rows,
+                        &dofs,
+                        h.as_slice(),
+                        self.moving,
+                        self.s,
+                    );
                 }
             }
         }
     }
-    for hg in &model.hinges {
-        let dofs = tri_dofs(&hg.v);
-        if touches(&dofs) {
-            let x: Vec<Vector3<f64>> = hg.v.iter().map(|&v| v3(z, v)).collect();
-            let h = hinge::hessian(&x[0], &x[1], &x[2], &x[3], &hg.rest, model.hinge_k);
-            apply(out, rows, &dofs, h.as_slice(), moving, s);
-        }
-    }
+    model.visit_terms(&mut Coupling {
+        st,
+        moving,
+        s,
+        rows,
+        out,
+    });
 }

@@ -17,6 +17,7 @@ use crate::model::materials::Section;
 use crate::model::rod_bend_twist as bt;
 use crate::model::rod_stretch as stretch;
 use crate::model::system::{Fabric, Model, State};
+use crate::model::terms::vertex_dofs;
 use faer::{Mat, MatMut};
 use nalgebra::{Vector2, Vector3};
 
@@ -87,8 +88,7 @@ pub fn add_force_parameter_derivative(
 
     for (k, s) in model.stretch.iter().enumerate() {
         let (x0, x1) = (v3(z, s.v[0]), v3(z, s.v[1]));
-        let (a, b) = (3 * s.v[0], 3 * s.v[1]);
-        let dofs = [a, a + 1, a + 2, b, b + 1, b + 2];
+        let dofs: [usize; 6] = vertex_dofs(&s.v);
         let m = stretch::d_gradient_d_rest(&s.p, &x0, &x1, &l2(s.v[0]), &l2(s.v[1]));
         sink.add(&dofs, &s.v, m.as_slice(), 1.0);
         let gk = stretch::d_gradient_d_ks(&s.p, &x0, &x1);
@@ -177,10 +177,6 @@ pub fn add_force_parameter_derivative(
         }
     }
 
-    let tri = |t: &[usize; 3]| {
-        let (a, b, c) = (3 * t[0], 3 * t[1], 3 * t[2]);
-        [a, a + 1, a + 2, b, b + 1, b + 2, c, c + 1, c + 2]
-    };
     let stretch_s = d.membrane.as_ref().map(|m| m.stretch).unwrap_or(1.0);
     match &model.fabric {
         Fabric::None => {}
@@ -212,7 +208,7 @@ pub fn add_force_parameter_derivative(
                     reg,
                     1.0,
                 );
-                sink.add(&tri(&c.v), &c.v, m.as_slice(), 1.0);
+                sink.add(&vertex_dofs::<3, 9>(&c.v), &c.v, m.as_slice(), 1.0);
             }
         }
     }
@@ -330,19 +326,13 @@ fn cst_rest_blocks(
             mat,
             thickness,
         );
-        let (a, b, d) = (3 * c.v[0], 3 * c.v[1], 3 * c.v[2]);
-        f(
-            &[a, a + 1, a + 2, b, b + 1, b + 2, d, d + 1, d + 2],
-            &c.v,
-            m.as_slice(),
-        );
+        f(&vertex_dofs::<3, 9>(&c.v), &c.v, m.as_slice());
     }
 }
 
 /// `f(dofs, rest vertices, ∂g/∂r̄)` for every fabric hinge, rest r̄ = x̄ / s.
 fn hinge_rest_blocks(model: &Model, z: &[f64], layout: &[[f64; 2]], s: f64, f: &mut BlockSink<'_>) {
     let r = |v: usize| Vector2::new(layout[v][0], layout[v][1]) / s;
-    let mut dofs = [0usize; 12];
     for h in &model.hinges {
         let x = [v3(z, h.v[0]), v3(z, h.v[1]), v3(z, h.v[2]), v3(z, h.v[3])];
         let m = hinge::d_gradient_d_rest(
@@ -356,9 +346,6 @@ fn hinge_rest_blocks(model: &Model, z: &[f64], layout: &[[f64; 2]], s: f64, f: &
             &r(h.v[3]),
             model.hinge_k,
         );
-        for (k, &v) in h.v.iter().enumerate() {
-            dofs[3 * k..3 * k + 3].copy_from_slice(&[3 * v, 3 * v + 1, 3 * v + 2]);
-        }
-        f(&dofs, &h.v, m.as_slice());
+        f(&vertex_dofs::<4, 12>(&h.v), &h.v, m.as_slice());
     }
 }

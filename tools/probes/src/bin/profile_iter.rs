@@ -35,7 +35,7 @@ fn main() {
     let t_asm = t.elapsed() / n;
     let t = std::time::Instant::now();
     for _ in 0..n {
-        m.energy_trial(&s.state, &s.state.z);
+        std::hint::black_box(m.energy_trial(&s.state, &s.state.z));
     }
     let t_e = t.elapsed() / n;
     let t = std::time::Instant::now();
