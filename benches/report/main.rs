@@ -352,14 +352,13 @@ fn table1(md: &mut String, quick: bool) -> Vec<Table1Row> {
         let p0 = d.parameters();
         let mut p1 = p0.clone();
         p1[0] += 1.0;
-        s.use_sensitivity_predictor = false;
+        // No S is cached yet: this warm start is the first-order step.
         let warm_fo = warm_edit(&mut s, &d, &p1);
         let _ = warm_edit(&mut s, &d, &p0);
         let s_t = s.sensitivity().map(|x| x.timings).unwrap_or_default();
         let t = Instant::now();
         let _ = s.modes(8);
         let modes_t = t.elapsed().as_secs_f64();
-        s.use_sensitivity_predictor = true;
         let warm_s = warm_edit(&mut s, &d, &p1);
         let inv = inverse_row(&mut s);
         rows.push(Table1Row {

@@ -6,6 +6,7 @@ pub mod advance;
 pub mod edit;
 pub mod result;
 pub mod stretch;
+mod tally;
 
 use crate::model::system::State;
 use crate::scene::Scene;

@@ -39,6 +39,7 @@
 //! report gives the goal distance before and after.
 
 use super::edit::Edit;
+use super::tally::Tally;
 use super::trial_max_move;
 use crate::error::{Error, ErrorKind, Result};
 use crate::scene::Scene;
@@ -376,50 +377,6 @@ fn solve_qp(h: &Mat<f64>, g: &[f64], lo: &[f64], hi: &[f64]) -> Result<Vec<f64>>
     }
 }
 
-/// What the trial solves of one iteration did, for the message when none was accepted.
-#[derive(Default)]
-struct TrialTally {
-    not_converged: u32,
-    unstable: u32,
-    no_decrease: u32,
-    farther: u32,
-    /// The last failed solve's message.
-    last_failure: String,
-}
-
-impl TrialTally {
-    /// "; of its 8 trial solves, 8 did not converge (the last: …)", or "" without trials.
-    fn describe(&self) -> String {
-        let n = self.not_converged + self.unstable + self.no_decrease + self.farther;
-        if n == 0 {
-            return String::new();
-        }
-        let mut parts = Vec::new();
-        if self.not_converged > 0 {
-            parts.push(format!(
-                "{} did not converge (the last: {})",
-                self.not_converged, self.last_failure
-            ));
-        }
-        if self.unstable > 0 {
-            parts.push(format!("{} ended at an unstable state", self.unstable));
-        }
-        if self.no_decrease > 0 {
-            parts.push(format!(
-                "{} did not decrease the objective",
-                self.no_decrease
-            ));
-        }
-        if self.farther > 0 {
-            parts.push(format!("{} ended farther from the goal", self.farther));
-        }
-        format!(
-            "; of the last iteration's {n} trial equilibrium solves, {}",
-            parts.join(", ")
-        )
-    }
-}
-
 /// A step's extent in units of the full trust box: the largest control-point move ÷ `tr_pos`
 /// or width change ÷ `tr_w`, whichever is larger.
 fn step_radius(delta: &[f64], nq: usize, tr_pos: f64, tr_w: f64) -> f64 {
@@ -582,7 +539,7 @@ fn run(
         }
         let mut accepted = None;
         refusals.push((0, 0));
-        let mut tally = TrialTally::default();
+        let mut tally = Tally::default();
         let (mut trials, mut shapes_refused) = (0, 0);
         while trials < set.max_trials && shapes_refused < MAX_REFUSED_SHAPES {
             // Box: bounds, and the trust region (control points: `radius` times a fraction of
@@ -667,13 +624,7 @@ fn run(
             rep.seconds_solves += t.elapsed().as_secs_f64();
             rep.trial_iterations.push((sr.iterations, false));
             if res.is_err() || !sr.stable {
-                match res {
-                    Err(e) => {
-                        tally.not_converged += 1;
-                        tally.last_failure = e.message;
-                    }
-                    Ok(()) => tally.unstable += 1,
-                }
+                tally.failed(&sr, &res);
                 // A step the equilibrium cannot follow warm is too long: shorten it in every
                 // direction (the damping alone shortens mostly the soft ones).
                 scene.restore(&best.design, best.state.clone(), true)?;
@@ -686,7 +637,7 @@ fn run(
             let closer = goal_d <= goal_d0 * (1.0 + 1e-12);
             let decreases = f < best.f && f <= best.f + 1e-4 * slope.min(0.0);
             if !decreases {
-                tally.no_decrease += 1;
+                tally.no_better(None);
             } else if !closer {
                 tally.farther += 1;
             }
@@ -730,7 +681,13 @@ fn run(
                 rep.message = format!(
                     "stopped: no step decreases the objective (projected gradient {:.2e} of its initial value){}",
                     gp / g0,
-                    tally.describe()
+                    tally
+                        .describe("did not decrease the objective")
+                        .map(|d| format!(
+                            "; of the last iteration's {} trial equilibrium solves, {d}",
+                            tally.solves()
+                        ))
+                        .unwrap_or_default()
                 );
                 result = Err(Error::new(ErrorKind::NotConverged, rep.message.clone()));
             }

@@ -29,6 +29,7 @@
 //! not converge, so the bare stretch's 16.0 mm stood), and the message says what the
 //! candidates re-solved to. The scene ends where it started.
 
+use super::tally::Tally;
 use super::trial_max_move;
 use crate::align::kabsch;
 use crate::design::{edit, Design};
@@ -163,68 +164,6 @@ pub struct CompensationReport {
     pub message: String,
 }
 
-/// What the rejected candidates and trials did (for the message when nothing helps).
-#[derive(Default)]
-struct Tally {
-    /// Re-solved, to no smaller change: the smallest and largest such change (mm).
-    worse: Option<(f64, f64)>,
-    worse_count: u32,
-    /// Did not converge within the trial budget, or converged to an unstable state.
-    not_converged: u32,
-    /// Stopped heading for another equilibrium (`trial_max_move`).
-    strayed: u32,
-    unstable: u32,
-    /// Would need a remesh (the layout change inverts or flattens a fabric triangle).
-    remesh: u32,
-}
-
-impl Tally {
-    fn worse(&mut self, change: f64) {
-        self.worse_count += 1;
-        let (lo, hi) = self.worse.unwrap_or((change, change));
-        self.worse = Some((lo.min(change), hi.max(change)));
-    }
-
-    /// "3 re-solved to a larger change (2.1–43.4 mm), 1 did not converge within 100 iterations".
-    fn describe(&self, budget: u32) -> String {
-        let mut parts = Vec::new();
-        if let Some((lo, hi)) = self.worse {
-            parts.push(if self.worse_count == 1 {
-                format!("1 re-solved to no smaller change ({lo:.4} mm)")
-            } else {
-                format!(
-                    "{} re-solved to no smaller change ({lo:.4}–{hi:.4} mm)",
-                    self.worse_count
-                )
-            });
-        }
-        if self.not_converged > 0 {
-            parts.push(format!(
-                "{} did not converge (a trial gets {budget} Newton iterations, a continuation step a full solve's)",
-                self.not_converged
-            ));
-        }
-        if self.strayed > 0 {
-            parts.push(format!(
-                "{} headed for another equilibrium (a vertex moved more than twice the warm \
-                 start's predicted move plus 2 % of the diameter)",
-                self.strayed
-            ));
-        }
-        if self.unstable > 0 {
-            parts.push(format!("{} re-solved to an unstable state", self.unstable));
-        }
-        if self.remesh > 0 {
-            parts.push(format!("{} would need a remesh", self.remesh));
-        }
-        if parts.is_empty() {
-            "no trial was made".into()
-        } else {
-            parts.join(", ")
-        }
-    }
-}
-
 /// The best design found so far and its equilibrium.
 struct Best {
     design: Design,
@@ -320,13 +259,7 @@ fn trial(
     };
     let (sr, res) = scene.solve(&newton, &mut crate::solve::newton::no_progress);
     if res.is_err() || !sr.stable {
-        if sr.strayed {
-            tally.strayed += 1;
-        } else if res.is_err() {
-            tally.not_converged += 1;
-        } else {
-            tally.unstable += 1;
-        }
+        tally.failed(&sr, &res);
         scene.restore(&from.design, from.state.clone(), true)?;
         return Ok(None);
     }
@@ -368,11 +301,7 @@ fn continuation(
             &mut crate::solve::newton::no_progress,
         );
         if res.is_err() || !sr.stable {
-            if res.is_err() {
-                tally.not_converged += 1;
-            } else {
-                tally.unstable += 1;
-            }
+            tally.failed(&sr, &res);
             scene.restore(&start.design, start.state.clone(), true)?;
             return Ok(None);
         }
@@ -462,7 +391,7 @@ fn run(
         trial(scene, &fo.design, false, &start, &x0, set, rep, &mut tally)?
     {
         if change >= best.change {
-            tally.worse(change);
+            tally.no_better(Some(change));
         }
         if change < best.change {
             best = Best {
@@ -483,7 +412,7 @@ fn run(
             continuation(scene, &start, [s0, stretch], steps, &x0, rep, &mut tally)?
         {
             if change >= best.change {
-                tally.worse(change);
+                tally.no_better(Some(change));
             }
             if change < best.change {
                 best = Best {
@@ -576,7 +505,7 @@ fn run(
                     break;
                 }
                 Some((_, change)) => {
-                    tally.worse(change);
+                    tally.no_better(Some(change));
                     lambda *= 10.0
                 }
                 None => lambda *= 10.0,
@@ -617,7 +546,9 @@ fn run(
         rep.message = format!(
             "not compensated: no width change lowers the re-solved shape change by {:.0} % or more; of the candidates and trials, {} (the first-order compensation predicted {:.4} mm)",
             100.0 * set.min_gain,
-            tally.describe(set.newton.max_iterations),
+            tally
+                .describe("re-solved to no smaller change")
+                .unwrap_or_else(|| "no trial was made".into()),
             rep.predicted_compensated
         );
         result = Err(Error::new(ErrorKind::NotConverged, rep.message.clone()));

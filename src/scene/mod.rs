@@ -148,9 +148,6 @@ pub struct Scene {
     /// lower-energy candidate and can leave the basin a warm start was put in, which a
     /// branch-tracking solve (an edit, an SQP trial) must not do.
     pub from_flat: bool,
-    /// Use z + S Δp as the warm start of same-topology edits when S is cached (default true;
-    /// the benchmark switches it off to measure the warm start without S).
-    pub use_sensitivity_predictor: bool,
     /// The output-frame rule (reported positions, S, modes, targets; `output_frame`).
     frame: OutputFrame,
     /// S, the frame derivative, the found states and what they reuse (`caches`).
@@ -236,7 +233,6 @@ impl Scene {
             stage_secant: None,
             at_equilibrium: false,
             from_flat: true,
-            use_sensitivity_predictor: true,
             cache: Caches::default(),
             frame,
         })
@@ -884,13 +880,13 @@ impl Scene {
         (self.predict_without_factor(d, layout), false)
     }
 
-    /// z + S Δp predicts the edit to `d`: S is at hand (and wanted) and `d` differs from the
+    /// z + S Δp predicts the edit to `d`: S is at hand and `d` differs from the
     /// scene's design only in the parameters p S is the derivative in (control points,
     /// widths). A stretch or material change is not in S: with it, S Δp is only part of the
     /// change (stretch compensation's widths are its opposite) and the first-order step or
     /// the push-forward predicts better.
     fn sensitivity_predicts(&self, d: &Design) -> bool {
-        if self.cache.sensitivity.is_none() || !self.use_sensitivity_predictor {
+        if self.cache.sensitivity.is_none() {
             return false;
         }
         // Both with d's parameters (and per-point widths): equal iff only p differs.
@@ -1054,7 +1050,6 @@ impl Scene {
     /// (`seed_from`). On error the scene is unchanged.
     fn rebuild_for(&mut self, d: &Design) -> Result<()> {
         let mut fresh = Scene::new(d)?;
-        fresh.use_sensitivity_predictor = self.use_sensitivity_predictor;
         fresh.seed_from(self);
         *self = fresh;
         Ok(())
