@@ -2,19 +2,10 @@
 //! of the trial energy E_k (frames transported from the base), at random 3D states.
 
 mod common;
+use common::rng::Rng;
 use kps::linalg::sparse::Assembler;
 use kps::model::system::Model;
 use kps::Scene;
-
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    }
-}
 
 /// A random smooth 3D state reached from the flat layout through a few accepted steps.
 fn deformed(s: &Scene, rng: &mut Rng, amp: f64) -> kps::model::system::State {

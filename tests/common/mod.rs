@@ -4,6 +4,7 @@ use std::path::PathBuf;
 pub mod abi;
 pub mod cdylib;
 pub mod process;
+pub mod rng;
 
 pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
