@@ -30,7 +30,6 @@
 //! candidates re-solved to. The scene ends where it started.
 
 use super::tally::Tally;
-use super::trial_max_move;
 use crate::align::kabsch;
 use crate::design::{edit, Design};
 use crate::error::{Error, ErrorKind, Result};
@@ -225,13 +224,10 @@ fn aligned_residual(x: &[f64], x0: &[f64]) -> (Vec<f64>, nalgebra::Matrix3<f64>)
 
 /// Re-solve design `d` warm from `from` (the scene is put there first if it is elsewhere):
 /// the equilibrium and its change, or None if it does not converge to a stable state or would
-/// need a remesh. A rejected trial leaves the scene at `from`. `bare`: the stretch alone (no
-/// `trial_max_move` limit).
-#[allow(clippy::too_many_arguments)]
+/// need a remesh. A rejected trial leaves the scene at `from`.
 fn trial(
     scene: &mut Scene,
     d: &Design,
-    bare: bool,
     from: &Best,
     x0: &[f64],
     set: &CompensationSettings,
@@ -247,17 +243,9 @@ fn trial(
     }
     scene.set_design(d)?;
     rep.solves += 1;
-    // A candidate heading for another equilibrium is stopped early (`trial_max_move`); the
-    // bare stretch, the reference, goes wherever it deploys.
-    let newton = NewtonSettings {
-        max_move: if bare {
-            f64::INFINITY
-        } else {
-            trial_max_move(scene, &from.state)
-        },
-        ..set.newton.clone()
-    };
-    let (sr, res) = scene.solve(&newton, &mut crate::solve::newton::no_progress);
+    // (no `trial_max_move` limit here: measured, butterfly 1.3 → 1.4, it stopped the
+    // Gauss-Newton trials that led to 0.089 mm and the compensation failed at 16.1 mm)
+    let (sr, res) = scene.solve(&set.newton, &mut crate::solve::newton::no_progress);
     if res.is_err() || !sr.stable {
         tally.failed(&sr, &res);
         scene.restore(&from.design, from.state.clone(), true)?;
@@ -347,7 +335,7 @@ fn run(
         ..set.clone()
     };
     let mut tally = Tally::default();
-    let Some((state, change)) = trial(scene, &bare, true, &start, &x0, &bare_set, rep, &mut tally)?
+    let Some((state, change)) = trial(scene, &bare, &start, &x0, &bare_set, rep, &mut tally)?
     else {
         return Err(Error::new(
             ErrorKind::NotConverged,
@@ -387,9 +375,7 @@ fn run(
     // From the start: the first-order compensation predicts its equilibrium near x₀ (that is
     // its point), while the bare stretch's is a whole stretch change away (Car 1.3 → 1.4:
     // 15.7 mm RMS; started there, it re-solved to another state).
-    if let Some((state, change)) =
-        trial(scene, &fo.design, false, &start, &x0, set, rep, &mut tally)?
-    {
+    if let Some((state, change)) = trial(scene, &fo.design, &start, &x0, set, rep, &mut tally)? {
         if change >= best.change {
             tally.no_better(Some(change));
         }
@@ -494,7 +480,7 @@ fn run(
                     continue;
                 }
             };
-            match trial(scene, &d, false, &best, &x0, set, rep, &mut tally)? {
+            match trial(scene, &d, &best, &x0, set, rep, &mut tally)? {
                 Some((state, change)) if change < best.change => {
                     accepted = Some(Best {
                         design: d,
