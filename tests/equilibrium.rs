@@ -602,6 +602,32 @@ fn an_unreachable_tolerance_falls_back_to_the_first_stable_iterate_at_the_looser
     let mut a = edited("two-disks", 0.015);
     let (ra, res) = a.solve(&strict, &mut no_progress);
     assert!(res.is_err(), "1e-11 reached: {}", ra.message);
+    // Stopped at a positive definite iterate, the iteration limit's message gives the softest
+    // mode's eigenvalue (and says when it is nearly neutral).
+    // (the last iterate of the strict run that stepped from a positive definite Hessian; a
+    // solve depends only on its model, start and settings, so the shorter one stops there)
+    let k = (0..ra.history.len() - 1)
+        .rev()
+        .find(|&i| ra.history[i].regularization == 0.0)
+        .expect("a positive definite iterate");
+    let mut early = edited("two-disks", 0.015);
+    let set = NewtonSettings {
+        max_iterations: k as u32,
+        ..strict.clone()
+    };
+    let (re, _) = early.solve(&set, &mut no_progress);
+    assert!(
+        re.message.contains("Hessian positive definite"),
+        "{}",
+        re.message
+    );
+    assert!(re.min_eigenvalue > 0.0, "{}", re.min_eigenvalue);
+    assert!(
+        re.message
+            .contains(&format!("eigenvalue {:.2e}", re.min_eigenvalue)),
+        "{}",
+        re.message
+    );
     let mut b = edited("two-disks", 0.015);
     let (rb, res) = b.solve(&with_fallback, &mut no_progress);
     res.unwrap_or_else(|e| panic!("{e}"));

@@ -322,6 +322,10 @@ impl Solver {
             }
             if rep.iterations >= set.max_iterations {
                 rep.iteration_limit = true;
+                if pd {
+                    // (the message says whether a nearly neutral mode is why it creeps)
+                    rep.min_eigenvalue = self.min_eigenvalue_pd(30);
+                }
                 break Termination::IterationLimit {
                     residual: res,
                     positive_definite: pd,
@@ -477,6 +481,18 @@ impl Solver {
         }
         if matches!(stop, Termination::IterationLimit { .. }) {
             rep.message.push_str(&limit_trend(&rep.history));
+            if let Termination::IterationLimit {
+                positive_definite: true,
+                ..
+            } = stop
+            {
+                let note = neutral_mode_note(rep.min_eigenvalue, rep.energy, self.diameter);
+                rep.message.push_str(&if note.is_empty() {
+                    format!("; smallest Hessian eigenvalue {:.2e}", rep.min_eigenvalue)
+                } else {
+                    note
+                });
+            }
         }
         rep.strayed = matches!(stop, Termination::LeftNeighbourhood { .. });
         let result = stop.result(&rep.message);
