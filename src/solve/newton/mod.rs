@@ -278,13 +278,7 @@ impl Solver {
             t_iterate = Instant::now();
             let energy = model.assemble(st, &mut self.g, &mut self.gabs, Some(&mut self.asm));
             let (res, gnorm) = self.residual();
-            rep.residual = res;
-            rep.energy = energy;
-            rep.history.push(IterationRecord {
-                residual: res,
-                energy,
-                ..Default::default()
-            });
+            rep.record(res, energy);
             if !energy.is_finite() || !res.is_finite() {
                 break Termination::NonFinite;
             }
@@ -526,15 +520,9 @@ impl Solver {
         }
         *st = kept;
         self.watch = None;
-        rep.residual = res;
-        rep.energy = energy;
+        rep.record(res, energy);
         rep.stable = true;
         rep.iteration_limit = false;
-        rep.history.push(IterationRecord {
-            residual: res,
-            energy,
-            ..Default::default()
-        });
         rep.min_eigenvalue = self.min_eigenvalue_pd(30);
         self.factored_z = Some(st.z.clone());
         Some(Termination::ConvergedLoosely {

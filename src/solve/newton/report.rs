@@ -70,3 +70,16 @@ pub struct SolveReport {
     /// Why it stopped, in words.
     pub message: String,
 }
+
+impl SolveReport {
+    /// Record an iterate: its residual and energy become the report's, and a history record.
+    pub(super) fn record(&mut self, residual: f64, energy: f64) {
+        self.residual = residual;
+        self.energy = energy;
+        self.history.push(IterationRecord {
+            residual,
+            energy,
+            ..Default::default()
+        });
+    }
+}
