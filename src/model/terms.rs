@@ -15,7 +15,7 @@ use super::junction;
 use super::rod_bend_twist as bt;
 use super::rod_stretch as stretch;
 use super::system::{CstEl, Fabric, HingeEl, Model, State, StretchEl};
-use nalgebra::{SMatrix, SVector, Vector3};
+use nalgebra::{SMatrix, SVector, Vector2, Vector3};
 
 /// Element gradient and Hessian of a term with `N` DOFs per element.
 pub type Grad<const N: usize> = SVector<f64, N>;
@@ -51,6 +51,28 @@ pub trait Term<const N: usize>: Sync {
     fn energy_gradient(&self, i: usize, st: &State) -> (f64, Grad<N>);
     fn energy_gradient_hessian(&self, i: usize, st: &State) -> (f64, Grad<N>, Hess<N>);
     fn hessian(&self, i: usize, st: &State) -> Hess<N>;
+    /// Whether the element's rest is the layout divided by the fabric pre-stretch s (the
+    /// membrane and the hinges; their ∂g/∂s comes from `rest_block`).
+    const REST_SCALES_WITH_STRETCH: bool = false;
+    /// ∂g_e/∂r̄ of element `i` at `st` with respect to the layout positions of its rest
+    /// vertices, given to `sink` as (DOFs, rest vertices, N × 2·vertices column-major, the
+    /// factor from r̄ to the layout: 1/s where the rest is layout / s, else 1).
+    fn rest_block(
+        &self,
+        i: usize,
+        st: &State,
+        layout: &[[f64; 2]],
+        s: f64,
+        sink: &mut RestSink<'_>,
+    );
+}
+
+/// Receives one element's rest-derivative block (`Term::rest_block`).
+pub type RestSink<'a> = dyn FnMut(&[usize], &[usize], &[f64], f64) + 'a;
+
+#[inline(always)]
+fn l2(layout: &[[f64; 2]], v: usize) -> Vector2<f64> {
+    Vector2::new(layout[v][0], layout[v][1])
 }
 
 /// Something done for every term (`Model::visit_terms`).
@@ -120,6 +142,12 @@ impl Term<6> for Stretching<'_> {
         let s = &self.0[i];
         stretch::hessian(&s.p, &v3(&st.z, s.v[0]), &v3(&st.z, s.v[1]))
     }
+    fn rest_block(&self, i: usize, st: &State, lay: &[[f64; 2]], _: f64, sink: &mut RestSink<'_>) {
+        let s = &self.0[i];
+        let (x0, x1) = (v3(&st.z, s.v[0]), v3(&st.z, s.v[1]));
+        let m = stretch::d_gradient_d_rest(&s.p, &x0, &x1, &l2(lay, s.v[0]), &l2(lay, s.v[1]));
+        sink(&self.dofs(i), &s.v, m.as_slice(), 1.0);
+    }
 }
 
 /// Rod bending and twist (rod_bend_twist.rs): one stencil per interior rod vertex.
@@ -168,6 +196,13 @@ impl Term<11> for BendTwist<'_> {
     fn hessian(&self, i: usize, st: &State) -> Hess<11> {
         let (m, s) = (self.0, &self.0.stencils[i]);
         bt::hessian(&m.stencil_q(&st.z, s), &m.stencil_frames(st, i), &s.rest)
+    }
+    fn rest_block(&self, i: usize, st: &State, lay: &[[f64; 2]], _: f64, sink: &mut RestSink<'_>) {
+        let (m, s) = (self.0, &self.0.stencils[i]);
+        let (q, f) = (m.stencil_q(&st.z, s), m.stencil_frames(st, i));
+        let (a, b, c) = (l2(lay, s.v[0]), l2(lay, s.v[1]), l2(lay, s.v[2]));
+        let block = bt::d_gradient_d_rest(&q, &f, s.rest.bend, s.rest.beta, &a, &b, &c);
+        sink(&self.dofs(i), &s.v, block.as_slice(), 1.0);
     }
 }
 
@@ -219,6 +254,17 @@ impl Term<10> for Junctions<'_> {
     fn hessian(&self, i: usize, st: &State) -> Hess<10> {
         let a = &self.0.attachments[i];
         junction::hessian(&self.0.attach_y(&st.z, a), &a.att, &st.att[i])
+    }
+    fn rest_block(&self, i: usize, st: &State, lay: &[[f64; 2]], _: f64, sink: &mut RestSink<'_>) {
+        let a = &self.0.attachments[i];
+        let y = self.0.attach_y(&st.z, a);
+        let e_bar = l2(lay, a.xb) - l2(lay, a.xa);
+        let m = junction::d_gradient_d_rest_edge(&y, &a.att, &st.att[i], &e_bar);
+        // ē = x̄_b − x̄_a: columns for x̄_a are −M, for x̄_b +M.
+        let mut m4 = SMatrix::<f64, 10, 4>::zeros();
+        m4.fixed_columns_mut::<2>(0).copy_from(&(-m));
+        m4.fixed_columns_mut::<2>(2).copy_from(&m);
+        sink(&self.dofs(i), &[a.xa, a.xb], m4.as_slice(), 1.0);
     }
 }
 
@@ -273,6 +319,16 @@ impl Term<9> for Membrane<'_> {
     fn hessian(&self, i: usize, st: &State) -> Hess<9> {
         let [x0, x1, x2] = self.x(i, &st.z);
         stvk::hessian(&x0, &x1, &x2, &self.csts[i].rest, self.mat, self.thickness)
+    }
+    const REST_SCALES_WITH_STRETCH: bool = true;
+    /// (paper §4.3: the rest is r̄ = x̄ / s)
+    fn rest_block(&self, i: usize, st: &State, lay: &[[f64; 2]], s: f64, sink: &mut RestSink<'_>) {
+        let [x0, x1, x2] = self.x(i, &st.z);
+        let v = &self.csts[i].v;
+        let r = |k: usize| l2(lay, v[k]) / s;
+        let m =
+            stvk::d_gradient_d_rest(&x0, &x1, &x2, &r(0), &r(1), &r(2), self.mat, self.thickness);
+        sink(&self.dofs(i), v, m.as_slice(), 1.0 / s);
     }
 }
 
@@ -333,6 +389,14 @@ impl Term<9> for Film<'_> {
         tension::hessian(&x0, &x1, &x2, self.sigma)
             + stvk::hessian(&x0, &x1, &x2, &self.films[i].rest, self.reg, 1.0)
     }
+    /// (σ·area has no rest state; the regularization's rest is the layout itself)
+    fn rest_block(&self, i: usize, st: &State, lay: &[[f64; 2]], _: f64, sink: &mut RestSink<'_>) {
+        let [x0, x1, x2] = self.x(i, &st.z);
+        let v = &self.films[i].v;
+        let r = |k: usize| l2(lay, v[k]);
+        let m = stvk::d_gradient_d_rest(&x0, &x1, &x2, &r(0), &r(1), &r(2), self.reg, 1.0);
+        sink(&self.dofs(i), v, m.as_slice(), 1.0);
+    }
 }
 
 /// Fabric bending (fabric_hinge.rs): one hinge per interior fabric edge.
@@ -385,6 +449,15 @@ impl Term<12> for Hinges<'_> {
     fn hessian(&self, i: usize, st: &State) -> Hess<12> {
         let [x0, x1, x2, x3] = self.x(i, &st.z);
         hinge::hessian(&x0, &x1, &x2, &x3, &self.hinges[i].rest, self.k)
+    }
+    const REST_SCALES_WITH_STRETCH: bool = true;
+    /// (the rest is r̄ = x̄ / s, as the membrane's)
+    fn rest_block(&self, i: usize, st: &State, lay: &[[f64; 2]], s: f64, sink: &mut RestSink<'_>) {
+        let [x0, x1, x2, x3] = self.x(i, &st.z);
+        let v = &self.hinges[i].v;
+        let r = |k: usize| l2(lay, v[k]) / s;
+        let m = hinge::d_gradient_d_rest(&x0, &x1, &x2, &x3, &r(0), &r(1), &r(2), &r(3), self.k);
+        sink(&self.dofs(i), v, m.as_slice(), 1.0 / s);
     }
 }
 

@@ -10,14 +10,12 @@
 use super::rest_force::{RestForce, RestForcePattern};
 use super::rest_map::RestJacobian;
 use crate::design::Design;
-use crate::model::fabric_hinge as hinge;
-use crate::model::fabric_stvk as stvk;
 use crate::model::junction;
 use crate::model::materials::Section;
 use crate::model::rod_bend_twist as bt;
 use crate::model::rod_stretch as stretch;
 use crate::model::system::{Fabric, Model, State};
-use crate::model::terms::vertex_dofs;
+use crate::model::terms::{vertex_dofs, RestSink, Term, Visitor};
 use faer::{Mat, MatMut};
 use nalgebra::{Vector2, Vector3};
 
@@ -74,7 +72,6 @@ pub fn add_force_parameter_derivative(
     assert_eq!(out.ncols(), 4 * nq);
     let mut sink = RestForce::new(pattern.as_ref());
     let z = &st.z;
-    let l2 = |v: usize| Vector2::new(layout[v][0], layout[v][1]);
     let (ey, nu) = (d.rod_material.young, d.rod_material.poisson);
     let (col_wn, col_wb) = (2 * nq, 3 * nq);
     // Per rod edge: its section derivatives (∂/∂wn, ∂/∂wb).
@@ -86,11 +83,19 @@ pub fn add_force_parameter_derivative(
         })
         .collect();
 
+    // The rest blocks of every term (`Term::rest_block`), in element order.
+    let stretch_s = d.membrane.as_ref().map(|m| m.stretch).unwrap_or(1.0);
+    model.visit_terms(&mut RestBlocks {
+        st,
+        layout,
+        s: stretch_s,
+        sink: &mut |dofs: &[usize], v: &[usize], m: &[f64], f: f64| sink.add(dofs, v, m, f),
+        only_stretch_scaled: false,
+    });
+    // The width (stiffness) derivatives of the rod terms.
     for (k, s) in model.stretch.iter().enumerate() {
         let (x0, x1) = (v3(z, s.v[0]), v3(z, s.v[1]));
         let dofs: [usize; 6] = vertex_dofs(&s.v);
-        let m = stretch::d_gradient_d_rest(&s.p, &x0, &x1, &l2(s.v[0]), &l2(s.v[1]));
-        sink.add(&dofs, &s.v, m.as_slice(), 1.0);
         let gk = stretch::d_gradient_d_ks(&s.p, &x0, &x1);
         let (dn, db) = dsec[k];
         scatter_width(
@@ -117,16 +122,6 @@ pub fn add_force_parameter_derivative(
         let q = model.stencil_q(z, s);
         let f = model.stencil_frames(st, i);
         let dofs = model.stencil_dofs(s);
-        let m = bt::d_gradient_d_rest(
-            &q,
-            &f,
-            s.rest.bend,
-            s.rest.beta,
-            &l2(s.v[0]),
-            &l2(s.v[1]),
-            &l2(s.v[2]),
-        );
-        sink.add(&dofs, &s.v, m.as_slice(), 1.0);
         let c = bt::d_gradient_d_stiffness(&q, &f, &s.rest);
         for (j, &e) in s.e.iter().enumerate() {
             let (dn, db) = dsec[e];
@@ -151,13 +146,6 @@ pub fn add_force_parameter_derivative(
     for (i, a) in model.attachments.iter().enumerate() {
         let y = model.attach_y(z, a);
         let dofs = model.attach_dofs(a);
-        let e_bar = l2(a.xb) - l2(a.xa);
-        let m = junction::d_gradient_d_rest_edge(&y, &a.att, &st.att[i], &e_bar);
-        // ē = x̄_b − x̄_a: columns for x̄_a are −M, for x̄_b +M.
-        let mut m4 = nalgebra::SMatrix::<f64, 10, 4>::zeros();
-        m4.fixed_columns_mut::<2>(0).copy_from(&(-m));
-        m4.fixed_columns_mut::<2>(2).copy_from(&m);
-        sink.add(&dofs, &[a.xa, a.xb], m4.as_slice(), 1.0);
         let c = junction::d_gradient_d_stiffness(&y, &a.att, &st.att[i]);
         let (dn, db) = dsec[a.edge];
         for (ds, col) in [(dn, col_wn), (db, col_wb)] {
@@ -177,44 +165,6 @@ pub fn add_force_parameter_derivative(
         }
     }
 
-    let stretch_s = d.membrane.as_ref().map(|m| m.stretch).unwrap_or(1.0);
-    match &model.fabric {
-        Fabric::None => {}
-        Fabric::Stvk {
-            mat,
-            thickness,
-            csts,
-        } => {
-            cst_rest_blocks(
-                csts,
-                mat,
-                *thickness,
-                z,
-                layout,
-                stretch_s,
-                &mut |d, v, m| sink.add(d, v, m, 1.0 / stretch_s),
-            );
-        }
-        Fabric::Tension { films, reg, .. } => {
-            // σ·area has no rest state; the regularization's rest is the layout.
-            for c in films {
-                let m = stvk::d_gradient_d_rest(
-                    &v3(z, c.v[0]),
-                    &v3(z, c.v[1]),
-                    &v3(z, c.v[2]),
-                    &l2(c.v[0]),
-                    &l2(c.v[1]),
-                    &l2(c.v[2]),
-                    reg,
-                    1.0,
-                );
-                sink.add(&vertex_dofs::<3, 9>(&c.v), &c.v, m.as_slice(), 1.0);
-            }
-        }
-    }
-    hinge_rest_blocks(model, z, layout, stretch_s, &mut |d, v, m| {
-        sink.add(d, v, m, 1.0 / stretch_s)
-    });
     let sizes = (model.n_vertices, model.n_edges, model.n_junctions);
     let mut store = None;
     sink.finish(
@@ -271,7 +221,6 @@ pub fn force_stretch_derivative(
     layout: &[[f64; 2]],
 ) -> Vec<f64> {
     let mut out = vec![0.0; model.n_dofs()];
-    let z = &st.z;
     let Some(s) = d.membrane.as_ref().map(|m| m.stretch) else {
         return out;
     };
@@ -289,63 +238,35 @@ pub fn force_stretch_derivative(
             }
         }
     };
-    if let Fabric::Stvk {
-        mat,
-        thickness,
-        csts,
-    } = &model.fabric
-    {
-        cst_rest_blocks(csts, mat, *thickness, z, layout, s, &mut add);
-        hinge_rest_blocks(model, z, layout, s, &mut add);
+    if matches!(model.fabric, Fabric::Stvk { .. }) {
+        model.visit_fabric_terms(&mut RestBlocks {
+            st,
+            layout,
+            s,
+            sink: &mut |dofs: &[usize], v: &[usize], m: &[f64], _: f64| add(dofs, v, m),
+            only_stretch_scaled: true,
+        });
     }
     out
 }
 
-/// Receives one element's rest-derivative block: (DOFs, rest vertices, ∂g/∂r̄ column-major).
-type BlockSink<'a> = dyn FnMut(&[usize], &[usize], &[f64]) + 'a;
-
-/// `f(dofs, rest vertices, ∂g/∂r̄)` for every StVK CST, rest r̄ = x̄ / s (paper §4.3).
-fn cst_rest_blocks(
-    csts: &[crate::model::system::CstEl],
-    mat: &stvk::PlaneStress,
-    thickness: f64,
-    z: &[f64],
-    layout: &[[f64; 2]],
+/// Every visited term's `Term::rest_block` into `sink` (with `only_stretch_scaled`, only the
+/// terms whose rest is the layout / s).
+struct RestBlocks<'a, 'b> {
+    st: &'a State,
+    layout: &'a [[f64; 2]],
     s: f64,
-    f: &mut BlockSink<'_>,
-) {
-    let r = |v: usize| Vector2::new(layout[v][0], layout[v][1]) / s;
-    for c in csts {
-        let m = stvk::d_gradient_d_rest(
-            &v3(z, c.v[0]),
-            &v3(z, c.v[1]),
-            &v3(z, c.v[2]),
-            &r(c.v[0]),
-            &r(c.v[1]),
-            &r(c.v[2]),
-            mat,
-            thickness,
-        );
-        f(&vertex_dofs::<3, 9>(&c.v), &c.v, m.as_slice());
-    }
+    sink: &'a mut RestSink<'b>,
+    only_stretch_scaled: bool,
 }
 
-/// `f(dofs, rest vertices, ∂g/∂r̄)` for every fabric hinge, rest r̄ = x̄ / s.
-fn hinge_rest_blocks(model: &Model, z: &[f64], layout: &[[f64; 2]], s: f64, f: &mut BlockSink<'_>) {
-    let r = |v: usize| Vector2::new(layout[v][0], layout[v][1]) / s;
-    for h in &model.hinges {
-        let x = [v3(z, h.v[0]), v3(z, h.v[1]), v3(z, h.v[2]), v3(z, h.v[3])];
-        let m = hinge::d_gradient_d_rest(
-            &x[0],
-            &x[1],
-            &x[2],
-            &x[3],
-            &r(h.v[0]),
-            &r(h.v[1]),
-            &r(h.v[2]),
-            &r(h.v[3]),
-            model.hinge_k,
-        );
-        f(&vertex_dofs::<4, 12>(&h.v), &h.v, m.as_slice());
+impl Visitor for RestBlocks<'_, '_> {
+    fn visit<const N: usize, T: Term<N>>(&mut self, t: &T) {
+        if self.only_stretch_scaled && !T::REST_SCALES_WITH_STRETCH {
+            return;
+        }
+        for i in 0..t.len() {
+            t.rest_block(i, self.st, self.layout, self.s, self.sink);
+        }
     }
 }
