@@ -334,6 +334,8 @@ fn a_solve_that_strays_beyond_max_move_stops_and_says_so() {
     assert_eq!(e.kind, kps::error::ErrorKind::NotConverged);
     assert!(e.message.contains("max_move"), "{}", e.message);
     assert!(!rep.stable);
+    assert!(rep.strayed, "the scene's report must say the solve strayed");
+    assert!(!free.strayed && !limited.strayed);
     let moved = moved_from(&c, &z0);
     assert!(moved > 1.0, "stopped at a move of {moved} mm");
     eprintln!(

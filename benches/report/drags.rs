@@ -300,7 +300,7 @@ pub fn compensation(md: &mut String, quick: bool) {
             if design.is_some() {
                 let _ = writeln!(
                     comp,
-                    "| {} | {nv} | {:.2} → {:.2} | {:.3} | {:.3} | {:.3} | {:.3} | {:.2} | {} | {} | {} | {:.2} | {} |",
+                    "| {} | {nv} | {:.2} → {:.2} | {:.3} | {:.3} | {:.3} | {:.3} | {:.2} | {} | {} | {} | {} | {:.2} | {} |",
                     case.name,
                     m.stretch,
                     s1,
@@ -311,6 +311,8 @@ pub fn compensation(md: &mut String, quick: bool) {
                     rep.max_relative_width_change,
                     rep.clamped,
                     rep.iterations,
+                    rep.left_branch
+                        .map_or("—".into(), |[a, b]| format!("{a:.4}–{b:.4}")),
                     rep.solves,
                     rep.seconds,
                     status(&res)
@@ -318,7 +320,7 @@ pub fn compensation(md: &mut String, quick: bool) {
             } else {
                 let _ = writeln!(
                     comp,
-                    "| {} | {nv} | {:.2} → {s1:.2} | {} | | | | | | | | | |",
+                    "| {} | {nv} | {:.2} → {s1:.2} | {} | | | | | | | | | | |",
                     case.name,
                     m.stretch,
                     status(&res)
@@ -326,7 +328,7 @@ pub fn compensation(md: &mut String, quick: bool) {
             }
         }
     }
-    let _ = writeln!(md, "\n## Stretch compensation\n\n`kps_scene_compensate_stretch` to s + 0.1: RMS shape change per vertex after rigid alignment (mm) of the stretch alone and compensated, first-order predicted and re-solved. Candidates: the first-order widths, a continuation in the stretch (steps ≤ 0.02, first-order widths at each step's equilibrium), then Gauss-Newton on the re-solved change from the best; the returned design is the best re-solved one, so never worse than the stretch alone. Steps = accepted candidates and Gauss-Newton steps.\n");
-    let _ = writeln!(md, "| design | V | s | predicted alone | predicted comp. | re-solved alone | re-solved comp. | max Δw/w | clamped | steps | solves | s | status |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "\n## Stretch compensation\n\n`kps_scene_compensate_stretch` to s + 0.1: RMS shape change per vertex after rigid alignment (mm) of the stretch alone and compensated, first-order predicted and re-solved. Candidates: the first-order widths, a continuation in the stretch (steps ≤ 0.02, first-order widths at each step's equilibrium), then Gauss-Newton on the re-solved change from the best, and last, where the continuation left the start's branch (a step's solve moved some vertex more than twice its warm start's move plus 0.5 % of the diameter), its last design on the branch at the target stretch; the returned design is the best re-solved one, so never worse than the stretch alone. Steps = accepted candidates and Gauss-Newton steps. Left branch = the last stretch on the branch and the stretch of the step that left it: a fold of the compensated designs (holding the shape while the stretch rises drove the smallest Hessian eigenvalue to 7e-10 on Car by s = 1.3325 and to 2e-9 on flower by 1.310, measured in steps of 0.001–0.0025 with tools/probes comp_probe), or drift along a nearly neutral mode (two-disks, disk-spokes).\n");
+    let _ = writeln!(md, "| design | V | s | predicted alone | predicted comp. | re-solved alone | re-solved comp. | max Δw/w | clamped | steps | left branch | solves | s | status |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     md.push_str(&comp);
 }

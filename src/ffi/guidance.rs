@@ -148,8 +148,12 @@ pub struct KpsStretchReport {
 /// the current equilibrium. Candidates are the first-order compensation (least squares of
 /// x_s Δs + S_w Δw) and a continuation raising the stretch in steps of at most 0.02, each with
 /// the first-order compensation at the previous step's equilibrium; Gauss-Newton steps on the
-/// re-solved change polish the best, each trial an equilibrium solve, keeping the best; the returned design is never worse than the stretch
-/// alone (it is the stretch alone if no width change helps). Apply it with
+/// re-solved change polish the best, each trial an equilibrium solve, keeping the best. Where
+/// the continuation leaves the current shape's branch (the compensated designs meet a fold:
+/// the smallest Hessian eigenvalue falls to 0 and the shape jumps to another state), its last
+/// design on the branch, at the new stretch, is a candidate too, and the message says between
+/// which stretches it left. The returned design is never worse than the stretch alone (it is
+/// the stretch alone if no width change helps). Apply it with
 /// `kps_scene_set_design` and re-solve. The scene ends at the state it started in.
 /// `*out_design` is set on KPS_OK and on KPS_ERROR_NOT_CONVERGED with a report (the iteration
 /// limit: the best design so far; or no width change helped: the stretch alone; the message

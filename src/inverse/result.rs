@@ -39,11 +39,10 @@
 //! report gives the goal distance before and after.
 
 use super::edit::Edit;
-use super::tally::Tally;
+use super::tally::{trial_max_move, Tally, MOVE_FLOOR};
 use crate::error::{Error, ErrorKind, Result};
-use crate::model::system::State;
 use crate::scene::Scene;
-use crate::solve::newton::{largest_move, NewtonSettings};
+use crate::solve::newton::NewtonSettings;
 use clarabel::algebra::*;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT::NonnegativeConeT,
@@ -178,23 +177,6 @@ pub const LIMIT_CONSTRAINTS: u32 = 16;
 /// Iterations looked back on for `LIMIT_MESH` / `LIMIT_INVALID_DESIGN`: refusals there mean
 /// the steps the optimizer wanted were cut short by them.
 const REFUSAL_WINDOW: usize = 3;
-
-/// The `NewtonSettings::max_move` of a trial solve warm-started from `from` (the scene holds
-/// the warm start): `MOVE_FACTOR` × the warm start's own largest vertex move plus
-/// `MOVE_FLOOR` × the diameter; beyond it the solve is heading for another equilibrium.
-/// Why: measured on Car's 2 % drag (rest kept), the 13 result trials that stayed on the branch
-/// ended at most 2.1× their predicted move from the warm start (0.005–6.0 mm), the 4 that went
-/// to other equilibria 3.8–61× (51–158 mm) after 80–100 Newton iterations each, 371 of the
-/// run's 480; stopped by this rule they took 17–41, the run 57 s instead of 121 s for the same
-/// result.
-fn trial_max_move(scene: &Scene, from: &State) -> f64 {
-    let n3 = 3 * scene.layout.len();
-    let predicted = largest_move(&scene.state.z[..n3], &from.z[..n3]);
-    MOVE_FACTOR * predicted + MOVE_FLOOR * scene.diameter()
-}
-
-const MOVE_FACTOR: f64 = 2.0;
-const MOVE_FLOOR: f64 = 0.02;
 
 /// Refused steps (invalid design, remesh needed) per iteration before giving up: each halves
 /// the trust box, so 12 leave 2.4e-4 of the step first refused.
@@ -633,7 +615,7 @@ fn run(
             trials += 1;
             rep.solves += 1;
             let newton = NewtonSettings {
-                max_move: trial_max_move(scene, &best.state),
+                max_move: trial_max_move(scene, &best.state, MOVE_FLOOR),
                 ..set.newton.clone()
             };
             let t = Instant::now();

@@ -17,19 +17,23 @@
 //! it by 3. The candidates, in order: the bare stretch (widths unchanged), the first-order
 //! compensation, a continuation (the stretch raised in steps of at most `continuation_step`,
 //! each with the first-order compensation at the previous step's equilibrium), then
-//! Gauss-Newton steps from the best. The result is the best re-solved
-//! design, so it is never worse than the bare stretch.
+//! Gauss-Newton steps from the best, and last, where the continuation left the start's
+//! branch, its last design on the branch at s₁. Holding the shape while the stretch rises
+//! can drive the compensated designs to a fold: measured on Table 1's Car and flower from
+//! 1.30, the smallest Hessian eigenvalue fell to 7e-10 and 2e-9 by s = 1.3325 and 1.310 and
+//! the next steps jumped 12–44 mm to other states; widths alone cannot hold the shape beyond
+//! (Car: 12.6 mm from the design compensated up to the fold, against 15.7 mm for the stretch
+//! alone). The result is the best re-solved design, so it is never worse than the bare
+//! stretch.
 //!
 //! Stop: converged when e is below `tolerance` of the diameter, when an accepted step lowers e
 //! by less than `min_gain` of itself, when the model predicts less than that, or when no
 //! damped trial lowers e; not converged at the iteration limit (the best design is still
 //! returned), and not converged when the best is not `min_gain` below the bare stretch: then
-//! nothing was compensated (measured, Car 1.3 → 1.4: the first-order compensation predicted
-//! 0.067 mm, yet every compensated design re-solved to another state 39–43 mm away or did
-//! not converge, so the bare stretch's 16.0 mm stood), and the message says what the
-//! candidates re-solved to. The scene ends where it started.
+//! nothing was compensated (measured, the 100 mm star with its widths pinned by
+//! `width_bounds`), and the message says what the candidates re-solved to. The scene ends where it started.
 
-use super::tally::Tally;
+use super::tally::{trial_max_move, Tally};
 use crate::align::kabsch;
 use crate::design::{edit, Design};
 use crate::error::{Error, ErrorKind, Result};
@@ -39,7 +43,7 @@ use crate::sensitivity::stretch::{
     bounded_least_squares, project, rms_per_vertex, stvk_stretch, width_columns,
 };
 use crate::sensitivity::Sensitivity;
-use crate::solve::newton::NewtonSettings;
+use crate::solve::newton::{largest_move, NewtonSettings};
 use std::time::Instant;
 
 /// Result of `first_order`.
@@ -157,6 +161,10 @@ pub struct CompensationReport {
     pub clamped: usize,
     /// Accepted Gauss-Newton steps (the first-order guess counts as one when kept).
     pub iterations: u32,
+    /// Where the continuation in the stretch left the start's branch (a fold of the
+    /// compensated designs, or drift along a nearly neutral mode): the last stretch on it and
+    /// the step's stretch; None when it stayed (or did not run).
+    pub left_branch: Option<[f64; 2]>,
     /// Equilibrium solves.
     pub solves: u32,
     pub seconds: f64,
@@ -255,8 +263,38 @@ fn trial(
     Ok(Some((scene.state.clone(), rms_per_vertex(&r))))
 }
 
-/// The continuation candidate (see `run`): the design at `stretch`, its equilibrium and change,
-/// or None when a step does not re-solve (the scene is then back at `start`).
+/// The continuation's outcome: its design at the target stretch with the equilibrium and
+/// change (None when a step did not re-solve), and where it left the start's branch (None
+/// when it never did).
+struct Continued {
+    end: Option<(Design, State, f64)>,
+    left: Option<Departure>,
+}
+
+/// The first continuation step whose equilibrium left the start's branch.
+struct Departure {
+    /// The last step on the branch: its design and equilibrium, stretch and smallest Hessian
+    /// eigenvalue (a fold drives it to 0).
+    last: Best,
+    stretch: f64,
+    min_eigenvalue: f64,
+    /// The stretch of the step that left.
+    to: f64,
+}
+
+/// `trial_max_move`'s floor (of the diameter) by which a continuation step counts as having
+/// left the branch: measured, Car and flower 1.30 → 1.40 in steps of 0.001–0.02, the steps
+/// that stayed took 3–7 Newton iterations and moved 0.01–0.09 mm (RMS); those that left went
+/// 11.8–43.8 mm to other states, after the smallest eigenvalue had fallen to 2e-9 (flower at
+/// 1.310) and 7e-10 (Car at 1.3325), folds of the compensated designs.
+const CONTINUATION_MOVE_FLOOR: f64 = 0.005;
+
+/// The continuation candidate (see `run`): from `start`, the stretch raised in `steps` equal
+/// steps, each step's widths from the first-order compensation at the previous step's
+/// equilibrium. A step that leaves the branch (`CONTINUATION_MOVE_FLOOR`) is recorded and the
+/// continuation goes on from the state it reached (measured, flower: the states beyond its
+/// fold re-solved 13.8 mm from the start against the bare stretch's 22.9). The scene is back
+/// at `start` when a step does not re-solve.
 fn continuation(
     scene: &mut Scene,
     start: &Best,
@@ -265,8 +303,14 @@ fn continuation(
     x0: &[f64],
     rep: &mut CompensationReport,
     tally: &mut Tally,
-) -> Result<Option<(Design, State, f64)>> {
+) -> Result<Continued> {
     scene.restore(&start.design, start.state.clone(), true)?;
+    let mut left = None;
+    let mut on_branch = (start.state.clone(), s0, f64::NAN);
+    let failed = Continued {
+        end: None,
+        left: None,
+    };
     // Each step is a full solve (default settings): near-singular soft modes (the star
     // network's λ_min ≈ 1e-9) creep past the trials' 100-iteration budget at tolerance 1e-10.
     for k in 1..=steps {
@@ -276,13 +320,15 @@ fn continuation(
             s0 + (stretch - s0) * k as f64 / steps as f64
         };
         let Ok(c) = first_order(scene, sk) else {
-            return Ok(None);
+            return Ok(failed);
         };
         if scene.warm_layout(&c.design)?.is_none() {
             tally.remesh += 1;
-            return Ok(None);
+            return Ok(failed);
         }
+        let before = (scene.design.clone(), scene.state.clone());
         scene.set_design(&c.design)?;
+        let bound = trial_max_move(scene, &before.1, CONTINUATION_MOVE_FLOOR);
         rep.solves += 1;
         let (sr, res) = scene.solve(
             &NewtonSettings::default(),
@@ -291,15 +337,34 @@ fn continuation(
         if res.is_err() || !sr.stable {
             tally.failed(&sr, &res);
             scene.restore(&start.design, start.state.clone(), true)?;
-            return Ok(None);
+            return Ok(failed);
         }
+        let n3 = 3 * scene.layout.len();
+        let moved = largest_move(&scene.state.z[..n3], &before.1.z[..n3]);
+        if left.is_none() && moved > bound {
+            let (state, stretch, min_eigenvalue) = on_branch.clone();
+            left = Some(Departure {
+                last: Best {
+                    design: before.0,
+                    state,
+                    change: f64::NAN,
+                },
+                stretch,
+                min_eigenvalue,
+                to: sk,
+            });
+        }
+        on_branch = (scene.state.clone(), sk, sr.min_eigenvalue);
     }
     let (r, _) = aligned_residual(&flat(&scene.positions), x0);
-    Ok(Some((
-        scene.design.clone(),
-        scene.state.clone(),
-        rms_per_vertex(&r),
-    )))
+    Ok(Continued {
+        end: Some((
+            scene.design.clone(),
+            scene.state.clone(),
+            rms_per_vertex(&r),
+        )),
+        left,
+    })
 }
 
 fn run(
@@ -393,14 +458,15 @@ fn run(
     // linearization is short and the shape never leaves the start's neighbourhood (a single
     // first-order step re-solved to another state on the Table 1 designs).
     let steps = ((stretch - s0).abs() / set.continuation_step).ceil() as usize;
+    let mut departure = None;
     if steps >= 2 {
-        if let Some((design, state, change)) =
-            continuation(scene, &start, [s0, stretch], steps, &x0, rep, &mut tally)?
-        {
+        let c = continuation(scene, &start, [s0, stretch], steps, &x0, rep, &mut tally)?;
+        rep.left_branch = c.left.as_ref().map(|d| [d.stretch, d.to]);
+        departure = c.left;
+        if let Some((design, state, change)) = c.end {
             if change >= best.change {
                 tally.no_better(Some(change));
-            }
-            if change < best.change {
+            } else {
                 best = Best {
                     design,
                     state,
@@ -522,6 +588,28 @@ fn run(
             break;
         }
     }
+    // Where the continuation left the start's branch (a fold), its last design on the branch
+    // at the target stretch is one more candidate: compensated up to the fold, the stretch
+    // alone beyond it. Tried after Gauss-Newton, which starts from the best of the others as
+    // before (measured, Car 1.30 → 1.40: 12.6 mm against the stretch alone's 15.7 and
+    // Gauss-Newton's 15.7; from it Gauss-Newton found nothing better).
+    let mut from_fold = None;
+    if let Some(dep) = departure.as_ref().filter(|d| d.stretch != s0) {
+        let d = edit::set_stretch(&dep.last.design, stretch)?;
+        if let Some((state, change)) = trial(scene, &d, &dep.last, &x0, set, rep, &mut tally)? {
+            if change < best.change {
+                from_fold = Some((best.change, change));
+                best = Best {
+                    design: d,
+                    state,
+                    change,
+                };
+                rep.iterations += 1;
+            } else {
+                tally.no_better(Some(change));
+            }
+        }
+    }
     finish(&best, rep);
     // A stop that kept (nearly) the bare stretch did not compensate: the request is not met.
     let bare_change = rep.resolved_uncompensated;
@@ -543,6 +631,28 @@ fn run(
         if let Err(e) = &result {
             rep.message = e.message.clone();
         }
+    }
+    if let Some(d) = departure {
+        let lambda = if d.min_eigenvalue.is_finite() {
+            format!(
+                " (smallest Hessian eigenvalue before it {:.2e})",
+                d.min_eigenvalue
+            )
+        } else {
+            String::new()
+        };
+        rep.message.push_str(&format!(
+            "; the continuation in the stretch left the compensated shape's branch between \
+             stretch {:.4} and {:.4}{lambda}: a fold of the compensated designs, or drift along \
+             a nearly neutral mode",
+            d.stretch, d.to
+        ));
+    }
+    if let Some((gn, fold)) = from_fold {
+        rep.message.push_str(&format!(
+            "; returned: the continuation's last design on the branch at the target stretch \
+             ({fold:.4} mm; Gauss-Newton ended at {gn:.4} mm)"
+        ));
     }
     rep.message.push_str(&format!(
         "; re-solved shape change {:.4} mm (bare stretch {:.4} mm)",

@@ -2,7 +2,26 @@
 //! candidates), counted for the message of a run that found nothing better.
 
 use crate::error::Result;
-use crate::solve::newton::SolveReport;
+use crate::model::system::State;
+use crate::scene::Scene;
+use crate::solve::newton::{largest_move, SolveReport};
+
+/// The `NewtonSettings::max_move` of a trial solve warm-started from `from` (the scene holds
+/// the warm start): `MOVE_FACTOR` × the warm start's own largest vertex move plus
+/// `floor` × the diameter (`MOVE_FLOOR` for the result trials); beyond it the solve is heading for another equilibrium.
+/// Why: measured on Car's 2 % drag (rest kept), the 13 result trials that stayed on the branch
+/// ended at most 2.1× their predicted move from the warm start (0.005–6.0 mm), the 4 that went
+/// to other equilibria 3.8–61× (51–158 mm) after 80–100 Newton iterations each, 371 of the
+/// run's 480; stopped by this rule they took 17–41, the run 57 s instead of 121 s for the same
+/// result.
+pub(crate) fn trial_max_move(scene: &Scene, from: &State, floor: f64) -> f64 {
+    let n3 = 3 * scene.layout.len();
+    let predicted = largest_move(&scene.state.z[..n3], &from.z[..n3]);
+    MOVE_FACTOR * predicted + floor * scene.diameter()
+}
+
+const MOVE_FACTOR: f64 = 2.0;
+pub(crate) const MOVE_FLOOR: f64 = 0.02;
 
 /// Counts of rejected trials by outcome.
 #[derive(Default)]

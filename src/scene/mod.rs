@@ -696,6 +696,7 @@ impl Scene {
             }
             total.stable = rep.stable && last;
             total.iteration_limit = rep.iteration_limit;
+            total.strayed = rep.strayed;
             total.message = if stages.len() > 1 {
                 format!(
                     "anchor continuation stage {}/{}: {}",
