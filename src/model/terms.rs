@@ -12,6 +12,7 @@ use super::fabric_hinge as hinge;
 use super::fabric_stvk::{self as stvk, PlaneStress};
 use super::fabric_tension as tension;
 use super::junction;
+use super::materials::Section;
 use super::rod_bend_twist as bt;
 use super::rod_stretch as stretch;
 use super::system::{CstEl, Fabric, HingeEl, Model, State, StretchEl};
@@ -65,10 +66,25 @@ pub trait Term<const N: usize>: Sync {
         s: f64,
         sink: &mut RestSink<'_>,
     );
+    /// ∂g_e/∂w of element `i` at `st` for each rod edge whose section it uses, one width at a
+    /// time: `sink` receives (DOFs, the edge's two vertices, ∂g_e/∂w, 0 for w_n or 1 for w_b),
+    /// with `dsec[e]` the section's derivatives (∂/∂w_n, ∂/∂w_b) of edge e at its width.
+    /// Default: none (the fabric's stiffness does not depend on the rod widths).
+    fn stiffness_block(
+        &self,
+        _i: usize,
+        _st: &State,
+        _dsec: &[(Section, Section)],
+        _sink: &mut StiffnessSink<'_>,
+    ) {
+    }
 }
 
 /// Receives one element's rest-derivative block (`Term::rest_block`).
 pub type RestSink<'a> = dyn FnMut(&[usize], &[usize], &[f64], f64) + 'a;
+
+/// Receives one element's width-derivative column (`Term::stiffness_block`).
+pub type StiffnessSink<'a> = dyn FnMut(&[usize], [usize; 2], &[f64], usize) + 'a;
 
 #[inline(always)]
 fn l2(layout: &[[f64; 2]], v: usize) -> Vector2<f64> {
@@ -148,6 +164,21 @@ impl Term<6> for Stretching<'_> {
         let m = stretch::d_gradient_d_rest(&s.p, &x0, &x1, &l2(lay, s.v[0]), &l2(lay, s.v[1]));
         sink(&self.dofs(i), &s.v, m.as_slice(), 1.0);
     }
+    /// Element i is rod edge i: ∂g/∂w = ∂g/∂k_s · ∂EA/∂w.
+    fn stiffness_block(
+        &self,
+        i: usize,
+        st: &State,
+        dsec: &[(Section, Section)],
+        sink: &mut StiffnessSink<'_>,
+    ) {
+        let s = &self.0[i];
+        let gk = stretch::d_gradient_d_ks(&s.p, &v3(&st.z, s.v[0]), &v3(&st.z, s.v[1]));
+        let (dn, db) = dsec[i];
+        let dofs = self.dofs(i);
+        sink(&dofs, s.v, (gk * dn.ea).as_slice(), 0);
+        sink(&dofs, s.v, (gk * db.ea).as_slice(), 1);
+    }
 }
 
 /// Rod bending and twist (rod_bend_twist.rs): one stencil per interior rod vertex.
@@ -203,6 +234,28 @@ impl Term<11> for BendTwist<'_> {
         let (a, b, c) = (l2(lay, s.v[0]), l2(lay, s.v[1]), l2(lay, s.v[2]));
         let block = bt::d_gradient_d_rest(&q, &f, s.rest.bend, s.rest.beta, &a, &b, &c);
         sink(&self.dofs(i), &s.v, block.as_slice(), 1.0);
+    }
+    /// Through the bending stiffnesses of each of its two edges and β = ½ (GJ₀ + GJ₁).
+    fn stiffness_block(
+        &self,
+        i: usize,
+        st: &State,
+        dsec: &[(Section, Section)],
+        sink: &mut StiffnessSink<'_>,
+    ) {
+        let (m, s) = (self.0, &self.0.stencils[i]);
+        let (q, f) = (m.stencil_q(&st.z, s), m.stencil_frames(st, i));
+        let c = bt::d_gradient_d_stiffness(&q, &f, &s.rest);
+        let dofs = self.dofs(i);
+        for (j, &e) in s.e.iter().enumerate() {
+            let (dn, db) = dsec[e];
+            for (axis, ds) in [dn, db].into_iter().enumerate() {
+                let ge = c.column(2 * j) * ds.bend[0]
+                    + c.column(2 * j + 1) * ds.bend[1]
+                    + c.column(4) * (0.5 * ds.gj);
+                sink(&dofs, m.edge_v[e], ge.as_slice(), axis);
+            }
+        }
     }
 }
 
@@ -265,6 +318,26 @@ impl Term<10> for Junctions<'_> {
         m4.fixed_columns_mut::<2>(0).copy_from(&(-m));
         m4.fixed_columns_mut::<2>(2).copy_from(&m);
         sink(&self.dofs(i), &[a.xa, a.xb], m4.as_slice(), 1.0);
+    }
+    /// Through the end edge's section, which the virtual and the real edge both carry.
+    fn stiffness_block(
+        &self,
+        i: usize,
+        st: &State,
+        dsec: &[(Section, Section)],
+        sink: &mut StiffnessSink<'_>,
+    ) {
+        let a = &self.0.attachments[i];
+        let y = self.0.attach_y(&st.z, a);
+        let c = junction::d_gradient_d_stiffness(&y, &a.att, &st.att[i]);
+        let (dn, db) = dsec[a.edge];
+        let dofs = self.dofs(i);
+        for (axis, ds) in [dn, db].into_iter().enumerate() {
+            let ge = (c.column(0) + c.column(2)) * ds.bend[0]
+                + (c.column(1) + c.column(3)) * ds.bend[1]
+                + c.column(4) * ds.gj;
+            sink(&dofs, self.0.edge_v[a.edge], ge.as_slice(), axis);
+        }
     }
 }
 

@@ -10,22 +10,15 @@
 use super::rest_force::{RestForce, RestForcePattern};
 use super::rest_map::RestJacobian;
 use crate::design::Design;
-use crate::model::junction;
 use crate::model::materials::Section;
-use crate::model::rod_bend_twist as bt;
-use crate::model::rod_stretch as stretch;
 use crate::model::system::{Fabric, Model, State};
-use crate::model::terms::{vertex_dofs, RestSink, Term, Visitor};
+use crate::model::terms::{RestSink, StiffnessSink, Term, Visitor};
 use faer::{Mat, MatMut};
-use nalgebra::{Vector2, Vector3};
+use nalgebra::Vector2;
 
 /// Parameter column of control point i's coordinate c (0 = x, 1 = y).
 pub fn col_q(i: usize, c: usize) -> usize {
     2 * i + c
-}
-
-fn v3(z: &[f64], v: usize) -> Vector3<f64> {
-    Vector3::new(z[3 * v], z[3 * v + 1], z[3 * v + 2])
 }
 
 /// Scatter a gradient column `ge` (∂g/∂(edge width)) into the width columns of `out` through
@@ -71,7 +64,6 @@ pub fn add_force_parameter_derivative(
     let nq = d.control_points.len();
     assert_eq!(out.ncols(), 4 * nq);
     let mut sink = RestForce::new(pattern.as_ref());
-    let z = &st.z;
     let (ey, nu) = (d.rod_material.young, d.rod_material.poisson);
     let (col_wn, col_wb) = (2 * nq, 3 * nq);
     // Per rod edge: its section derivatives (∂/∂wn, ∂/∂wb).
@@ -92,78 +84,15 @@ pub fn add_force_parameter_derivative(
         sink: &mut |dofs: &[usize], v: &[usize], m: &[f64], f: f64| sink.add(dofs, v, m, f),
         only_stretch_scaled: false,
     });
-    // The width (stiffness) derivatives of the rod terms.
-    for (k, s) in model.stretch.iter().enumerate() {
-        let (x0, x1) = (v3(z, s.v[0]), v3(z, s.v[1]));
-        let dofs: [usize; 6] = vertex_dofs(&s.v);
-        let gk = stretch::d_gradient_d_ks(&s.p, &x0, &x1);
-        let (dn, db) = dsec[k];
-        scatter_width(
-            &mut out,
-            rows,
-            rj,
-            &dofs,
-            s.v,
-            (gk * dn.ea).as_slice(),
-            col_wn,
-        );
-        scatter_width(
-            &mut out,
-            rows,
-            rj,
-            &dofs,
-            s.v,
-            (gk * db.ea).as_slice(),
-            col_wb,
-        );
-    }
-
-    for (i, s) in model.stencils.iter().enumerate() {
-        let q = model.stencil_q(z, s);
-        let f = model.stencil_frames(st, i);
-        let dofs = model.stencil_dofs(s);
-        let c = bt::d_gradient_d_stiffness(&q, &f, &s.rest);
-        for (j, &e) in s.e.iter().enumerate() {
-            let (dn, db) = dsec[e];
-            for (ds, col) in [(dn, col_wn), (db, col_wb)] {
-                // β = ½ (GJ₀ + GJ₁).
-                let ge = c.column(2 * j) * ds.bend[0]
-                    + c.column(2 * j + 1) * ds.bend[1]
-                    + c.column(4) * (0.5 * ds.gj);
-                scatter_width(
-                    &mut out,
-                    rows,
-                    rj,
-                    &dofs,
-                    model.edge_v[e],
-                    ge.as_slice(),
-                    col,
-                );
-            }
-        }
-    }
-
-    for (i, a) in model.attachments.iter().enumerate() {
-        let y = model.attach_y(z, a);
-        let dofs = model.attach_dofs(a);
-        let c = junction::d_gradient_d_stiffness(&y, &a.att, &st.att[i]);
-        let (dn, db) = dsec[a.edge];
-        for (ds, col) in [(dn, col_wn), (db, col_wb)] {
-            // The virtual and the real edge both carry the end edge's section.
-            let ge = (c.column(0) + c.column(2)) * ds.bend[0]
-                + (c.column(1) + c.column(3)) * ds.bend[1]
-                + c.column(4) * ds.gj;
-            scatter_width(
-                &mut out,
-                rows,
-                rj,
-                &dofs,
-                model.edge_v[a.edge],
-                ge.as_slice(),
-                col,
-            );
-        }
-    }
+    // The width (stiffness) derivatives of every term (`Term::stiffness_block`).
+    model.visit_terms(&mut StiffnessBlocks {
+        st,
+        dsec: &dsec,
+        sink: &mut |dofs: &[usize], edge: [usize; 2], ge: &[f64], axis: usize| {
+            let first_col = [col_wn, col_wb][axis];
+            scatter_width(&mut out, rows, rj, dofs, edge, ge, first_col);
+        },
+    });
 
     let sizes = (model.n_vertices, model.n_edges, model.n_junctions);
     let mut store = None;
@@ -248,6 +177,21 @@ pub fn force_stretch_derivative(
         });
     }
     out
+}
+
+/// Every visited term's `Term::stiffness_block` into `sink`.
+struct StiffnessBlocks<'a, 'b> {
+    st: &'a State,
+    dsec: &'a [(Section, Section)],
+    sink: &'a mut StiffnessSink<'b>,
+}
+
+impl Visitor for StiffnessBlocks<'_, '_> {
+    fn visit<const N: usize, T: Term<N>>(&mut self, t: &T) {
+        for i in 0..t.len() {
+            t.stiffness_block(i, self.st, self.dsec, self.sink);
+        }
+    }
 }
 
 /// Every visited term's `Term::rest_block` into `sink` (with `only_stretch_scaled`, only the
