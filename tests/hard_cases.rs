@@ -68,6 +68,14 @@ fn run(name: &str) -> Scene {
                     "stalled"
                 };
                 assert!(e.message.contains(want), "{name}: {want}? {}", e.message);
+                // …and whether every step of it left an indefinite Hessian (regularized).
+                let saddles = w[..20].iter().all(|h| h.regularization > 0.0);
+                assert_eq!(
+                    e.message.contains("saddle to saddle"),
+                    falling && saddles,
+                    "{name}: {}",
+                    e.message
+                );
             }
             // The state is the last accepted iterate: its energy is the report's.
             let nd = s.model.n_dofs();

@@ -584,7 +584,15 @@ fn limit_trend(history: &[IterationRecord]) -> String {
     let (rmin, rmax) = w.iter().fold((f64::INFINITY, 0.0f64), |(a, b), h| {
         (a.min(h.residual), b.max(h.residual))
     });
-    let verdict = if fall > 1e-9 {
+    // Indefinite at every iterate of the window: a descent from saddle to saddle (measured,
+    // tests/hard_cases.rs's thin rods at s = 2: residuals fall to ~2e-6 at one indefinite
+    // iterate after another, and 3000 iterations end at residual 0.25, still descending).
+    let iterates = &w[..w.len() - 1];
+    let indefinite = iterates.iter().all(|h| h.regularization > 0.0);
+    let verdict = if fall > 1e-9 && indefinite {
+        "still descending, but the Hessian was indefinite at every one of them: the iterates \
+         pass from saddle to saddle, so more iterations may not reach a stable state"
+    } else if fall > 1e-9 {
         "still descending: more iterations may converge"
     } else {
         "stalled: more iterations are unlikely to help"
