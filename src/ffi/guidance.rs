@@ -129,14 +129,17 @@ pub struct KpsStretchReport {
     pub max_relative_width_change: f64,
     /// Widths of the returned design held at a `width_bounds` limit.
     pub clamped: usize,
-    /// Accepted compensation steps (Gauss-Newton on the re-solved change).
+    /// Accepted compensation steps: candidates that became the best, and Gauss-Newton steps
+    /// on the re-solved change.
     pub iterations: u32,
     /// Equilibrium solves.
     pub solves: u32,
     /// Wall time of the call (s).
     pub seconds: f64,
     /// KPS_OK when the compensation converged (the re-solved change stopped decreasing, at
-    /// least 5 % below `resolved_uncompensated`); KPS_ERROR_NOT_CONVERGED at the iteration
+    /// least 5 % below `resolved_uncompensated`; also when the returned design is the
+    /// continuation's last one on its branch, tried after Gauss-Newton stopped, which the
+    /// message then says); KPS_ERROR_NOT_CONVERGED at the iteration
     /// limit, or when no width change lowered the re-solved change by 5 % (the design is then
     /// the stretch alone, and the message says what the candidates did).
     pub status: KpsStatus,

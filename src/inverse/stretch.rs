@@ -31,7 +31,8 @@
 //! damped trial lowers e; not converged at the iteration limit (the best design is still
 //! returned), and not converged when the best is not `min_gain` below the bare stretch: then
 //! nothing was compensated (measured, the 100 mm star with its widths pinned by
-//! `width_bounds`), and the message says what the candidates re-solved to. The scene ends where it started.
+//! `width_bounds`), and the message says what the candidates re-solved to. The scene ends
+//! where it started.
 
 use super::tally::{trial_max_move, Tally};
 use crate::align::kabsch;
@@ -159,7 +160,8 @@ pub struct CompensationReport {
     /// Of the returned design: the largest |Δw|/w and the widths at a bound.
     pub max_relative_width_change: f64,
     pub clamped: usize,
-    /// Accepted Gauss-Newton steps (the first-order guess counts as one when kept).
+    /// Accepted steps: each candidate that became the best (the first-order guess, the
+    /// continuation's end, its last design on the branch) and each Gauss-Newton step.
     pub iterations: u32,
     /// Where the continuation in the stretch left the start's branch (a fold of the
     /// compensated designs, or drift along a nearly neutral mode): the last stretch on it and
@@ -306,7 +308,17 @@ fn continuation(
 ) -> Result<Continued> {
     scene.restore(&start.design, start.state.clone(), true)?;
     let mut left = None;
-    let mut on_branch = (start.state.clone(), s0, f64::NAN);
+    // The step before the current one (its `to` unused until it is the departure's).
+    let mut previous = Departure {
+        last: Best {
+            design: start.design.clone(),
+            state: start.state.clone(),
+            change: f64::NAN,
+        },
+        stretch: s0,
+        min_eigenvalue: f64::NAN,
+        to: f64::NAN,
+    };
     let failed = Continued {
         end: None,
         left: None,
@@ -326,9 +338,9 @@ fn continuation(
             tally.remesh += 1;
             return Ok(failed);
         }
-        let before = (scene.design.clone(), scene.state.clone());
         scene.set_design(&c.design)?;
-        let bound = trial_max_move(scene, &before.1, CONTINUATION_MOVE_FLOOR);
+        let from = &previous.last.state;
+        let bound = trial_max_move(scene, from, CONTINUATION_MOVE_FLOOR);
         rep.solves += 1;
         let (sr, res) = scene.solve(
             &NewtonSettings::default(),
@@ -340,21 +352,21 @@ fn continuation(
             return Ok(failed);
         }
         let n3 = 3 * scene.layout.len();
-        let moved = largest_move(&scene.state.z[..n3], &before.1.z[..n3]);
+        let moved = largest_move(&scene.state.z[..n3], &from.z[..n3]);
+        let here = Departure {
+            last: Best {
+                design: c.design,
+                state: scene.state.clone(),
+                change: f64::NAN,
+            },
+            stretch: sk,
+            min_eigenvalue: sr.min_eigenvalue,
+            to: f64::NAN,
+        };
+        let prev = std::mem::replace(&mut previous, here);
         if left.is_none() && moved > bound {
-            let (state, stretch, min_eigenvalue) = on_branch.clone();
-            left = Some(Departure {
-                last: Best {
-                    design: before.0,
-                    state,
-                    change: f64::NAN,
-                },
-                stretch,
-                min_eigenvalue,
-                to: sk,
-            });
+            left = Some(Departure { to: sk, ..prev });
         }
-        on_branch = (scene.state.clone(), sk, sr.min_eigenvalue);
     }
     let (r, _) = aligned_residual(&flat(&scene.positions), x0);
     Ok(Continued {

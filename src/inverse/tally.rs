@@ -7,8 +7,9 @@ use crate::scene::Scene;
 use crate::solve::newton::{largest_move, SolveReport};
 
 /// The `NewtonSettings::max_move` of a trial solve warm-started from `from` (the scene holds
-/// the warm start): `MOVE_FACTOR` × the warm start's own largest vertex move plus
-/// `floor` × the diameter (`MOVE_FLOOR` for the result trials); beyond it the solve is heading for another equilibrium.
+/// the warm start): `MOVE_FACTOR` × the warm start's own largest vertex move plus `floor` ×
+/// the diameter (`MOVE_FLOOR` for the result trials); beyond it the solve is heading for
+/// another equilibrium.
 /// Why: measured on Car's 2 % drag (rest kept), the 13 result trials that stayed on the branch
 /// ended at most 2.1× their predicted move from the warm start (0.005–6.0 mm), the 4 that went
 /// to other equilibria 3.8–61× (51–158 mm) after 80–100 Newton iterations each, 371 of the
